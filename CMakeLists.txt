@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.20)
+project(beltcore VERSION 0.1.0 LANGUAGES CXX)
+
+# Options. The Python wheel (scikit-build-core) builds only the extension; the
+# developer build (scripts/test.sh) builds the executable and the C++ tests too.
+option(BELTCORE_BUILD_TESTS "Build the ctest suite" ON)
+option(BELTCORE_BUILD_APP "Build the beltcore-sim executable" ON)
+option(BELTCORE_BUILD_PYTHON "Build the pybind11 extension beltcore._core" OFF)
+if(DEFINED SKBUILD)
+  # scikit-build-core sets SKBUILD=2: test for definition, not for a value.
+  set(BELTCORE_BUILD_PYTHON ON)
+  set(BELTCORE_BUILD_TESTS OFF)
+  set(BELTCORE_BUILD_APP OFF)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+# Third-party libraries, all from Debian packages (scripts/bootstrap.sh).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.9 REQUIRED)
+# No version in the call: SUNDIALS' version file rejects other majors; check after.
+find_package(SUNDIALS REQUIRED)
+if(SUNDIALS_VERSION VERSION_LESS 6.0)
+  message(FATAL_ERROR "beltcore needs SUNDIALS 6 or 7, found ${SUNDIALS_VERSION}")
+endif()
+message(STATUS "beltcore: SUNDIALS ${SUNDIALS_VERSION}, Eigen ${Eigen3_VERSION}")
+
+add_subdirectory(cpp)
+
+if(BELTCORE_BUILD_PYTHON)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  add_subdirectory(bindings)
+endif()
+
+if(BELTCORE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()

@@ -1,0 +1,30 @@
+# One target per module; each links only to the modules upstream of it, so a
+# dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
+#   common <- spec <- geometry <- (bindings, app)
+
+function(beltcore_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(beltcore_${name} STATIC ${ARG_SOURCES})
+  target_include_directories(beltcore_${name}
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  target_link_libraries(beltcore_${name} PUBLIC ${ARG_DEPS})
+  target_compile_options(beltcore_${name} PRIVATE
+    $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow>)
+endfunction()
+
+beltcore_module(common
+  SOURCES src/common/error.cpp src/common/build_info.cpp
+  DEPS Eigen3::Eigen SUNDIALS::generic)
+beltcore_module(spec
+  SOURCES src/spec/model_spec.cpp
+  DEPS beltcore_common nlohmann_json::nlohmann_json)
+beltcore_module(geometry
+  SOURCES src/geometry/belt_path.cpp src/geometry/string_modes.cpp
+          src/geometry/tooth_section.cpp src/geometry/layout.cpp
+          src/geometry/layout_json.cpp
+  DEPS beltcore_spec)
+
+if(BELTCORE_BUILD_APP)
+  add_executable(beltcore-sim app/beltcore_sim.cpp)
+  target_link_libraries(beltcore-sim PRIVATE beltcore_geometry)
+endif()

@@ -1,0 +1,94 @@
+#pragma once
+/// The resolved model spec: what the C++ core consumes.
+///
+/// Python owns the user's configuration (TOML, mm, r/min, defaults, built-in layouts)
+/// and resolves it into this one SI structure; `beltcore spec CONFIG` writes it as JSON
+/// and `beltcore-sim` reads it back. Every field is required in the JSON form: defaults
+/// live in the user configuration only, so no setting is defined twice.
+/// Units are SI throughout and named in each field.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace beltcore {
+
+/// Tooth profile families. Only the parabolic one (paper Table 1) has mass properties.
+enum class ToothProfile { kParabolic };
+
+/// The belt: cross-section and cord. JSON object "belt".
+struct BeltSpec {
+  int teeth = 0;                            ///< number of belt teeth (> 2)
+  double pitch_m = 0.0;                     ///< tooth pitch on the pitch (cord) line, m
+  double width_m = 0.0;                     ///< belt width, m
+  double tooth_height_m = 0.0;              ///< tooth height from land to tip, m
+  double tooth_width_m = 0.0;               ///< tooth width at its root, m
+  ToothProfile profile = ToothProfile::kParabolic;
+  double mass_per_length_kg_per_m = 0.0;    ///< mass per metre of belt, kg/m
+  double cord_stiffness_n = 0.0;            ///< cord EA, N per unit strain
+  double pitch_line_to_back_m = 0.0;        ///< pitch line to belt back, m
+  double pitch_line_differential_m = 0.0;   ///< PLD: pitch line to belt land, m
+};
+
+/// Which face of the belt wraps a pulley.
+enum class PulleySide { kTeeth, kBack };
+
+/// How a pulley's centre may move when the preload is set.
+enum class MountKind { kFixed, kSlide, kEccentric };
+
+/// A pulley, idler or sprocket. JSON array "pulley", in the order the belt runs.
+struct PulleySpec {
+  std::string name;                 ///< unique name
+  int teeth = 0;                    ///< grooves of a toothed pulley; 0 for a plain one
+  double diameter_m = 0.0;          ///< plain pulley outer diameter, m (0 if toothed)
+  PulleySide side = PulleySide::kTeeth;
+  Eigen::Vector2d center_m = Eigen::Vector2d::Zero();  ///< nominal centre, m
+  /// Kinematic drive speed, rad/s, in the belt's running sense; empty if not driven.
+  std::optional<double> drive_speed_rad_per_s;
+  double load_torque_n_m = 0.0;     ///< resisting torque absorbed from the belt, N m
+  double tip_land_m = 0.0;          ///< tooth thickness on the pitch circle (paper eq. 1), m
+  MountKind mount = MountKind::kFixed;
+  /// Slide mount: unit-free direction of travel; zero means "along the hub load".
+  Eigen::Vector2d slide_direction = Eigen::Vector2d::Zero();
+  double slide_travel_m = 0.0;      ///< slide mount: travel either way from center_m, m
+  Eigen::Vector2d eccentric_pivot_m = Eigen::Vector2d::Zero();  ///< eccentric pivot, m
+  double eccentric_radius_m = 0.0;  ///< eccentric throw, m
+
+  bool toothed() const { return teeth > 0; }
+};
+
+/// Static preload. JSON object "preload".
+struct PreloadSpec {
+  double tension_n = 0.0;  ///< installation (static, unloaded) span tension, N
+  std::string adjust;      ///< pulley moved to reach tension_n; empty: geometry decides
+};
+
+/// The whole resolved drive.
+struct ModelSpec {
+  BeltSpec belt;
+  std::vector<PulleySpec> pulleys;
+  PreloadSpec preload;
+};
+
+/// Checks every invariant of the spec (ranges, names, references, exactly one
+/// driven pulley). Throws InputError naming the spec key ("pulley[2].diameter_m").
+void validate(const ModelSpec& spec);
+
+/// Index of the pulley named `name`, or -1.
+int find_pulley(const ModelSpec& spec, const std::string& name);
+
+/// Index of the (single) kinematically driven pulley. Precondition: validate() passed.
+int driver_index(const ModelSpec& spec);
+
+/// Parses a spec from JSON and validates it. Unknown and missing keys are errors
+/// (InputError with the key path).
+ModelSpec spec_from_json(const nlohmann::json& json);
+ModelSpec spec_from_json_text(const std::string& text);
+
+/// Serialises a spec to JSON (the inverse of spec_from_json).
+nlohmann::json spec_to_json(const ModelSpec& spec);
+
+}  // namespace beltcore

@@ -1,0 +1,407 @@
+#include "beltcore/geometry/layout.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "beltcore/common/error.hpp"
+#include "beltcore/geometry/string_modes.hpp"
+
+namespace beltcore {
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * M_PI;
+constexpr double kMinWrapRad = M_PI / 180.0;  // 1 degree
+constexpr double kMinTeethInMesh = 6.0;
+constexpr double kResonanceBandPercent = 10.0;
+
+std::string mm(double metres) { return format_number(metres * 1e3) + " mm"; }
+std::string deg(double radians) { return format_number(radians * 180.0 / M_PI) + " deg"; }
+std::string pulley_key(int i) { return "pulley[" + std::to_string(i) + "]"; }
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+double pitch_radius(const BeltSpec& belt, const PulleySpec& p) {
+  return p.teeth * belt.pitch_m / kTwoPi;
+}
+
+double outer_radius(const BeltSpec& belt, const PulleySpec& p) {
+  return p.toothed() ? pitch_radius(belt, p) - belt.pitch_line_differential_m : 0.5 * p.diameter_m;
+}
+
+// Radius of the belt's pitch line where it wraps the pulley.
+double path_radius(const BeltSpec& belt, const PulleySpec& p) {
+  if (p.side == PulleySide::kBack) return outer_radius(belt, p) + belt.pitch_line_to_back_m;
+  if (p.toothed()) return pitch_radius(belt, p);
+  // Teeth on a plain pulley: the tooth tips touch it.
+  return 0.5 * p.diameter_m + belt.tooth_height_m + belt.pitch_line_differential_m;
+}
+
+std::vector<Eigen::Vector2d> nominal_centers(const ModelSpec& spec) {
+  std::vector<Eigen::Vector2d> centers;
+  for (const PulleySpec& p : spec.pulleys) centers.push_back(p.center_m);
+  return centers;
+}
+
+// Checks that hold for any candidate centres; returns the path or throws InputError.
+BeltPath feasible_path(const ModelSpec& spec, const std::vector<Eigen::Vector2d>& centers) {
+  const int n = static_cast<int>(spec.pulleys.size());
+  // Pulleys overlapping.
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const double distance = (centers[j] - centers[i]).norm();
+      const double needed = outer_radius(spec.belt, spec.pulleys[i]) +
+                            outer_radius(spec.belt, spec.pulleys[j]);
+      if (distance < needed) {
+        throw InputError(pulley_key(j) + ".center_mm",
+                         "pulley " + quoted(spec.pulleys[j].name) + " overlaps pulley " +
+                             quoted(spec.pulleys[i].name) +
+                             ": centre distance must be >= the sum of their radii, " + mm(needed),
+                         mm(distance));
+      }
+    }
+  }
+  // Tangents.
+  BeltPath path;
+  try {
+    path = compute_belt_path(path_circles(spec, centers));
+  } catch (const NoTangentError& e) {
+    throw InputError(pulley_key(e.to) + ".center_mm",
+                     "no belt span from " + quoted(spec.pulleys[e.from].name) + " to " +
+                         quoted(spec.pulleys[e.to].name) +
+                         " with these sides: centre distance must exceed " + mm(std::abs(e.delta)),
+                     mm(e.distance));
+  }
+  // Wraps. A turn just short of 360 deg is a small negative wrap: the belt bends away
+  // from the pulley and does not touch it (no real wrap exceeds 359 deg: that needs a
+  // pulley inside another).
+  for (int i = 0; i < n; ++i) {
+    const double wrap = path.wrap[i] > kTwoPi - kMinWrapRad ? path.wrap[i] - kTwoPi : path.wrap[i];
+    if (wrap < kMinWrapRad) {
+      throw InputError(pulley_key(i), "wrap angle on " + quoted(spec.pulleys[i].name) +
+                                          " must be >= 1 deg",
+                       deg(wrap));
+    }
+  }
+  // Closure: a simple loop turns once, counter-clockwise.
+  if (std::abs(path.signed_wrap_sum - kTwoPi) > 1e-6) {
+    std::string wraps;
+    for (int i = 0; i < n; ++i) {
+      wraps += (i ? ", " : "") + spec.pulleys[i].name + " " + deg(path.wrap[i]);
+    }
+    throw InputError("pulley",
+                     "the belt does not close round the pulleys in this order and with these "
+                     "sides: signed wraps must sum to 360 deg, they sum to " +
+                         deg(path.signed_wrap_sum),
+                     wraps);
+  }
+  return path;
+}
+
+// Further checks on the final geometry.
+void check_clearances(const ModelSpec& spec, const std::vector<Eigen::Vector2d>& centers,
+                      const BeltPath& path) {
+  const int n = static_cast<int>(spec.pulleys.size());
+  for (const PathSpan& span : path.spans) {
+    for (int k = 0; k < n; ++k) {
+      if (k == span.from || k == span.to) continue;
+      const Eigen::Vector2d rel = centers[k] - span.start;
+      const bool teeth_face = span.direction.x() * rel.y() - span.direction.y() * rel.x() > 0.0;
+      const double half = teeth_face
+                              ? spec.belt.tooth_height_m + spec.belt.pitch_line_differential_m
+                              : spec.belt.pitch_line_to_back_m;
+      const double needed = outer_radius(spec.belt, spec.pulleys[k]) + half;
+      const double distance = point_segment_distance(centers[k], span.start, span.end);
+      if (distance < needed) {
+        throw InputError(pulley_key(k) + ".center_mm",
+                         "the span from " + quoted(spec.pulleys[span.from].name) + " to " +
+                             quoted(spec.pulleys[span.to].name) + " cuts through pulley " +
+                             quoted(spec.pulleys[k].name) +
+                             ": its pitch line must pass at least " + mm(needed) +
+                             " from the centre",
+                         mm(distance));
+      }
+    }
+  }
+}
+
+// Static unloaded tension of a path: EA (L - N p) / (N p).
+double geometric_tension(const BeltSpec& belt, double path_length) {
+  const double belt_length = belt.teeth * belt.pitch_m;
+  return belt.cord_stiffness_n * (path_length - belt_length) / belt_length;
+}
+
+// Preload solve: move the adjusted pulley until the static tension is reached.
+PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector2d>& centers) {
+  const int k = find_pulley(spec, spec.preload.adjust);
+  const PulleySpec& p = spec.pulleys[k];
+  PreloadAdjustment adj;
+  adj.pulley = k;
+  adj.nominal_center_m = p.center_m;
+  const double target = spec.belt.teeth * spec.belt.pitch_m *
+                        (1.0 + spec.preload.tension_n / spec.belt.cord_stiffness_n);
+
+  // Position of the adjusted centre for travel parameter q.
+  Eigen::Vector2d direction = p.slide_direction;
+  if (p.mount == MountKind::kSlide && direction.norm() == 0.0) {
+    // Default: along the hub load, where the path length grows fastest (t_in - t_out).
+    const BeltPath nominal = feasible_path(spec, centers);
+    const int n = static_cast<int>(spec.pulleys.size());
+    direction = nominal.spans[(k + n - 1) % n].direction - nominal.spans[k].direction;
+  }
+  if (p.mount == MountKind::kSlide) {
+    if (direction.norm() < 1e-12) {
+      throw InputError(pulley_key(k) + ".slide_direction", "must not be zero", "[0, 0]");
+    }
+    direction.normalize();
+    adj.direction = direction;
+  }
+  auto place = [&](double q) -> Eigen::Vector2d {
+    if (p.mount == MountKind::kSlide) return p.center_m + q * direction;
+    return p.eccentric_pivot_m + p.eccentric_radius_m * Eigen::Vector2d(std::cos(q), std::sin(q));
+  };
+  // f(q) = path length - target, or NaN where the geometry is infeasible.
+  auto residual = [&](double q) -> double {
+    std::vector<Eigen::Vector2d> trial = centers;
+    trial[k] = place(q);
+    try {
+      return feasible_path(spec, trial).length - target;
+    } catch (const InputError&) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  };
+
+  // Scan the travel for sign changes, then bisect each bracket.
+  const bool slide = p.mount == MountKind::kSlide;
+  const int samples = slide ? 800 : 720;
+  const double lo = slide ? -p.slide_travel_m : 0.0;
+  const double hi = slide ? p.slide_travel_m : kTwoPi;
+  double best_q = 0.0;
+  double best_distance = std::numeric_limits<double>::infinity();
+  double f_min = std::numeric_limits<double>::infinity();
+  double f_max = -std::numeric_limits<double>::infinity();
+  double q_prev = lo;
+  double f_prev = residual(lo);
+  for (int s = 1; s <= samples; ++s) {
+    const double q = lo + (hi - lo) * s / samples;  // exact grid, not accumulated
+    const double f = residual(q);
+    if (!std::isnan(f)) {
+      f_min = std::min(f_min, f);
+      f_max = std::max(f_max, f);
+    }
+    if (!std::isnan(f) && !std::isnan(f_prev) && ((f_prev <= 0.0) != (f <= 0.0))) {
+      double a = q_prev, b = q, fa = f_prev;
+      for (int it = 0; it < 200 && b - a > 1e-13 * (1.0 + std::abs(b)); ++it) {
+        const double m = 0.5 * (a + b);
+        const double fm = residual(m);
+        if (std::isnan(fm)) break;
+        if ((fa <= 0.0) == (fm <= 0.0)) {
+          a = m;
+          fa = fm;
+        } else {
+          b = m;
+        }
+      }
+      const double root = 0.5 * (a + b);
+      const double distance = (place(root) - p.center_m).norm();
+      if (distance < best_distance) {
+        best_distance = distance;
+        best_q = root;
+      }
+    }
+    q_prev = q;
+    f_prev = f;
+  }
+  if (!std::isfinite(best_distance)) {
+    const std::string range =
+        std::isfinite(f_min)
+            ? "the static tension ranges from " +
+                  format_number(geometric_tension(spec.belt, f_min + target)) + " to " +
+                  format_number(geometric_tension(spec.belt, f_max + target)) + " N over it"
+            : "no position in it gives a feasible belt path";
+    const std::string travel = slide ? "its slide (+-" + mm(p.slide_travel_m) + ")"
+                                     : "its eccentric (radius " + mm(p.eccentric_radius_m) + ")";
+    throw InputError("preload.tension_n",
+                     "cannot be reached by moving " + quoted(p.name) + " on " + travel + ": " +
+                         range,
+                     format_number(spec.preload.tension_n) + " N");
+  }
+  centers[k] = place(best_q);
+  adj.travel = best_q;
+  adj.solved_center_m = centers[k];
+  return adj;
+}
+
+}  // namespace
+
+std::vector<PathCircle> path_circles(const ModelSpec& spec,
+                                     const std::vector<Eigen::Vector2d>& centers) {
+  std::vector<PathCircle> circles;
+  for (std::size_t i = 0; i < spec.pulleys.size(); ++i) {
+    const PulleySpec& p = spec.pulleys[i];
+    circles.push_back(
+        {centers[i], path_radius(spec.belt, p), p.side == PulleySide::kTeeth ? 1 : -1});
+  }
+  return circles;
+}
+
+LayoutReport analyze_layout(const ModelSpec& spec) {
+  validate(spec);
+  const BeltSpec& belt = spec.belt;
+  const int n = static_cast<int>(spec.pulleys.size());
+  LayoutReport report;
+  report.belt_length_m = belt.teeth * belt.pitch_m;
+  report.tooth = tooth_section(belt);
+
+  // Path and preload.
+  std::vector<Eigen::Vector2d> centers = nominal_centers(spec);
+  if (!spec.preload.adjust.empty()) report.adjustment = solve_preload(spec, centers);
+  const BeltPath path = feasible_path(spec, centers);
+  check_clearances(spec, centers, path);
+  report.path_length_m = path.length;
+  report.strain = (path.length - report.belt_length_m) / report.belt_length_m;
+  if (report.strain < 0.0) {
+    throw InputError("belt.teeth",
+                     "the belt (" + std::to_string(belt.teeth) + " x " + mm(belt.pitch_m) + " = " +
+                         mm(report.belt_length_m) + ") is longer than the pulley path (" +
+                         mm(path.length) + "): it would hang slack",
+                     std::to_string(belt.teeth));
+  }
+  report.preload_tension_n = geometric_tension(belt, path.length);
+  if (spec.preload.adjust.empty() && spec.preload.tension_n > 0.0 &&
+      std::abs(report.preload_tension_n - spec.preload.tension_n) > 0.05 * spec.preload.tension_n) {
+    report.warnings.push_back("preload.tension_n: the geometry gives " +
+                              format_number(report.preload_tension_n) + " N, not the " +
+                              format_number(spec.preload.tension_n) +
+                              " N asked (set preload.adjust to move a pulley)");
+  }
+  if (report.strain > 0.01) {
+    report.warnings.push_back("belt strain " + format_number(report.strain * 100.0) +
+                              " % exceeds 1 %: check the tooth count against the layout");
+  }
+
+  // Kinematics: the driver sets the belt speed; every pulley turns at v / R.
+  report.driver = driver_index(spec);
+  const std::vector<PathCircle> circles = path_circles(spec, centers);
+  report.belt_speed_m_per_s =
+      *spec.pulleys[report.driver].drive_speed_rad_per_s * circles[report.driver].radius;
+  report.meshing_frequency_hz = report.belt_speed_m_per_s / belt.pitch_m;
+
+  // Quasi-static span tensions: across pulley i the tension steps by Q_i / R_i (no
+  // friction); the driver closes the balance. The constant is fixed by the belt length
+  // (fixed centres): sum of segment length x tension stays preload x path length, with
+  // the tension on an arc taken as the mean of its two spans.
+  std::vector<double> step(n, 0.0);
+  double delivered = 0.0;  // sum over the driven pulleys of Q_i / R_i
+  for (int i = 0; i < n; ++i) {
+    if (i == report.driver) continue;
+    step[i] = spec.pulleys[i].load_torque_n_m / circles[i].radius;
+    delivered += step[i];
+  }
+  step[report.driver] = -delivered;
+  std::vector<double> tension(n, 0.0);  // tension of span i (leaving pulley i)
+  for (int s = 1; s < n; ++s) {
+    const int i = (report.driver + s) % n;
+    tension[i] = tension[(i + n - 1) % n] + step[i];
+  }
+  double weighted = 0.0;
+  for (int i = 0; i < n; ++i) {
+    weighted += tension[i] * path.spans[i].length +
+                circles[i].radius * path.wrap[i] * 0.5 * (tension[(i + n - 1) % n] + tension[i]);
+  }
+  const double shift = report.preload_tension_n - weighted / path.length;
+  for (double& t : tension) t += shift;
+
+  // Pulleys.
+  for (int i = 0; i < n; ++i) {
+    const PulleySpec& p = spec.pulleys[i];
+    PulleyLayout out;
+    out.name = p.name;
+    out.teeth = p.teeth;
+    out.side = p.side;
+    out.center_m = centers[i];
+    out.pitch_diameter_m = p.toothed() ? 2.0 * pitch_radius(belt, p) : 0.0;
+    out.outer_radius_m = outer_radius(belt, p);
+    out.path_radius_m = circles[i].radius;
+    out.wrap_rad = path.wrap[i];
+    out.speed_rad_per_s = report.belt_speed_m_per_s / circles[i].radius;
+    out.load_torque_n_m =
+        i == report.driver ? -delivered * circles[i].radius : p.load_torque_n_m;
+    const int in = (i + n - 1) % n;
+    out.hub_load_n =
+        (tension[i] * path.spans[i].direction - tension[in] * path.spans[in].direction).norm();
+    if (p.toothed() && p.side == PulleySide::kTeeth) {
+      out.teeth_in_mesh = path.wrap[i] * p.teeth / kTwoPi;
+      out.impact_velocity_m_per_s =
+          impact_velocity_m_per_s(p.teeth, belt.pitch_m, p.tip_land_m, out.speed_rad_per_s);
+      if (*out.teeth_in_mesh < kMinTeethInMesh) {
+        report.warnings.push_back(pulley_key(i) + ": " + format_number(*out.teeth_in_mesh) +
+                                  " teeth in mesh on " + quoted(p.name) +
+                                  ", fewer than 6: the teeth may jump under load");
+      }
+    }
+    report.pulleys.push_back(out);
+  }
+
+  // Spans: string modes, moving-string modes, nearest mode to the meshing frequency.
+  const double rho = belt.mass_per_length_kg_per_m;
+  const double v = report.belt_speed_m_per_s;
+  for (int i = 0; i < n; ++i) {
+    const PathSpan& s = path.spans[i];
+    SpanLayout out;
+    out.from = s.from;
+    out.to = s.to;
+    out.start_m = s.start;
+    out.end_m = s.end;
+    out.length_m = s.length;
+    out.tension_n = tension[i];
+    const std::string label = quoted(spec.pulleys[s.from].name) + " -> " +
+                              quoted(spec.pulleys[s.to].name);
+    if (tension[i] <= 0.0) {
+      report.warnings.push_back("span " + label + ": the static tension " +
+                                format_number(tension[i]) +
+                                " N is not positive: the loads exceed what the preload carries");
+      out.critical_speed_m_per_s = 0.0;
+      out.frequencies_hz.assign(kSpanModes, 0.0);
+      out.frequencies_moving_hz.assign(kSpanModes, 0.0);
+      report.spans.push_back(out);
+      continue;
+    }
+    out.critical_speed_m_per_s = std::sqrt(tension[i] / rho);
+    for (int mode = 1; mode <= kSpanModes; ++mode) {
+      out.frequencies_hz.push_back(string_frequency_hz(mode, s.length, tension[i], rho));
+      out.frequencies_moving_hz.push_back(
+          moving_string_frequency_hz(mode, s.length, tension[i], rho, v));
+    }
+    if (v >= out.critical_speed_m_per_s) {
+      report.warnings.push_back("span " + label + ": the belt speed reaches the critical speed " +
+                                format_number(out.critical_speed_m_per_s) + " m/s");
+    } else {
+      Resonance r;
+      r.span = i;
+      r.forcing_frequency_hz = report.meshing_frequency_hz;
+      double best = std::numeric_limits<double>::infinity();
+      for (int mode = 1; mode <= kSpanModes; ++mode) {
+        const double gap = std::abs(out.frequencies_moving_hz[mode - 1] - r.forcing_frequency_hz);
+        if (gap < best) {
+          best = gap;
+          r.mode = mode;
+          r.mode_frequency_hz = out.frequencies_moving_hz[mode - 1];
+        }
+      }
+      r.separation_percent =
+          (r.mode_frequency_hz - r.forcing_frequency_hz) / r.forcing_frequency_hz * 100.0;
+      if (std::abs(r.separation_percent) < kResonanceBandPercent) {
+        report.warnings.push_back("span " + label + ": mode " + std::to_string(r.mode) + " at " +
+                                  format_number(r.mode_frequency_hz) + " Hz is within 10 % of " +
+                                  "the meshing frequency " +
+                                  format_number(r.forcing_frequency_hz) + " Hz");
+      }
+      report.resonances.push_back(r);
+    }
+    report.spans.push_back(out);
+  }
+  return report;
+}
+
+}  // namespace beltcore

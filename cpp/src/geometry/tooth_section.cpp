@@ -1,0 +1,44 @@
+#include "beltcore/geometry/tooth_section.hpp"
+
+#include "beltcore/common/error.hpp"
+
+namespace beltcore {
+
+ToothSection tooth_section(const BeltSpec& belt) {
+  BELTCORE_DEMAND(belt.profile == ToothProfile::kParabolic, "only the parabolic profile");
+  const double p = belt.pitch_m;
+  const double back = belt.pitch_line_to_back_m;
+  const double pld = belt.pitch_line_differential_m;
+  const double b = belt.tooth_width_m;
+  const double h = belt.tooth_height_m;
+
+  // Body: rectangle p x t, y in [-back, pld]; moments about the pitch line (y = 0).
+  const double t = back + pld;
+  const double body_area = p * t;
+  const double body_y = 0.5 * (pld - back);
+  const double body_xx = p * p * p * t / 12.0;                     // int x^2 dA
+  const double body_yy = p * (pld * pld * pld + back * back * back) / 3.0;  // int y^2 dA
+
+  // Parabolic tooth on the land: u = y - pld in [0, h].
+  //   A = 2bh/3, int u dA = 4bh^2/15, int u^2 dA = 16bh^3/105, int x^2 dA = b^3 h/30.
+  const double tooth_area = 2.0 * b * h / 3.0;
+  const double tooth_u1 = 4.0 * b * h * h / 15.0;
+  const double tooth_u2 = 16.0 * b * h * h * h / 105.0;
+  const double tooth_xx = b * b * b * h / 30.0;
+  const double tooth_y1 = tooth_u1 + pld * tooth_area;                    // int y dA
+  const double tooth_yy = tooth_u2 + 2.0 * pld * tooth_u1 + pld * pld * tooth_area;
+
+  ToothSection s;
+  s.area_m2 = body_area + tooth_area;
+  s.body_thickness_m = t;
+  s.mass_kg = belt.mass_per_length_kg_per_m * p;
+  s.density_kg_per_m3 = s.mass_kg / (s.area_m2 * belt.width_m);
+  s.centroid_offset_m = (body_area * body_y + tooth_y1) / s.area_m2;
+  const double polar_about_pitch_line = body_xx + body_yy + tooth_xx + tooth_yy;  // m^4
+  const double polar_about_centroid =
+      polar_about_pitch_line - s.area_m2 * s.centroid_offset_m * s.centroid_offset_m;
+  s.inertia_kg_m2 = s.density_kg_per_m3 * belt.width_m * polar_about_centroid;
+  return s;
+}
+
+}  // namespace beltcore

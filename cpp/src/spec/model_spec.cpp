@@ -1,0 +1,306 @@
+#include "beltcore/spec/model_spec.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "beltcore/common/error.hpp"
+
+namespace beltcore {
+
+using nlohmann::json;
+
+namespace {
+
+// Reads one JSON object strictly: every key asked for must be present with the right
+// type, and finish() rejects keys nobody asked for.
+class ObjectReader {
+ public:
+  ObjectReader(const json& object, std::string path) : object_(object), path_(std::move(path)) {
+    if (!object_.is_object()) throw InputError(path_, "must be a JSON object", object_.dump());
+  }
+
+  const json& at(const std::string& key) {
+    seen_.insert(key);
+    auto it = object_.find(key);
+    if (it == object_.end()) throw InputError(key_path(key), "is required");
+    return *it;
+  }
+  bool has(const std::string& key) const { return object_.contains(key); }
+
+  double number(const std::string& key) {
+    const json& value = at(key);
+    if (!value.is_number()) throw InputError(key_path(key), "must be a number", value.dump());
+    double x = value.get<double>();
+    if (!std::isfinite(x)) throw InputError(key_path(key), "must be finite", value.dump());
+    return x;
+  }
+  std::optional<double> optional_number(const std::string& key) {
+    if (at(key).is_null()) return std::nullopt;
+    return number(key);
+  }
+  int integer(const std::string& key) {
+    const json& value = at(key);
+    if (!value.is_number_integer()) {
+      throw InputError(key_path(key), "must be an integer", value.dump());
+    }
+    return value.get<int>();
+  }
+  std::string text(const std::string& key) {
+    const json& value = at(key);
+    if (!value.is_string()) throw InputError(key_path(key), "must be a string", value.dump());
+    return value.get<std::string>();
+  }
+  Eigen::Vector2d vec2(const std::string& key) {
+    const json& value = at(key);
+    if (!value.is_array() || value.size() != 2 || !value[0].is_number() ||
+        !value[1].is_number()) {
+      throw InputError(key_path(key), "must be an array of two numbers [x, y]", value.dump());
+    }
+    Eigen::Vector2d v(value[0].get<double>(), value[1].get<double>());
+    if (!v.allFinite()) throw InputError(key_path(key), "must be finite", value.dump());
+    return v;
+  }
+  std::string key_path(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+  void finish() const {
+    for (auto it = object_.begin(); it != object_.end(); ++it) {
+      if (!seen_.count(it.key())) throw InputError(key_path(it.key()), "unknown key");
+    }
+  }
+
+ private:
+  const json& object_;
+  std::string path_;
+  std::set<std::string> seen_;
+};
+
+template <typename Enum>
+Enum parse_enum(const std::string& key, const std::string& value,
+                const std::vector<std::pair<const char*, Enum>>& choices) {
+  std::string names;
+  for (const auto& [name, e] : choices) {
+    if (value == name) return e;
+    names += (names.empty() ? "" : ", ") + std::string("'") + name + "'";
+  }
+  throw InputError(key, "must be one of " + names, "'" + value + "'");
+}
+
+const std::vector<std::pair<const char*, ToothProfile>> kProfiles = {
+    {"parabolic", ToothProfile::kParabolic}};
+const std::vector<std::pair<const char*, PulleySide>> kSides = {{"teeth", PulleySide::kTeeth},
+                                                                {"back", PulleySide::kBack}};
+const std::vector<std::pair<const char*, MountKind>> kMounts = {
+    {"fixed", MountKind::kFixed}, {"slide", MountKind::kSlide}, {"eccentric", MountKind::kEccentric}};
+
+template <typename Enum>
+const char* enum_name(Enum e, const std::vector<std::pair<const char*, Enum>>& choices) {
+  for (const auto& [name, value] : choices) {
+    if (value == e) return name;
+  }
+  BELTCORE_DEMAND(false, "enum value without a name");
+}
+
+json vec2_json(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+
+void require_positive(const std::string& key, double value) {
+  if (!(value > 0.0)) throw InputError(key, "must be > 0", format_number(value));
+}
+void require_non_negative(const std::string& key, double value) {
+  if (!(value >= 0.0)) throw InputError(key, "must be >= 0", format_number(value));
+}
+
+}  // namespace
+
+void validate(const ModelSpec& spec) {
+  const BeltSpec& belt = spec.belt;
+  if (belt.teeth < 3) throw InputError("belt.teeth", "must be >= 3", std::to_string(belt.teeth));
+  require_positive("belt.pitch_m", belt.pitch_m);
+  require_positive("belt.width_m", belt.width_m);
+  require_positive("belt.tooth_height_m", belt.tooth_height_m);
+  require_positive("belt.tooth_width_m", belt.tooth_width_m);
+  if (belt.tooth_width_m >= belt.pitch_m) {
+    throw InputError("belt.tooth_width_m", "must be smaller than belt.pitch_m (" +
+                                               format_number(belt.pitch_m) + ")",
+                     format_number(belt.tooth_width_m));
+  }
+  require_positive("belt.mass_per_length_kg_per_m", belt.mass_per_length_kg_per_m);
+  require_positive("belt.cord_stiffness_n", belt.cord_stiffness_n);
+  require_positive("belt.pitch_line_to_back_m", belt.pitch_line_to_back_m);
+  require_positive("belt.pitch_line_differential_m", belt.pitch_line_differential_m);
+
+  if (spec.pulleys.size() < 2) {
+    throw InputError("pulley", "a drive needs at least 2 pulleys",
+                     std::to_string(spec.pulleys.size()));
+  }
+  std::set<std::string> names;
+  int drivers = 0;
+  for (std::size_t i = 0; i < spec.pulleys.size(); ++i) {
+    const PulleySpec& p = spec.pulleys[i];
+    const std::string at = "pulley[" + std::to_string(i) + "]";
+    if (p.name.empty()) throw InputError(at + ".name", "must not be empty", "''");
+    if (!names.insert(p.name).second) {
+      throw InputError(at + ".name", "must be unique", "'" + p.name + "'");
+    }
+    if (p.teeth < 0) throw InputError(at + ".teeth", "must be >= 0", std::to_string(p.teeth));
+    if (p.toothed()) {
+      if (p.teeth < 6) {
+        throw InputError(at + ".teeth", "a toothed pulley needs at least 6 teeth",
+                         std::to_string(p.teeth));
+      }
+      if (p.diameter_m != 0.0) {
+        throw InputError(at + ".diameter_m", "must be 0 for a toothed pulley (size from teeth)",
+                         format_number(p.diameter_m));
+      }
+      require_positive(at + ".tip_land_m", p.tip_land_m);
+      if (p.tip_land_m >= belt.pitch_m) {
+        throw InputError(at + ".tip_land_m", "must be smaller than belt.pitch_m",
+                         format_number(p.tip_land_m));
+      }
+    } else {
+      require_positive(at + ".diameter_m", p.diameter_m);
+    }
+    if (p.drive_speed_rad_per_s) {
+      ++drivers;
+      require_positive(at + ".drive_speed_rad_per_s", *p.drive_speed_rad_per_s);
+    }
+    if (!std::isfinite(p.load_torque_n_m)) {
+      throw InputError(at + ".load_torque_n_m", "must be finite", format_number(p.load_torque_n_m));
+    }
+    if (p.drive_speed_rad_per_s && p.load_torque_n_m != 0.0) {
+      throw InputError(at + ".load_torque_n_m", "a speed-driven pulley takes no load torque",
+                       format_number(p.load_torque_n_m));
+    }
+    if (p.mount == MountKind::kSlide) {
+      require_positive(at + ".slide_travel_m", p.slide_travel_m);
+    }
+    if (p.mount == MountKind::kEccentric) require_positive(at + ".eccentric_radius_m", p.eccentric_radius_m);
+  }
+  if (drivers != 1) {
+    throw InputError("pulley", "exactly one pulley must have a drive (speed)",
+                     std::to_string(drivers) + " driven");
+  }
+
+  require_non_negative("preload.tension_n", spec.preload.tension_n);
+  if (!spec.preload.adjust.empty()) {
+    int k = find_pulley(spec, spec.preload.adjust);
+    if (k < 0) {
+      throw InputError("preload.adjust", "must name a pulley", "'" + spec.preload.adjust + "'");
+    }
+    if (spec.pulleys[k].mount == MountKind::kFixed) {
+      throw InputError("preload.adjust",
+                       "pulley '" + spec.preload.adjust + "' is on a fixed mount (give it a slide "
+                       "or an eccentric)");
+    }
+    require_positive("preload.tension_n", spec.preload.tension_n);
+  }
+}
+
+int find_pulley(const ModelSpec& spec, const std::string& name) {
+  for (std::size_t i = 0; i < spec.pulleys.size(); ++i) {
+    if (spec.pulleys[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int driver_index(const ModelSpec& spec) {
+  for (std::size_t i = 0; i < spec.pulleys.size(); ++i) {
+    if (spec.pulleys[i].drive_speed_rad_per_s) return static_cast<int>(i);
+  }
+  BELTCORE_DEMAND(false, "driver_index called on a spec without a driven pulley");
+}
+
+ModelSpec spec_from_json(const json& root) {
+  ModelSpec spec;
+  ObjectReader top(root, "");
+
+  ObjectReader belt(top.at("belt"), "belt");
+  spec.belt.teeth = belt.integer("teeth");
+  spec.belt.pitch_m = belt.number("pitch_m");
+  spec.belt.width_m = belt.number("width_m");
+  spec.belt.tooth_height_m = belt.number("tooth_height_m");
+  spec.belt.tooth_width_m = belt.number("tooth_width_m");
+  spec.belt.profile = parse_enum("belt.profile", belt.text("profile"), kProfiles);
+  spec.belt.mass_per_length_kg_per_m = belt.number("mass_per_length_kg_per_m");
+  spec.belt.cord_stiffness_n = belt.number("cord_stiffness_n");
+  spec.belt.pitch_line_to_back_m = belt.number("pitch_line_to_back_m");
+  spec.belt.pitch_line_differential_m = belt.number("pitch_line_differential_m");
+  belt.finish();
+
+  const json& pulleys = top.at("pulley");
+  if (!pulleys.is_array()) throw InputError("pulley", "must be an array", pulleys.dump());
+  for (std::size_t i = 0; i < pulleys.size(); ++i) {
+    ObjectReader r(pulleys[i], "pulley[" + std::to_string(i) + "]");
+    PulleySpec p;
+    p.name = r.text("name");
+    p.teeth = r.integer("teeth");
+    p.diameter_m = r.number("diameter_m");
+    p.side = parse_enum(r.key_path("side"), r.text("side"), kSides);
+    p.center_m = r.vec2("center_m");
+    p.drive_speed_rad_per_s = r.optional_number("drive_speed_rad_per_s");
+    p.load_torque_n_m = r.number("load_torque_n_m");
+    p.tip_land_m = r.number("tip_land_m");
+    p.mount = parse_enum(r.key_path("mount"), r.text("mount"), kMounts);
+    p.slide_direction = r.vec2("slide_direction");
+    p.slide_travel_m = r.number("slide_travel_m");
+    p.eccentric_pivot_m = r.vec2("eccentric_pivot_m");
+    p.eccentric_radius_m = r.number("eccentric_radius_m");
+    r.finish();
+    spec.pulleys.push_back(p);
+  }
+
+  ObjectReader preload(top.at("preload"), "preload");
+  spec.preload.tension_n = preload.number("tension_n");
+  spec.preload.adjust = preload.text("adjust");
+  preload.finish();
+  top.finish();
+
+  validate(spec);
+  return spec;
+}
+
+ModelSpec spec_from_json_text(const std::string& text) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError("", std::string("model spec is not valid JSON: ") + e.what());
+  }
+  return spec_from_json(root);
+}
+
+json spec_to_json(const ModelSpec& spec) {
+  json belt = {{"teeth", spec.belt.teeth},
+               {"pitch_m", spec.belt.pitch_m},
+               {"width_m", spec.belt.width_m},
+               {"tooth_height_m", spec.belt.tooth_height_m},
+               {"tooth_width_m", spec.belt.tooth_width_m},
+               {"profile", enum_name(spec.belt.profile, kProfiles)},
+               {"mass_per_length_kg_per_m", spec.belt.mass_per_length_kg_per_m},
+               {"cord_stiffness_n", spec.belt.cord_stiffness_n},
+               {"pitch_line_to_back_m", spec.belt.pitch_line_to_back_m},
+               {"pitch_line_differential_m", spec.belt.pitch_line_differential_m}};
+  json pulleys = json::array();
+  for (const PulleySpec& p : spec.pulleys) {
+    pulleys.push_back({{"name", p.name},
+                       {"teeth", p.teeth},
+                       {"diameter_m", p.diameter_m},
+                       {"side", enum_name(p.side, kSides)},
+                       {"center_m", vec2_json(p.center_m)},
+                       {"drive_speed_rad_per_s",
+                        p.drive_speed_rad_per_s ? json(*p.drive_speed_rad_per_s) : json(nullptr)},
+                       {"load_torque_n_m", p.load_torque_n_m},
+                       {"tip_land_m", p.tip_land_m},
+                       {"mount", enum_name(p.mount, kMounts)},
+                       {"slide_direction", vec2_json(p.slide_direction)},
+                       {"slide_travel_m", p.slide_travel_m},
+                       {"eccentric_pivot_m", vec2_json(p.eccentric_pivot_m)},
+                       {"eccentric_radius_m", p.eccentric_radius_m}});
+  }
+  return {{"belt", belt},
+          {"pulley", pulleys},
+          {"preload", {{"tension_n", spec.preload.tension_n}, {"adjust", spec.preload.adjust}}}};
+}
+
+}  // namespace beltcore
