@@ -15,6 +15,7 @@ constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kMinWrapRad = M_PI / 180.0;  // 1 degree
 constexpr double kMinTeethInMesh = 6.0;
 constexpr double kResonanceBandPercent = 10.0;
+constexpr int kMaxAvoidableMode = 3;
 
 std::string mm(double metres) { return format_number(metres * 1e3) + " mm"; }
 std::string deg(double radians) { return format_number(radians * 180.0 / M_PI) + " deg"; }
@@ -380,18 +381,16 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
       Resonance r;
       r.span = i;
       r.forcing_frequency_hz = report.meshing_frequency_hz;
-      double best = std::numeric_limits<double>::infinity();
-      for (int mode = 1; mode <= kSpanModes; ++mode) {
-        const double gap = std::abs(out.frequencies_moving_hz[mode - 1] - r.forcing_frequency_hz);
-        if (gap < best) {
-          best = gap;
-          r.mode = mode;
-          r.mode_frequency_hz = out.frequencies_moving_hz[mode - 1];
-        }
-      }
+      // String modes are harmonic (f_n = n f_1), so the nearest one is a rounding,
+      // whatever its order (long spans meet the meshing frequency far above mode 10).
+      const double f1 = out.frequencies_moving_hz[0];
+      r.mode = std::max(1, static_cast<int>(std::lround(r.forcing_frequency_hz / f1)));
+      r.mode_frequency_hz = r.mode * f1;
       r.separation_percent =
           (r.mode_frequency_hz - r.forcing_frequency_hz) / r.forcing_frequency_hz * 100.0;
-      if (std::abs(r.separation_percent) < kResonanceBandPercent) {
+      // Warn only where the coincidence can be designed away: above mode 3 the modes lie
+      // closer than 2 x 15 % of the forcing frequency, so one is always near it.
+      if (std::abs(r.separation_percent) < kResonanceBandPercent && r.mode <= kMaxAvoidableMode) {
         report.warnings.push_back("span " + label + ": mode " + std::to_string(r.mode) + " at " +
                                   format_number(r.mode_frequency_hz) + " Hz is within 10 % of " +
                                   "the meshing frequency " +

@@ -48,7 +48,7 @@ struct SpanLayout {
   double critical_speed_m_per_s = 0.0;     ///< sqrt(T / rho)
 };
 
-/// The span mode nearest a forcing frequency.
+/// The span mode nearest a forcing frequency (any order: f_n = n f_1 for a string).
 struct Resonance {
   int span = 0;                      ///< index into LayoutReport::spans
   int mode = 0;                      ///< 1-based

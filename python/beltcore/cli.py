@@ -1,0 +1,226 @@
+"""The ``beltcore`` command line.
+
+Exit status: 0 on success, 2 on bad input (one line ``error: FILE: key: rule (got VALUE)``,
+no traceback unless ``--debug``), 1 on an internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+
+from beltcore import __version__
+from beltcore.config import builtin_layouts, load_config, resolve_spec
+from beltcore.errors import ConfigError
+
+DEFAULT_LAYOUT = "paper-layout-3"
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Writes through a temporary file in the same folder, then renames: never a partial file."""
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _output_path(value: str) -> Path:
+    path = Path(value)
+    if path.is_dir():
+        raise ConfigError(value, "-o", "is a folder, not a file name")
+    if not (path.parent if str(path.parent) else Path(".")).is_dir():
+        raise ConfigError(value, "-o", "its folder does not exist")
+    return path
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from beltcore.layout import check_layout, format_report
+
+    config = load_config(args.config)
+    report = check_layout(config, str(args.config))
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_report(report, str(args.config)))
+    return 0
+
+
+def cmd_spec(args: argparse.Namespace) -> int:
+    from beltcore import _core
+
+    config = load_config(args.config)
+    spec = resolve_spec(config)
+    try:
+        text = json.dumps(json.loads(_core.normalize_spec(json.dumps(spec))), indent=2) + "\n"
+    except _core.InputError as exc:
+        key, _, rule = str(exc).partition(": ")
+        raise ConfigError(str(args.config), key, rule) from None
+    if args.output:
+        _write_atomically(_output_path(args.output), text)
+        print(f"wrote {args.output}", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def cmd_tension(args: argparse.Namespace) -> int:
+    from beltcore import _core
+
+    checks = [
+        ("--span-length-mm", args.span_length_mm),
+        ("--frequency-hz", args.frequency_hz),
+        ("--mass-per-length-kg-per-m", args.mass_per_length_kg_per_m),
+    ]
+    for flag, value in checks:
+        if not (value > 0 and value < float("inf")):
+            raise ConfigError("tension", flag, "must be a finite number > 0", value)
+    if args.mode < 1:
+        raise ConfigError("tension", "--mode", "must be >= 1", args.mode)
+    tension = _core.string_tension_from_frequency(
+        args.span_length_mm * 1e-3, args.frequency_hz, args.mass_per_length_kg_per_m, args.mode
+    )
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "tension_n": tension,
+                    "span_length_mm": args.span_length_mm,
+                    "frequency_hz": args.frequency_hz,
+                    "mode": args.mode,
+                    "mass_per_length_kg_per_m": args.mass_per_length_kg_per_m,
+                }
+            )
+        )
+    else:
+        print(
+            f"tension {tension:.1f} N  (span {args.span_length_mm:g} mm, mode {args.mode} at "
+            f"{args.frequency_hz:g} Hz, {args.mass_per_length_kg_per_m:g} kg/m; "
+            "T = rho (2 l f / n)^2, paper eq. 2)"
+        )
+    return 0
+
+
+def cmd_layouts(args: argparse.Namespace) -> int:
+    for name in builtin_layouts():
+        config = load_config(name)
+        pulleys = ", ".join(
+            f"{p.name} ({p.teeth} teeth)" if p.toothed else f"{p.name} ({p.diameter_mm:g} mm)"
+            for p in config.pulley
+        )
+        print(f"{name}: {config.belt.teeth}-tooth belt over {pulleys}")
+    return 0
+
+
+EXAMPLES = {
+    "check": """
+        examples:
+          beltcore check                      # the built-in paper-layout-3
+          beltcore check paper-layout-1
+          beltcore check my-drive.toml --json
+    """,
+    "spec": """
+        examples:
+          beltcore spec paper-layout-3 -o drive.json
+          beltcore-sim drive.json
+    """,
+    "tension": """
+        examples:
+          beltcore tension --span-length-mm 200 --frequency-hz 125
+          beltcore tension --span-length-mm 350 --frequency-hz 160 --mass-per-length-kg-per-m 0.14
+    """,
+    "layouts": """
+        examples:
+          beltcore layouts
+    """,
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="beltcore",
+        description="Timing belt drive dynamics and noise.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Run 'beltcore COMMAND --help' for a command's options and examples.",
+    )
+    parser.add_argument("--version", action="version", version=f"beltcore {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    def add(name: str, help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(
+            name,
+            help=help_text,
+            description=help_text,
+            epilog=textwrap.dedent(EXAMPLES[name]),
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        p.add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
+        )
+        return p
+
+    p = add("check", "Check a drive's layout: belt path, preload, span tensions and modes.")
+    p.add_argument(
+        "config",
+        nargs="?",
+        default=DEFAULT_LAYOUT,
+        help=f"TOML file or built-in layout name (default: {DEFAULT_LAYOUT})",
+    )
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=cmd_check)
+
+    p = add("spec", "Write the resolved SI model spec (JSON) that beltcore-sim reads.")
+    p.add_argument("config", help="TOML file or built-in layout name")
+    p.add_argument("-o", "--output", help="output file (default: standard output)")
+    p.set_defaults(func=cmd_spec)
+
+    p = add("tension", "Installation tension from a measured span frequency (sonic meter).")
+    p.add_argument("--span-length-mm", type=float, required=True, help="free span length, mm")
+    p.add_argument("--frequency-hz", type=float, required=True, help="measured frequency, Hz")
+    p.add_argument(
+        "--mass-per-length-kg-per-m",
+        type=float,
+        default=0.12,
+        help="belt mass per metre, kg/m (default 0.12)",
+    )
+    p.add_argument("--mode", type=int, default=1, help="mode number of the frequency (default 1)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_tension)
+
+    p = add("layouts", "List the built-in layouts.")
+    p.set_defaults(func=cmd_layouts)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        if args.debug:
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an internal error: say so plainly, trace only with --debug
+        if args.debug:
+            raise
+        print(f"error: internal error (run with --debug for details): {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,458 @@
+"""The user's drive configuration: TOML with the unit in every key, validated by pydantic.
+
+Python owns the configuration (keys, units, defaults, built-in layouts) and resolves it
+into the SI model spec the C++ core consumes (:func:`resolve_spec`). Every default is
+defined here, once, and documented in its field's description; physical defaults come
+from the project's physics reference and are marked *estimate* where they are not
+measured values.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+import tomllib
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from beltcore import layouts
+from beltcore.errors import ConfigError
+
+Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=False, frozen=True)
+
+
+class BeltConfig(_Strict):
+    """``[belt]``: the belt's section and cord."""
+
+    teeth: int = Field(gt=2, description="Number of belt teeth (required).")
+    pitch_mm: float = Field(gt=0, description="Tooth pitch on the pitch (cord) line, mm (required).")
+    width_mm: float = Field(25.0, gt=0, description="Belt width, mm. Paper Table 1: 25 mm.")
+    tooth_height_mm: float = Field(
+        3.5, gt=0, description="Tooth height from land to tip, mm. Paper Table 1: 3.5 mm."
+    )
+    tooth_width_mm: float = Field(
+        3.0, gt=0, description="Tooth width at its root, mm. Paper Table 1: 3 mm."
+    )
+    profile: Literal["parabolic"] = Field(
+        "parabolic", description="Tooth profile. Paper Table 1: parabolic."
+    )
+    mass_per_length_kg_per_m: float = Field(
+        0.12, gt=0, description="Belt mass per metre, kg/m. Estimate (range 0.10-0.14)."
+    )
+    cord_stiffness_n: float = Field(
+        4.0e5, gt=0, description="Cord axial stiffness EA, N per unit strain. Estimate (2e5-6e5)."
+    )
+    pitch_line_to_back_mm: float = Field(
+        1.3,
+        gt=0,
+        description="Cord (pitch) line to belt back, mm: a back-side pulley of radius r "
+        "carries the pitch line at r + this.",
+    )
+    pitch_line_differential_mm: float = Field(
+        0.686,
+        gt=0,
+        description="PLD, pitch line to belt land, mm: a toothed pulley's outside diameter "
+        "is its pitch diameter minus 2 PLD.",
+    )
+
+    @model_validator(mode="after")
+    def _tooth_fits(self) -> BeltConfig:
+        if self.tooth_width_mm >= self.pitch_mm:
+            raise _KeyError("tooth_width_mm", "must be smaller than pitch_mm", self.tooth_width_mm)
+        return self
+
+
+class DriveConfig(_Strict):
+    """``drive = { speed_rpm = ... }``: the pulley is driven at a set speed."""
+
+    speed_rpm: float = Field(gt=0, description="Mean drive speed, r/min (required in a drive).")
+
+
+class LoadConfig(_Strict):
+    """``load = { torque_nm = ... }``: a resisting torque the belt must supply."""
+
+    torque_nm: float = Field(0.0, description="Mean load torque absorbed from the belt, N m.")
+
+
+class PulleyConfig(_Strict):
+    """``[[pulley]]``: one pulley, in the order the belt runs over them."""
+
+    name: str = Field(min_length=1, description="Unique name (required).")
+    teeth: int | None = Field(
+        None, ge=6, description="Grooves of a toothed pulley; pitch diameter = teeth x pitch / pi."
+    )
+    diameter_mm: float | None = Field(None, gt=0, description="Outer diameter of a plain pulley, mm.")
+    center_mm: Vec2 = Field(description="Centre [x, y] in the drive plane seen from the front, mm.")
+    side: Literal["teeth", "back"] | None = Field(
+        None,
+        description="Belt face that wraps the pulley: 'teeth' (counter-clockwise) or 'back' "
+        "(clockwise). Default: 'teeth' for a toothed pulley, 'back' for a plain one.",
+    )
+    drive: DriveConfig | None = Field(None, description="Speed drive; exactly one pulley has one.")
+    load: LoadConfig | None = Field(None, description="Load torque; default none (idle).")
+    tip_land_mm: float | None = Field(
+        None,
+        gt=0,
+        description="Toothed pulley: tooth thickness on the pitch circle (h of paper eq. 1), mm. "
+        "Default: pitch_mm - belt tooth_width_mm (estimate).",
+    )
+    slide_direction: Vec2 | None = Field(
+        None,
+        description="Slide mount: direction [x, y] along which the centre moves when it sets "
+        "the preload (either way). Default for the adjusted pulley without an eccentric: "
+        "along its hub load, where the belt length changes fastest.",
+    )
+    slide_travel_mm: float = Field(
+        100.0, gt=0, description="Slide mount: travel either way from center_mm, mm."
+    )
+    eccentric_pivot_mm: Vec2 | None = Field(
+        None, description="Eccentric mount: pivot [x, y] the centre turns about, mm."
+    )
+    eccentric_radius_mm: float | None = Field(
+        None,
+        gt=0,
+        description="Eccentric mount: throw, mm. Default: distance from the pivot to center_mm.",
+    )
+
+    @model_validator(mode="after")
+    def _one_size(self) -> PulleyConfig:
+        if (self.teeth is None) == (self.diameter_mm is None):
+            raise _KeyError(
+                "teeth" if self.teeth is not None else "diameter_mm",
+                "give exactly one of teeth (toothed pulley) or diameter_mm (plain pulley)",
+                self.teeth if self.teeth is not None else None,
+                has_value=self.teeth is not None,
+            )
+        if self.teeth is None and self.tip_land_mm is not None:
+            raise _KeyError("tip_land_mm", "applies to toothed pulleys only", self.tip_land_mm)
+        if self.slide_direction is not None and self.eccentric_pivot_mm is not None:
+            raise _KeyError(
+                "eccentric_pivot_mm",
+                "a pulley has either a slide (slide_direction) or an eccentric, not both",
+                self.eccentric_pivot_mm,
+            )
+        if self.slide_direction is not None and math.hypot(*self.slide_direction) == 0.0:
+            raise _KeyError("slide_direction", "must not be the zero vector", self.slide_direction)
+        if self.eccentric_radius_mm is not None and self.eccentric_pivot_mm is None:
+            raise _KeyError(
+                "eccentric_radius_mm", "needs eccentric_pivot_mm", self.eccentric_radius_mm
+            )
+        if (
+            self.eccentric_pivot_mm is not None
+            and self.eccentric_radius_mm is None
+            and self.eccentric_pivot_mm == self.center_mm
+        ):
+            raise _KeyError(
+                "eccentric_radius_mm", "is required when center_mm is the pivot", has_value=False
+            )
+        if self.drive is not None and self.load is not None:
+            raise _KeyError("load", "a speed-driven pulley takes no load", self.load.model_dump())
+        return self
+
+    @property
+    def toothed(self) -> bool:
+        return self.teeth is not None
+
+    @property
+    def resolved_side(self) -> str:
+        return self.side or ("teeth" if self.toothed else "back")
+
+
+class PreloadConfig(_Strict):
+    """``[preload]``: the static installation tension."""
+
+    tension_n: float = Field(
+        150.0,
+        gt=0,
+        description="Static (installation) span tension, N. Reached by moving the 'adjust' "
+        "pulley; without 'adjust' the geometry sets the tension and a given value is only "
+        "compared with it. Default 150 N (the paper's lower preload).",
+    )
+    adjust: str | None = Field(
+        None, description="Name of the pulley moved to reach tension_n. Default: none."
+    )
+
+
+class DriveFile(_Strict):
+    """A whole drive configuration file."""
+
+    belt: BeltConfig
+    pulley: list[PulleyConfig] = Field(min_length=2, description="At least two pulleys.")
+    preload: PreloadConfig = Field(default_factory=PreloadConfig)
+
+    @model_validator(mode="after")
+    def _references(self) -> DriveFile:
+        seen: set[str] = set()
+        for i, p in enumerate(self.pulley):
+            if p.name in seen:
+                raise _KeyError(f"pulley[{i}].name", "must be unique", p.name)
+            seen.add(p.name)
+            if p.tip_land_mm is not None and p.tip_land_mm >= self.belt.pitch_mm:
+                raise _KeyError(
+                    f"pulley[{i}].tip_land_mm", "must be smaller than belt.pitch_mm", p.tip_land_mm
+                )
+        drivers = [p.name for p in self.pulley if p.drive is not None]
+        if len(drivers) != 1:
+            raise _KeyError(
+                "pulley",
+                "exactly one pulley needs a drive = { speed_rpm = ... }",
+                f"{len(drivers)} driven" + (f": {', '.join(drivers)}" if drivers else ""),
+                raw=True,
+            )
+        adjust = self.preload.adjust
+        if adjust is not None and adjust not in seen:
+            raise _KeyError(
+                "preload.adjust",
+                "must name a pulley (" + ", ".join(repr(n) for n in seen) + ")",
+                adjust,
+            )
+        return self
+
+
+class _KeyError(ValueError):
+    """Raised inside validators: a key relative to the model being validated."""
+
+    def __init__(self, key: str, rule: str, value: Any = None, *, has_value=None, raw=False):
+        self.key = key
+        self.rule = rule
+        self.value = value
+        self.has_value = value is not None if has_value is None else has_value
+        self.raw = raw
+        super().__init__(rule)
+
+
+# ---------------------------------------------------------------------------------------
+# Loading
+
+
+def builtin_layouts() -> list[str]:
+    """Names of the built-in layouts, usable wherever a config path is."""
+    return layouts.names()
+
+
+def read_config_text(source: str | Path) -> tuple[str, str]:
+    """Returns (label, TOML text) for a file path or a built-in layout name."""
+    path = Path(source)
+    if path.is_file():
+        try:
+            return str(source), path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(str(source), "", f"cannot read the file: {exc}") from None
+    if str(source) in layouts.names():
+        return str(source), layouts.text(str(source))
+    raise ConfigError(
+        str(source),
+        "",
+        "no such file or built-in layout (built-in: " + ", ".join(layouts.names()) + ")",
+    )
+
+
+def load_config(source: str | Path) -> DriveFile:
+    """Reads and validates a drive configuration from a TOML file or a built-in layout.
+
+    Raises ConfigError naming the file, the key, the rule and the value.
+    """
+    label, text = read_config_text(source)
+    return parse_config(text, label)
+
+
+_TOML_POSITION = re.compile(r"^(?P<msg>.*?)\s*\(at line (?P<line>\d+), column (?P<col>\d+)\)$")
+
+
+def parse_config(text: str, label: str = "<string>") -> DriveFile:
+    """Parses and validates TOML text (label names it in errors)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        match = _TOML_POSITION.match(str(exc))
+        if match:
+            where = f"line {match['line']}, column {match['col']}"
+            raise ConfigError(label, where, f"invalid TOML: {match['msg']}") from None
+        raise ConfigError(label, "", f"invalid TOML: {exc}") from None
+    return validate_config(data, label)
+
+
+def validate_config(data: dict[str, Any], label: str = "<dict>") -> DriveFile:
+    """Validates an already-parsed configuration mapping."""
+    try:
+        return DriveFile.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(exc, label) from None
+
+
+def _loc_key(loc: tuple[Any, ...]) -> str:
+    text = ""
+    for part in loc:
+        if isinstance(part, int):
+            text += f"[{part}]"
+        else:
+            text += ("." if text else "") + str(part)
+    return text
+
+
+def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The pydantic model whose fields live at `loc` (for suggesting key names)."""
+    model: Any = DriveFile
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        field = model.model_fields.get(str(part))
+        if field is None:
+            return None
+        model = _inner_model(field.annotation)
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+def _inner_model(annotation: Any) -> Any:
+    """Strips Optional[...] and list[...] down to the model inside, if any."""
+    for _ in range(4):
+        origin = get_origin(annotation)
+        if origin in (list, Union) or str(origin) == "<class 'types.UnionType'>":
+            args = [a for a in get_args(annotation) if a is not type(None)]
+            annotation = args[0] if args else None
+        else:
+            break
+    return annotation
+
+
+def _describe(error: dict[str, Any]) -> tuple[str, bool]:
+    """A rule a user can act on, from one pydantic error; and whether to show the value."""
+    kind = error["type"]
+    ctx = error.get("ctx", {})
+    rules = {
+        "missing": ("is required", False),
+        "int_type": ("must be an integer", True),
+        "int_parsing": ("must be an integer", True),
+        "int_from_float": ("must be an integer", True),
+        "float_type": ("must be a number", True),
+        "float_parsing": ("must be a number", True),
+        "string_type": ("must be a string", True),
+        "list_type": ("must be an array", True),
+        "model_type": ("must be a table", True),
+        "model_attributes_type": ("must be a table", True),
+        "dict_type": ("must be a table", True),
+        "finite_number": ("must be finite", True),
+    }
+    if kind in rules:
+        return rules[kind]
+    if kind == "greater_than":
+        return f"must be > {ctx.get('gt')}", True
+    if kind == "greater_than_equal":
+        return f"must be >= {ctx.get('ge')}", True
+    if kind == "less_than":
+        return f"must be < {ctx.get('lt')}", True
+    if kind in ("too_short", "too_long"):
+        if error["loc"] and error["loc"][-1] in ("pulley",):
+            return f"needs at least {ctx.get('min_length')} entries", False
+        return f"must have exactly {ctx.get('min_length', ctx.get('max_length'))} entries", True
+    if kind == "literal_error":
+        return f"must be one of {ctx.get('expected')}", True
+    msg = error.get("msg", kind)
+    return msg[0].lower() + msg[1:], True
+
+
+def _first_error(exc: ValidationError, label: str) -> ConfigError:
+    error = exc.errors(include_url=False)[0]
+    loc = tuple(error["loc"])
+    if error["type"] == "extra_forbidden":
+        model = _model_at(loc[:-1])
+        names = list(model.model_fields) if model else []
+        close = difflib.get_close_matches(str(loc[-1]), names, n=1, cutoff=0.5)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        if names and not close:
+            hint = "; valid keys: " + ", ".join(names)
+        return ConfigError(label, _loc_key(loc), "unknown key" + hint)
+    if error["type"] == "value_error" and isinstance(error.get("ctx", {}).get("error"), _KeyError):
+        inner: _KeyError = error["ctx"]["error"]
+        key = _loc_key(loc) + "." + inner.key if loc else inner.key
+        if inner.raw:
+            return ConfigError(label, key, inner.rule + f" (got {inner.value})", has_value=False)
+        return ConfigError(label, key, inner.rule, inner.value, has_value=inner.has_value)
+    rule, show = _describe(error)
+    return ConfigError(label, _loc_key(loc), rule, error.get("input"), has_value=show)
+
+
+# ---------------------------------------------------------------------------------------
+# Resolution into the SI model spec
+
+
+def resolve_spec(config: DriveFile) -> dict[str, Any]:
+    """Resolves a configuration into the model spec (SI, every field explicit).
+
+    The spec's keys are the C++ core's (``beltcore::spec_from_json``); it checks them again.
+    """
+    mm = 1e-3
+    belt = config.belt
+    spec_belt = {
+        "teeth": belt.teeth,
+        "pitch_m": belt.pitch_mm * mm,
+        "width_m": belt.width_mm * mm,
+        "tooth_height_m": belt.tooth_height_mm * mm,
+        "tooth_width_m": belt.tooth_width_mm * mm,
+        "profile": belt.profile,
+        "mass_per_length_kg_per_m": belt.mass_per_length_kg_per_m,
+        "cord_stiffness_n": belt.cord_stiffness_n,
+        "pitch_line_to_back_m": belt.pitch_line_to_back_mm * mm,
+        "pitch_line_differential_m": belt.pitch_line_differential_mm * mm,
+    }
+    pulleys = [_resolve_pulley(p, config) for p in config.pulley]
+    preload_set = "tension_n" in config.preload.model_fields_set or config.preload.adjust
+    preload = {
+        "tension_n": config.preload.tension_n if preload_set else 0.0,
+        "adjust": config.preload.adjust or "",
+    }
+    return {"belt": spec_belt, "pulley": pulleys, "preload": preload}
+
+
+def _resolve_pulley(p: PulleyConfig, config: DriveFile) -> dict[str, Any]:
+    mm = 1e-3
+    belt = config.belt
+    if p.eccentric_pivot_mm is not None:
+        mount = "eccentric"
+    elif p.slide_direction is not None or config.preload.adjust == p.name:
+        mount = "slide"
+    else:
+        mount = "fixed"
+    pivot = p.eccentric_pivot_mm or [0.0, 0.0]
+    radius = p.eccentric_radius_mm
+    if mount == "eccentric" and radius is None:
+        radius = math.hypot(p.center_mm[0] - pivot[0], p.center_mm[1] - pivot[1])
+    tip_land = p.tip_land_mm if p.tip_land_mm is not None else belt.pitch_mm - belt.tooth_width_mm
+    return {
+        "name": p.name,
+        "teeth": p.teeth or 0,
+        "diameter_m": (p.diameter_mm or 0.0) * mm,
+        "side": p.resolved_side,
+        "center_m": [p.center_mm[0] * mm, p.center_mm[1] * mm],
+        "drive_speed_rad_per_s": p.drive.speed_rpm * math.pi / 30.0 if p.drive else None,
+        "load_torque_n_m": p.load.torque_nm if p.load else 0.0,
+        "tip_land_m": tip_land * mm if p.toothed else 0.0,
+        "mount": mount,
+        "slide_direction": list(p.slide_direction or [0.0, 0.0]),
+        "slide_travel_m": p.slide_travel_mm * mm,
+        "eccentric_pivot_m": [pivot[0] * mm, pivot[1] * mm],
+        "eccentric_radius_m": (radius or 0.0) * mm,
+    }
+
+
+def iter_fields(model: type[BaseModel] = DriveFile, prefix: str = "") -> Iterator[tuple[str, Any]]:
+    """Yields (dotted key, FieldInfo) for every key of the schema, for reference pages."""
+    for name, field in model.model_fields.items():
+        key = f"{prefix}{name}"
+        inner = _inner_model(field.annotation)
+        if isinstance(inner, type) and issubclass(inner, BaseModel):
+            suffix = "[]" if get_origin(field.annotation) is list else ""
+            yield key + suffix, field
+            yield from iter_fields(inner, key + suffix + ".")
+        else:
+            yield key, field

@@ -1,0 +1,42 @@
+"""Errors a user can act on: they name the file, the key, the rule and the value."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def show_value(value: Any) -> str:
+    """The value as an error message shows it: strings quoted, numbers plain."""
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {show_value(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(show_value(v) for v in value) + "]"
+    return str(value)
+
+
+class ConfigError(ValueError):
+    """Bad user input.
+
+    Formats as ``FILE: key.path: rule (got VALUE)``; the CLI prints it after ``error:``
+    and exits with status 2.
+    """
+
+    def __init__(self, source: str, key: str, rule: str, value: Any = None, *, has_value=None):
+        self.source = source
+        self.key = key
+        self.rule = rule
+        self.value = value
+        self.has_value = value is not None if has_value is None else has_value
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        text = f"{self.key}: {self.rule}" if self.key else self.rule
+        if self.has_value:
+            text += f" (got {show_value(self.value)})"
+        return f"{self.source}: {text}" if self.source else text
