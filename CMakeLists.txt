@@ -31,6 +31,9 @@ if(SUNDIALS_VERSION VERSION_LESS 6.0)
 endif()
 message(STATUS "beltcore: SUNDIALS ${SUNDIALS_VERSION}, Eigen ${Eigen3_VERSION}")
 
+# Executables (beltcore-sim, the test programs) in one folder: build/cpp/bin.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
 add_subdirectory(cpp)
 
 if(BELTCORE_BUILD_PYTHON)

@@ -54,8 +54,8 @@ PYBIND11_MODULE(_core, m) {
       "Layout stage: belt path, preload, span tensions and modes. Returns the report as "
       "JSON text (mm, deg, Hz, N). Raises InputError for an infeasible layout.");
 
-  m.def("string_frequency_hz", &beltcore::string_frequency_hz, py::arg("mode"),
-        py::arg("length_m"), py::arg("tension_n"), py::arg("mass_per_length_kg_per_m"),
+  m.def("string_frequency_hz", &beltcore::string_frequency_hz, py::arg("mode"), py::arg("length_m"),
+        py::arg("tension_n"), py::arg("mass_per_length_kg_per_m"),
         "Stationary string frequency of mode n (paper eq. 2), Hz.");
   m.def("moving_string_frequency_hz", &beltcore::moving_string_frequency_hz, py::arg("mode"),
         py::arg("length_m"), py::arg("tension_n"), py::arg("mass_per_length_kg_per_m"),

@@ -12,15 +12,15 @@ from __future__ import annotations
 import difflib
 import math
 import re
-import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
+import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from beltcore import layouts
-from beltcore.errors import ConfigError
+from beltcore.errors import ConfigError, show_value
 
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
 
@@ -33,7 +33,9 @@ class BeltConfig(_Strict):
     """``[belt]``: the belt's section and cord."""
 
     teeth: int = Field(gt=2, description="Number of belt teeth (required).")
-    pitch_mm: float = Field(gt=0, description="Tooth pitch on the pitch (cord) line, mm (required).")
+    pitch_mm: float = Field(
+        gt=0, description="Tooth pitch on the pitch (cord) line, mm (required)."
+    )
     width_mm: float = Field(25.0, gt=0, description="Belt width, mm. Paper Table 1: 25 mm.")
     tooth_height_mm: float = Field(
         3.5, gt=0, description="Tooth height from land to tip, mm. Paper Table 1: 3.5 mm."
@@ -89,7 +91,9 @@ class PulleyConfig(_Strict):
     teeth: int | None = Field(
         None, ge=6, description="Grooves of a toothed pulley; pitch diameter = teeth x pitch / pi."
     )
-    diameter_mm: float | None = Field(None, gt=0, description="Outer diameter of a plain pulley, mm.")
+    diameter_mm: float | None = Field(
+        None, gt=0, description="Outer diameter of a plain pulley, mm."
+    )
     center_mm: Vec2 = Field(description="Centre [x, y] in the drive plane seen from the front, mm.")
     side: Literal["teeth", "back"] | None = Field(
         None,
@@ -125,11 +129,12 @@ class PulleyConfig(_Strict):
     @model_validator(mode="after")
     def _one_size(self) -> PulleyConfig:
         if (self.teeth is None) == (self.diameter_mm is None):
+            both = self.teeth is not None
             raise _KeyError(
-                "teeth" if self.teeth is not None else "diameter_mm",
+                "diameter_mm" if both else "teeth",
                 "give exactly one of teeth (toothed pulley) or diameter_mm (plain pulley)",
-                self.teeth if self.teeth is not None else None,
-                has_value=self.teeth is not None,
+                self.diameter_mm if both else None,
+                has_value=both,
             )
         if self.teeth is None and self.tip_land_mm is not None:
             raise _KeyError("tip_land_mm", "applies to toothed pulleys only", self.tip_land_mm)
@@ -184,17 +189,21 @@ class PreloadConfig(_Strict):
 class DriveFile(_Strict):
     """A whole drive configuration file."""
 
-    belt: BeltConfig
-    pulley: list[PulleyConfig] = Field(min_length=2, description="At least two pulleys.")
-    preload: PreloadConfig = Field(default_factory=PreloadConfig)
+    belt: BeltConfig = Field(description="The belt (required).")
+    pulley: list[PulleyConfig] = Field(
+        min_length=2, description="The pulleys, in the order the belt runs (at least two)."
+    )
+    preload: PreloadConfig = Field(
+        default_factory=PreloadConfig, description="Static preload; defaults as below."
+    )
 
     @model_validator(mode="after")
     def _references(self) -> DriveFile:
-        seen: set[str] = set()
+        seen: list[str] = []
         for i, p in enumerate(self.pulley):
             if p.name in seen:
                 raise _KeyError(f"pulley[{i}].name", "must be unique", p.name)
-            seen.add(p.name)
+            seen.append(p.name)
             if p.tip_land_mm is not None and p.tip_land_mm >= self.belt.pitch_mm:
                 raise _KeyError(
                     f"pulley[{i}].tip_land_mm", "must be smaller than belt.pitch_mm", p.tip_land_mm
@@ -346,11 +355,11 @@ def _describe(error: dict[str, Any]) -> tuple[str, bool]:
     if kind in rules:
         return rules[kind]
     if kind == "greater_than":
-        return f"must be > {ctx.get('gt')}", True
+        return f"must be > {show_value(ctx.get('gt'))}", True
     if kind == "greater_than_equal":
-        return f"must be >= {ctx.get('ge')}", True
+        return f"must be >= {show_value(ctx.get('ge'))}", True
     if kind == "less_than":
-        return f"must be < {ctx.get('lt')}", True
+        return f"must be < {show_value(ctx.get('lt'))}", True
     if kind in ("too_short", "too_long"):
         if error["loc"] and error["loc"][-1] in ("pulley",):
             return f"needs at least {ctx.get('min_length')} entries", False
@@ -362,7 +371,10 @@ def _describe(error: dict[str, Any]) -> tuple[str, bool]:
 
 
 def _first_error(exc: ValidationError, label: str) -> ConfigError:
-    error = exc.errors(include_url=False)[0]
+    errors = exc.errors(include_url=False)
+    # An unknown key usually is a misspelt one, which also makes its right name "missing":
+    # report the unknown key, with its suggestion, first.
+    error = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = tuple(error["loc"])
     if error["type"] == "extra_forbidden":
         model = _model_at(loc[:-1])

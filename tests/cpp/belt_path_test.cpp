@@ -8,15 +8,17 @@
 namespace beltcore {
 namespace {
 
-// Two-pulley open belt, exact: L = 2 sqrt(D^2 - (R - r)^2) + pi (R + r) + 2 (R - r) asin((R - r)/D);
-// wraps pi +- 2 asin((R - r)/D). (Not the catalogue approximation 2C + 1.57(D+d) + (D-d)^2/4C.)
+// Two-pulley open belt, exact: L = 2 sqrt(D^2 - (R - r)^2) + pi (R + r) + 2 (R - r) asin((R -
+// r)/D); wraps pi +- 2 asin((R - r)/D). (Not the catalogue approximation 2C + 1.57(D+d) +
+// (D-d)^2/4C.)
 TEST(BeltPath, TwoPulleyOpenBeltIsExact) {
   const double R = 0.0727, r = 0.0334, D = 0.45;
   // Large pulley first, at the origin; the small one at an angle, to exercise rotation.
   const Eigen::Vector2d c1(0.0, 0.0), c2(D * std::cos(1.1), D * std::sin(1.1));
   const BeltPath path = compute_belt_path({{c1, R, 1}, {c2, r, 1}});
   const double a = std::asin((R - r) / D);
-  const double exact = 2.0 * std::sqrt(D * D - (R - r) * (R - r)) + M_PI * (R + r) + 2.0 * (R - r) * a;
+  const double exact =
+      2.0 * std::sqrt(D * D - (R - r) * (R - r)) + M_PI * (R + r) + 2.0 * (R - r) * a;
   EXPECT_NEAR(path.length, exact, 1e-14);
   EXPECT_NEAR(path.wrap[0], M_PI + 2.0 * a, 1e-13);
   EXPECT_NEAR(path.wrap[1], M_PI - 2.0 * a, 1e-13);
@@ -76,8 +78,8 @@ TEST(BeltPath, SignedWrapsSumToTwoPi) {
 
 // A path listed in clockwise order around sprockets turns the wrong way.
 TEST(BeltPath, ClockwiseOrderDoesNotClose) {
-  const BeltPath path = compute_belt_path(
-      {{{0.0, 0.0}, 0.03, 1}, {{-0.3, 0.15}, 0.03, 1}, {{0.0, 0.3}, 0.03, 1}});
+  const BeltPath path =
+      compute_belt_path({{{0.0, 0.0}, 0.03, 1}, {{-0.3, 0.15}, 0.03, 1}, {{0.0, 0.3}, 0.03, 1}});
   EXPECT_GT(std::abs(path.signed_wrap_sum - 2.0 * M_PI), 1.0);
 }
 

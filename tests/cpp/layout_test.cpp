@@ -48,8 +48,8 @@ TEST(Layout, GeometricTension) {
   const double v = 100.0 * 30 * kPitch / (2 * M_PI);
   EXPECT_NEAR(r.belt_speed_m_per_s, v, 1e-12);
   EXPECT_NEAR(r.meshing_frequency_hz, 30 * 100.0 / (2 * M_PI), 1e-9);
-  EXPECT_NEAR(r.spans[0].frequencies_hz[0],
-              string_frequency_hz(1, D, r.preload_tension_n, 0.12), 1e-9);
+  EXPECT_NEAR(r.spans[0].frequencies_hz[0], string_frequency_hz(1, D, r.preload_tension_n, 0.12),
+              1e-9);
   EXPECT_NEAR(r.spans[0].frequencies_moving_hz[1],
               2 * string_frequency_hz(1, D, r.preload_tension_n, 0.12) *
                   (1 - v * v * 0.12 / r.preload_tension_n),
@@ -133,9 +133,11 @@ TEST(Layout, SpanThroughPulley) {
   const double R = 48 * kPitch / (2 * M_PI), r = 22 * kPitch / (2 * M_PI);
   const double needed = R - 0.686e-3 + 3.5e-3 + 0.686e-3;  // outer radius + tooth side
   const std::string e = error_of(spec);
-  EXPECT_EQ(e, "pulley[0].center_mm: the span from 'b' to 'c' cuts through pulley 'a': its pitch "
-               "line must pass at least " + format_number(needed * 1e3) +
-                   " mm from the centre (got " + format_number((r + 0.04) * 1e3) + " mm)");
+  EXPECT_EQ(e,
+            "pulley[0].center_mm: the span from 'b' to 'c' cuts through pulley 'a': its pitch "
+            "line must pass at least " +
+                format_number(needed * 1e3) + " mm from the centre (got " +
+                format_number((r + 0.04) * 1e3) + " mm)");
   // Lowered 5 mm, 'a' clears the span.
   spec.pulleys[0].center_m.y() = -0.045;
   spec.belt.teeth = 130;

@@ -39,7 +39,8 @@ TEST(ToothSection, MatchesNumericalIntegration) {
   const double polar_c = polar - area * centroid * centroid;
   EXPECT_NEAR(s.area_m2, area, 2e-4 * area);
   EXPECT_NEAR(s.centroid_offset_m, centroid, 2e-4 * std::abs(centroid) + 1e-9);
-  EXPECT_NEAR(s.inertia_kg_m2, s.density_kg_per_m3 * belt.width_m * polar_c, 2e-4 * s.inertia_kg_m2);
+  EXPECT_NEAR(s.inertia_kg_m2, s.density_kg_per_m3 * belt.width_m * polar_c,
+              2e-4 * s.inertia_kg_m2);
 }
 
 // Consistency with the belt's mass per length: element mass = rho p exactly.

@@ -51,8 +51,8 @@ BeltPath feasible_path(const ModelSpec& spec, const std::vector<Eigen::Vector2d>
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
       const double distance = (centers[j] - centers[i]).norm();
-      const double needed = outer_radius(spec.belt, spec.pulleys[i]) +
-                            outer_radius(spec.belt, spec.pulleys[j]);
+      const double needed =
+          outer_radius(spec.belt, spec.pulleys[i]) + outer_radius(spec.belt, spec.pulleys[j]);
       if (distance < needed) {
         throw InputError(pulley_key(j) + ".center_mm",
                          "pulley " + quoted(spec.pulleys[j].name) + " overlaps pulley " +
@@ -79,8 +79,8 @@ BeltPath feasible_path(const ModelSpec& spec, const std::vector<Eigen::Vector2d>
   for (int i = 0; i < n; ++i) {
     const double wrap = path.wrap[i] > kTwoPi - kMinWrapRad ? path.wrap[i] - kTwoPi : path.wrap[i];
     if (wrap < kMinWrapRad) {
-      throw InputError(pulley_key(i), "wrap angle on " + quoted(spec.pulleys[i].name) +
-                                          " must be >= 1 deg",
+      throw InputError(pulley_key(i),
+                       "wrap angle on " + quoted(spec.pulleys[i].name) + " must be >= 1 deg",
                        deg(wrap));
     }
   }
@@ -117,9 +117,8 @@ void check_clearances(const ModelSpec& spec, const std::vector<Eigen::Vector2d>&
         throw InputError(pulley_key(k) + ".center_mm",
                          "the span from " + quoted(spec.pulleys[span.from].name) + " to " +
                              quoted(spec.pulleys[span.to].name) + " cuts through pulley " +
-                             quoted(spec.pulleys[k].name) +
-                             ": its pitch line must pass at least " + mm(needed) +
-                             " from the centre",
+                             quoted(spec.pulleys[k].name) + ": its pitch line must pass at least " +
+                             mm(needed) + " from the centre",
                          mm(distance));
       }
     }
@@ -222,10 +221,10 @@ PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector
             : "no position in it gives a feasible belt path";
     const std::string travel = slide ? "its slide (+-" + mm(p.slide_travel_m) + ")"
                                      : "its eccentric (radius " + mm(p.eccentric_radius_m) + ")";
-    throw InputError("preload.tension_n",
-                     "cannot be reached by moving " + quoted(p.name) + " on " + travel + ": " +
-                         range,
-                     format_number(spec.preload.tension_n) + " N");
+    throw InputError(
+        "preload.tension_n",
+        "cannot be reached by moving " + quoted(p.name) + " on " + travel + ": " + range,
+        format_number(spec.preload.tension_n) + " N");
   }
   centers[k] = place(best_q);
   adj.travel = best_q;
@@ -326,8 +325,7 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
     out.path_radius_m = circles[i].radius;
     out.wrap_rad = path.wrap[i];
     out.speed_rad_per_s = report.belt_speed_m_per_s / circles[i].radius;
-    out.load_torque_n_m =
-        i == report.driver ? -delivered * circles[i].radius : p.load_torque_n_m;
+    out.load_torque_n_m = i == report.driver ? -delivered * circles[i].radius : p.load_torque_n_m;
     const int in = (i + n - 1) % n;
     out.hub_load_n =
         (tension[i] * path.spans[i].direction - tension[in] * path.spans[in].direction).norm();
@@ -356,8 +354,8 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
     out.end_m = s.end;
     out.length_m = s.length;
     out.tension_n = tension[i];
-    const std::string label = quoted(spec.pulleys[s.from].name) + " -> " +
-                              quoted(spec.pulleys[s.to].name);
+    const std::string label =
+        quoted(spec.pulleys[s.from].name) + " -> " + quoted(spec.pulleys[s.to].name);
     if (tension[i] <= 0.0) {
       report.warnings.push_back("span " + label + ": the static tension " +
                                 format_number(tension[i]) +
@@ -393,8 +391,8 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
       if (std::abs(r.separation_percent) < kResonanceBandPercent && r.mode <= kMaxAvoidableMode) {
         report.warnings.push_back("span " + label + ": mode " + std::to_string(r.mode) + " at " +
                                   format_number(r.mode_frequency_hz) + " Hz is within 10 % of " +
-                                  "the meshing frequency " +
-                                  format_number(r.forcing_frequency_hz) + " Hz");
+                                  "the meshing frequency " + format_number(r.forcing_frequency_hz) +
+                                  " Hz");
       }
       report.resonances.push_back(r);
     }

@@ -18,19 +18,20 @@ constexpr double kRpm = 30.0 / M_PI;
 json layout_report_to_json(const ModelSpec& spec, const LayoutReport& report) {
   json pulleys = json::array();
   for (const PulleyLayout& p : report.pulleys) {
-    pulleys.push_back({{"name", p.name},
-                       {"teeth", p.teeth},
-                       {"side", p.side == PulleySide::kTeeth ? "teeth" : "back"},
-                       {"center_mm", mm2(p.center_m)},
-                       {"pitch_diameter_mm", p.pitch_diameter_m * 1e3},
-                       {"outer_diameter_mm", 2e3 * p.outer_radius_m},
-                       {"path_diameter_mm", 2e3 * p.path_radius_m},
-                       {"wrap_deg", p.wrap_rad * kDeg},
-                       {"teeth_in_mesh", optional_number(p.teeth_in_mesh)},
-                       {"speed_rpm", p.speed_rad_per_s * kRpm},
-                       {"impact_velocity_mm_per_s", optional_number(p.impact_velocity_m_per_s, 1e3)},
-                       {"load_torque_nm", p.load_torque_n_m},
-                       {"hub_load_n", p.hub_load_n}});
+    pulleys.push_back(
+        {{"name", p.name},
+         {"teeth", p.teeth},
+         {"side", p.side == PulleySide::kTeeth ? "teeth" : "back"},
+         {"center_mm", mm2(p.center_m)},
+         {"pitch_diameter_mm", p.pitch_diameter_m * 1e3},
+         {"outer_diameter_mm", 2e3 * p.outer_radius_m},
+         {"path_diameter_mm", 2e3 * p.path_radius_m},
+         {"wrap_deg", p.wrap_rad * kDeg},
+         {"teeth_in_mesh", optional_number(p.teeth_in_mesh)},
+         {"speed_rpm", p.speed_rad_per_s * kRpm},
+         {"impact_velocity_mm_per_s", optional_number(p.impact_velocity_m_per_s, 1e3)},
+         {"load_torque_nm", p.load_torque_n_m},
+         {"hub_load_n", p.hub_load_n}});
   }
   json spans = json::array();
   for (const SpanLayout& s : report.spans) {

@@ -16,7 +16,7 @@ ToothSection tooth_section(const BeltSpec& belt) {
   const double t = back + pld;
   const double body_area = p * t;
   const double body_y = 0.5 * (pld - back);
-  const double body_xx = p * p * p * t / 12.0;                     // int x^2 dA
+  const double body_xx = p * p * p * t / 12.0;                              // int x^2 dA
   const double body_yy = p * (pld * pld * pld + back * back * back) / 3.0;  // int y^2 dA
 
   // Parabolic tooth on the land: u = y - pld in [0, h].
@@ -25,7 +25,7 @@ ToothSection tooth_section(const BeltSpec& belt) {
   const double tooth_u1 = 4.0 * b * h * h / 15.0;
   const double tooth_u2 = 16.0 * b * h * h * h / 105.0;
   const double tooth_xx = b * b * b * h / 30.0;
-  const double tooth_y1 = tooth_u1 + pld * tooth_area;                    // int y dA
+  const double tooth_y1 = tooth_u1 + pld * tooth_area;  // int y dA
   const double tooth_yy = tooth_u2 + 2.0 * pld * tooth_u1 + pld * pld * tooth_area;
 
   ToothSection s;

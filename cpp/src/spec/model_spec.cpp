@@ -53,8 +53,7 @@ class ObjectReader {
   }
   Eigen::Vector2d vec2(const std::string& key) {
     const json& value = at(key);
-    if (!value.is_array() || value.size() != 2 || !value[0].is_number() ||
-        !value[1].is_number()) {
+    if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number()) {
       throw InputError(key_path(key), "must be an array of two numbers [x, y]", value.dump());
     }
     Eigen::Vector2d v(value[0].get<double>(), value[1].get<double>());
@@ -92,7 +91,9 @@ const std::vector<std::pair<const char*, ToothProfile>> kProfiles = {
 const std::vector<std::pair<const char*, PulleySide>> kSides = {{"teeth", PulleySide::kTeeth},
                                                                 {"back", PulleySide::kBack}};
 const std::vector<std::pair<const char*, MountKind>> kMounts = {
-    {"fixed", MountKind::kFixed}, {"slide", MountKind::kSlide}, {"eccentric", MountKind::kEccentric}};
+    {"fixed", MountKind::kFixed},
+    {"slide", MountKind::kSlide},
+    {"eccentric", MountKind::kEccentric}};
 
 template <typename Enum>
 const char* enum_name(Enum e, const std::vector<std::pair<const char*, Enum>>& choices) {
@@ -121,8 +122,8 @@ void validate(const ModelSpec& spec) {
   require_positive("belt.tooth_height_m", belt.tooth_height_m);
   require_positive("belt.tooth_width_m", belt.tooth_width_m);
   if (belt.tooth_width_m >= belt.pitch_m) {
-    throw InputError("belt.tooth_width_m", "must be smaller than belt.pitch_m (" +
-                                               format_number(belt.pitch_m) + ")",
+    throw InputError("belt.tooth_width_m",
+                     "must be smaller than belt.pitch_m (" + format_number(belt.pitch_m) + ")",
                      format_number(belt.tooth_width_m));
   }
   require_positive("belt.mass_per_length_kg_per_m", belt.mass_per_length_kg_per_m);
@@ -175,7 +176,8 @@ void validate(const ModelSpec& spec) {
     if (p.mount == MountKind::kSlide) {
       require_positive(at + ".slide_travel_m", p.slide_travel_m);
     }
-    if (p.mount == MountKind::kEccentric) require_positive(at + ".eccentric_radius_m", p.eccentric_radius_m);
+    if (p.mount == MountKind::kEccentric)
+      require_positive(at + ".eccentric_radius_m", p.eccentric_radius_m);
   }
   if (drivers != 1) {
     throw InputError("pulley", "exactly one pulley must have a drive (speed)",
@@ -189,9 +191,9 @@ void validate(const ModelSpec& spec) {
       throw InputError("preload.adjust", "must name a pulley", "'" + spec.preload.adjust + "'");
     }
     if (spec.pulleys[k].mount == MountKind::kFixed) {
-      throw InputError("preload.adjust",
-                       "pulley '" + spec.preload.adjust + "' is on a fixed mount (give it a slide "
-                       "or an eccentric)");
+      throw InputError("preload.adjust", "pulley '" + spec.preload.adjust +
+                                             "' is on a fixed mount (give it a slide "
+                                             "or an eccentric)");
     }
     require_positive("preload.tension_n", spec.preload.tension_n);
   }

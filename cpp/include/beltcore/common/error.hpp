@@ -41,9 +41,9 @@ namespace internal {
 }  // namespace beltcore
 
 /// Developer invariant: throws std::logic_error naming the condition and location.
-#define BELTCORE_DEMAND(condition, detail)                                          \
-  do {                                                                              \
-    if (!(condition)) {                                                             \
+#define BELTCORE_DEMAND(condition, detail)                                           \
+  do {                                                                               \
+    if (!(condition)) {                                                              \
       ::beltcore::internal::demand_failed(#condition, __FILE__, __LINE__, (detail)); \
-    }                                                                               \
+    }                                                                                \
   } while (0)

@@ -34,10 +34,10 @@ struct PathSpan {
 
 /// The closed path. Span i leaves circle i; wrap i is the arc on circle i.
 struct BeltPath {
-  std::vector<PathSpan> spans;  ///< (n), span i from circle i to circle i+1
-  std::vector<double> wrap;     ///< (n) contact arc on each circle, rad, in [0, 2 pi)
-  double length = 0.0;          ///< pitch-line length: spans + arcs, m
-  double signed_wrap_sum = 0.0; ///< sum of s_i wrap_i, rad; 2 pi for a closed simple path
+  std::vector<PathSpan> spans;   ///< (n), span i from circle i to circle i+1
+  std::vector<double> wrap;      ///< (n) contact arc on each circle, rad, in [0, 2 pi)
+  double length = 0.0;           ///< pitch-line length: spans + arcs, m
+  double signed_wrap_sum = 0.0;  ///< sum of s_i wrap_i, rad; 2 pi for a closed simple path
 };
 
 /// No common tangent exists between circles `from` and `to` with the senses given

@@ -19,20 +19,20 @@ constexpr int kSpanModes = 10;
 /// One pulley of the solved layout.
 struct PulleyLayout {
   std::string name;
-  int teeth = 0;                   ///< 0 for a plain pulley
+  int teeth = 0;  ///< 0 for a plain pulley
   PulleySide side = PulleySide::kTeeth;
   Eigen::Vector2d center_m = Eigen::Vector2d::Zero();  ///< solved centre, m
-  double pitch_diameter_m = 0.0;   ///< toothed: z p / pi; plain: 0
-  double outer_radius_m = 0.0;     ///< physical radius of the pulley body, m
-  double path_radius_m = 0.0;      ///< radius of the belt pitch line on it, m
-  double wrap_rad = 0.0;           ///< contact arc, rad
+  double pitch_diameter_m = 0.0;                       ///< toothed: z p / pi; plain: 0
+  double outer_radius_m = 0.0;                         ///< physical radius of the pulley body, m
+  double path_radius_m = 0.0;                          ///< radius of the belt pitch line on it, m
+  double wrap_rad = 0.0;                               ///< contact arc, rad
   /// Teeth in mesh, wrap z / (2 pi); only for a toothed pulley wrapped by the teeth.
   std::optional<double> teeth_in_mesh;
-  double speed_rad_per_s = 0.0;    ///< mean angular speed, rad/s
+  double speed_rad_per_s = 0.0;  ///< mean angular speed, rad/s
   /// Paper eq. 1 impact velocity; only for a toothed pulley wrapped by the teeth. m/s.
   std::optional<double> impact_velocity_m_per_s;
-  double load_torque_n_m = 0.0;    ///< absorbed (driver: negative, delivered), N m
-  double hub_load_n = 0.0;         ///< magnitude of the static belt force on the hub, N
+  double load_torque_n_m = 0.0;  ///< absorbed (driver: negative, delivered), N m
+  double hub_load_n = 0.0;       ///< magnitude of the static belt force on the hub, N
 };
 
 /// One free span of the solved layout (leaves pulley `from`, arrives on `to`).
@@ -42,24 +42,24 @@ struct SpanLayout {
   Eigen::Vector2d start_m = Eigen::Vector2d::Zero();
   Eigen::Vector2d end_m = Eigen::Vector2d::Zero();
   double length_m = 0.0;
-  double tension_n = 0.0;                  ///< quasi-static running tension, N
-  std::vector<double> frequencies_hz;      ///< (kSpanModes) stationary string, paper eq. 2
+  double tension_n = 0.0;                     ///< quasi-static running tension, N
+  std::vector<double> frequencies_hz;         ///< (kSpanModes) stationary string, paper eq. 2
   std::vector<double> frequencies_moving_hz;  ///< (kSpanModes) moving string at belt speed
-  double critical_speed_m_per_s = 0.0;     ///< sqrt(T / rho)
+  double critical_speed_m_per_s = 0.0;        ///< sqrt(T / rho)
 };
 
 /// The span mode nearest a forcing frequency (any order: f_n = n f_1 for a string).
 struct Resonance {
-  int span = 0;                      ///< index into LayoutReport::spans
-  int mode = 0;                      ///< 1-based
-  double mode_frequency_hz = 0.0;    ///< moving-string frequency of that mode
-  double forcing_frequency_hz = 0.0; ///< the meshing frequency
-  double separation_percent = 0.0;   ///< (mode - forcing) / forcing x 100
+  int span = 0;                       ///< index into LayoutReport::spans
+  int mode = 0;                       ///< 1-based
+  double mode_frequency_hz = 0.0;     ///< moving-string frequency of that mode
+  double forcing_frequency_hz = 0.0;  ///< the meshing frequency
+  double separation_percent = 0.0;    ///< (mode - forcing) / forcing x 100
 };
 
 /// The preload solve, when a pulley was moved to reach it.
 struct PreloadAdjustment {
-  int pulley = -1;                                    ///< index of the moved pulley
+  int pulley = -1;  ///< index of the moved pulley
   Eigen::Vector2d nominal_center_m = Eigen::Vector2d::Zero();
   Eigen::Vector2d solved_center_m = Eigen::Vector2d::Zero();
   double travel = 0.0;  ///< slide: offset along the direction, m; eccentric: angle, rad
@@ -68,10 +68,10 @@ struct PreloadAdjustment {
 
 /// The layout report (SI).
 struct LayoutReport {
-  double belt_length_m = 0.0;       ///< unstretched pitch length: teeth x pitch
-  double path_length_m = 0.0;       ///< pitch-line length of the (stretched) path
-  double strain = 0.0;              ///< (path - belt) / belt
-  double preload_tension_n = 0.0;   ///< static unloaded tension EA x strain
+  double belt_length_m = 0.0;      ///< unstretched pitch length: teeth x pitch
+  double path_length_m = 0.0;      ///< pitch-line length of the (stretched) path
+  double strain = 0.0;             ///< (path - belt) / belt
+  double preload_tension_n = 0.0;  ///< static unloaded tension EA x strain
   double belt_speed_m_per_s = 0.0;
   double meshing_frequency_hz = 0.0;  ///< belt speed / pitch = z n / 60 on any toothed pulley
   int driver = 0;                     ///< index of the speed-driven pulley

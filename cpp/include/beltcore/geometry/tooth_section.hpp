@@ -15,12 +15,12 @@ namespace beltcore {
 
 /// Mass properties of one belt element (SI).
 struct ToothSection {
-  double area_m2 = 0.0;               ///< section area of one element (body + tooth), m^2
-  double body_thickness_m = 0.0;      ///< back to land, m
-  double density_kg_per_m3 = 0.0;     ///< implied by mass_per_length, kg/m^3
-  double mass_kg = 0.0;               ///< element mass, kg
-  double centroid_offset_m = 0.0;     ///< centroid above the pitch line (towards teeth), m
-  double inertia_kg_m2 = 0.0;         ///< about the centroid, out of the plane, kg m^2
+  double area_m2 = 0.0;            ///< section area of one element (body + tooth), m^2
+  double body_thickness_m = 0.0;   ///< back to land, m
+  double density_kg_per_m3 = 0.0;  ///< implied by mass_per_length, kg/m^3
+  double mass_kg = 0.0;            ///< element mass, kg
+  double centroid_offset_m = 0.0;  ///< centroid above the pitch line (towards teeth), m
+  double inertia_kg_m2 = 0.0;      ///< about the centroid, out of the plane, kg m^2
 };
 
 /// Computes the element's mass properties. Precondition: validate(spec) passed.

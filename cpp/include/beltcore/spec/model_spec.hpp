@@ -21,16 +21,16 @@ enum class ToothProfile { kParabolic };
 
 /// The belt: cross-section and cord. JSON object "belt".
 struct BeltSpec {
-  int teeth = 0;                            ///< number of belt teeth (> 2)
-  double pitch_m = 0.0;                     ///< tooth pitch on the pitch (cord) line, m
-  double width_m = 0.0;                     ///< belt width, m
-  double tooth_height_m = 0.0;              ///< tooth height from land to tip, m
-  double tooth_width_m = 0.0;               ///< tooth width at its root, m
+  int teeth = 0;                ///< number of belt teeth (> 2)
+  double pitch_m = 0.0;         ///< tooth pitch on the pitch (cord) line, m
+  double width_m = 0.0;         ///< belt width, m
+  double tooth_height_m = 0.0;  ///< tooth height from land to tip, m
+  double tooth_width_m = 0.0;   ///< tooth width at its root, m
   ToothProfile profile = ToothProfile::kParabolic;
-  double mass_per_length_kg_per_m = 0.0;    ///< mass per metre of belt, kg/m
-  double cord_stiffness_n = 0.0;            ///< cord EA, N per unit strain
-  double pitch_line_to_back_m = 0.0;        ///< pitch line to belt back, m
-  double pitch_line_differential_m = 0.0;   ///< PLD: pitch line to belt land, m
+  double mass_per_length_kg_per_m = 0.0;   ///< mass per metre of belt, kg/m
+  double cord_stiffness_n = 0.0;           ///< cord EA, N per unit strain
+  double pitch_line_to_back_m = 0.0;       ///< pitch line to belt back, m
+  double pitch_line_differential_m = 0.0;  ///< PLD: pitch line to belt land, m
 };
 
 /// Which face of the belt wraps a pulley.
@@ -41,21 +41,21 @@ enum class MountKind { kFixed, kSlide, kEccentric };
 
 /// A pulley, idler or sprocket. JSON array "pulley", in the order the belt runs.
 struct PulleySpec {
-  std::string name;                 ///< unique name
-  int teeth = 0;                    ///< grooves of a toothed pulley; 0 for a plain one
-  double diameter_m = 0.0;          ///< plain pulley outer diameter, m (0 if toothed)
+  std::string name;         ///< unique name
+  int teeth = 0;            ///< grooves of a toothed pulley; 0 for a plain one
+  double diameter_m = 0.0;  ///< plain pulley outer diameter, m (0 if toothed)
   PulleySide side = PulleySide::kTeeth;
   Eigen::Vector2d center_m = Eigen::Vector2d::Zero();  ///< nominal centre, m
   /// Kinematic drive speed, rad/s, in the belt's running sense; empty if not driven.
   std::optional<double> drive_speed_rad_per_s;
-  double load_torque_n_m = 0.0;     ///< resisting torque absorbed from the belt, N m
-  double tip_land_m = 0.0;          ///< tooth thickness on the pitch circle (paper eq. 1), m
+  double load_torque_n_m = 0.0;  ///< resisting torque absorbed from the belt, N m
+  double tip_land_m = 0.0;       ///< tooth thickness on the pitch circle (paper eq. 1), m
   MountKind mount = MountKind::kFixed;
   /// Slide mount: unit-free direction of travel; zero means "along the hub load".
   Eigen::Vector2d slide_direction = Eigen::Vector2d::Zero();
-  double slide_travel_m = 0.0;      ///< slide mount: travel either way from center_m, m
+  double slide_travel_m = 0.0;  ///< slide mount: travel either way from center_m, m
   Eigen::Vector2d eccentric_pivot_m = Eigen::Vector2d::Zero();  ///< eccentric pivot, m
-  double eccentric_radius_m = 0.0;  ///< eccentric throw, m
+  double eccentric_radius_m = 0.0;                              ///< eccentric throw, m
 
   bool toothed() const { return teeth > 0; }
 };
