@@ -145,8 +145,16 @@ EXAMPLES = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line, ``error: COMMAND: what is wrong``, with exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        name = self.prog.removeprefix("beltcore").strip() or "beltcore"
+        self.exit(2, f"error: {name}: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="beltcore",
         description="Timing belt drive dynamics and noise.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -154,7 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"beltcore {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    sub = parser.add_subparsers(
+        dest="command", metavar="COMMAND", required=True, parser_class=_Parser
+    )
 
     def add(name: str, help_text: str) -> argparse.ArgumentParser:
         p = sub.add_parser(

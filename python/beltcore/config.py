@@ -89,10 +89,13 @@ class PulleyConfig(_Strict):
 
     name: str = Field(min_length=1, description="Unique name (required).")
     teeth: int | None = Field(
-        None, ge=6, description="Grooves of a toothed pulley; pitch diameter = teeth x pitch / pi."
+        None,
+        ge=6,
+        description="Grooves of a toothed pulley; pitch diameter = teeth x pitch / pi. "
+        "Give teeth or diameter_mm (one is required).",
     )
     diameter_mm: float | None = Field(
-        None, gt=0, description="Outer diameter of a plain pulley, mm."
+        None, gt=0, description="Outer diameter of a plain pulley, mm (or give teeth)."
     )
     center_mm: Vec2 = Field(description="Centre [x, y] in the drive plane seen from the front, mm.")
     side: Literal["teeth", "back"] | None = Field(

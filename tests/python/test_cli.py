@@ -167,6 +167,17 @@ def test_tension_from_span_frequency(cli):
     assert result.out.startswith("tension 300.0 N")
     line = one_error_line(cli("tension", "--span-length-mm", "200", "--frequency-hz", "-5"))
     assert line == "error: tension: --frequency-hz: must be a finite number > 0 (got -5)"
+    line = one_error_line(cli("tension", "--span-length-mm", "200"))
+    assert line == (
+        "error: tension: the following arguments are required: --frequency-hz (see --help)"
+    )
+    line = one_error_line(cli("tension", "--span-length-mm", "long", "--frequency-hz", "5"))
+    assert (
+        line
+        == "error: tension: argument --span-length-mm: invalid float value: 'long' (see --help)"
+    )
+    line = one_error_line(cli("chek"))
+    assert line.startswith("error: beltcore: argument COMMAND: invalid choice: 'chek'")
 
 
 def test_tension_round_trips_a_checked_span(cli):

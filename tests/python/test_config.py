@@ -6,7 +6,7 @@ import json
 import math
 
 import pytest
-from drives import EXAMPLE_TOML
+from drives import EXAMPLE_TOML, REPO
 
 import beltcore
 from beltcore import _core
@@ -168,3 +168,10 @@ def test_validate_config_accepts_a_mapping():
     # Two equal 30-tooth pulleys 300 mm apart: path = 2 x 300 + 30 p.
     report = beltcore.check_layout(config)
     assert report["path_length_mm"] == pytest.approx(600.0 + 30 * 9.525, rel=1e-13)
+
+
+def test_config_reference_page_is_current():
+    from beltcore.reference import config_reference_markdown
+
+    page = (REPO / "docs" / "config-reference.md").read_text(encoding="utf-8")
+    assert page == config_reference_markdown(), "run: python -m beltcore.reference > docs/..."
