@@ -16,7 +16,7 @@ from pathlib import Path
 
 from beltcore import __version__
 from beltcore.config import builtin_layouts, load_config, resolve_spec
-from beltcore.errors import ConfigError
+from beltcore.errors import ConfigError, from_core
 
 DEFAULT_LAYOUT = "paper-layout-3"
 
@@ -63,8 +63,7 @@ def cmd_spec(args: argparse.Namespace) -> int:
     try:
         text = json.dumps(json.loads(_core.normalize_spec(json.dumps(spec))), indent=2) + "\n"
     except _core.InputError as exc:
-        key, _, rule = str(exc).partition(": ")
-        raise ConfigError(str(args.config), key, rule) from None
+        raise from_core(exc, str(args.config)) from None
     if args.output:
         _write_atomically(_output_path(args.output), text)
         print(f"wrote {args.output}", file=sys.stderr)

@@ -40,3 +40,11 @@ class ConfigError(ValueError):
         if self.has_value:
             text += f" (got {show_value(self.value)})"
         return f"{self.source}: {text}" if self.source else text
+
+
+def from_core(exc: Exception, source: str) -> ConfigError:
+    """A ConfigError from the C++ core's InputError, whose text is "key: rule (got value)"."""
+    key, sep, rule = str(exc).partition(": ")
+    if not sep:
+        key, rule = "", key
+    return ConfigError(source, key, rule)

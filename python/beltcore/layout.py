@@ -7,7 +7,7 @@ from typing import Any
 
 from beltcore import _core
 from beltcore.config import DriveFile, resolve_spec
-from beltcore.errors import ConfigError
+from beltcore.errors import from_core
 
 
 def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
@@ -19,8 +19,7 @@ def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
     try:
         return json.loads(_core.analyze_layout(json.dumps(spec)))
     except _core.InputError as exc:
-        key, _, rule = str(exc).partition(": ")
-        raise ConfigError(source, key, rule) from None
+        raise from_core(exc, source) from None
 
 
 def _table(headers: list[str], rows: list[list[str]]) -> list[str]:

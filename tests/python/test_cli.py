@@ -158,6 +158,34 @@ def test_warning_when_geometry_disagrees_with_asked_tension(cli, write_toml):
     assert any(w.startswith("preload.tension_n: the geometry gives ") for w in report["warnings"])
 
 
+def test_warning_for_few_teeth_in_mesh(cli, write_toml):
+    # A 20-tooth idle pulley barely deflecting a long span: a few degrees of wrap.
+    text = """
+        [belt]
+        teeth = 136
+        pitch_mm = 9.525
+        [[pulley]]
+        name = "a"
+        teeth = 30
+        center_mm = [0.0, 0.0]
+        drive = { speed_rpm = 1000.0 }
+        [[pulley]]
+        name = "b"
+        teeth = 30
+        center_mm = [500.0, 0.0]
+        [[pulley]]
+        name = "c"
+        teeth = 20
+        center_mm = [250.0, 70.0]
+    """
+    report = json.loads(cli("check", write_toml(text), "--json").out)
+    c = report["pulleys"][2]
+    assert c["teeth_in_mesh"] == pytest.approx(c["wrap_deg"] / 360 * 20, rel=1e-12)
+    assert c["teeth_in_mesh"] < 6
+    expected = f"pulley[2]: {c['teeth_in_mesh']:.6g} teeth in mesh on 'c', fewer than 6"
+    assert [w for w in report["warnings"] if w.startswith(expected)], report["warnings"]
+
+
 def test_tension_from_span_frequency(cli):
     # T = rho (2 l f)^2: 0.12 kg/m, 200 mm, 125 Hz gives 300 N.
     result = cli("tension", "--span-length-mm", "200", "--frequency-hz", "125", "--json")
