@@ -1,6 +1,7 @@
 # One target per module; each links only to the modules upstream of it, so a
 # dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
 #   common <- spec <- geometry <- (bindings, app)
+#   common <- integrator <- dynamics
 
 function(beltcore_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
@@ -23,6 +24,15 @@ beltcore_module(geometry
           src/geometry/tooth_section.cpp src/geometry/layout.cpp
           src/geometry/layout_json.cpp
   DEPS beltcore_spec)
+
+beltcore_module(integrator
+  SOURCES src/integrator/ida_integrator.cpp
+  DEPS beltcore_common SUNDIALS::ida SUNDIALS::sunlinsolklu SUNDIALS::sunmatrixsparse
+       SUNDIALS::nvecserial)
+
+beltcore_module(dynamics
+  SOURCES src/dynamics/multibody.cpp
+  DEPS beltcore_integrator)
 
 if(BELTCORE_BUILD_APP)
   add_executable(beltcore-sim app/beltcore_sim.cpp)

@@ -2,8 +2,12 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 function(beltcore_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  if(NOT ARG_LIBS)
+    set(ARG_LIBS beltcore_geometry)
+  endif()
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE beltcore_geometry GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
 endfunction()
 
@@ -12,6 +16,8 @@ beltcore_test(string_modes_test)
 beltcore_test(tooth_section_test)
 beltcore_test(model_spec_test)
 beltcore_test(layout_test)
+beltcore_test(ida_integrator_test LIBS beltcore_integrator)
+beltcore_test(multibody_test LIBS beltcore_dynamics)
 
 if(BELTCORE_BUILD_APP)
   # The executable end to end: a good spec gives exit 0, a bad one exit 2.

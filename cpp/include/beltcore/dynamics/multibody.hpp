@@ -1,0 +1,153 @@
+#pragma once
+/// A planar multibody system of rigid bodies and force elements as an IDA residual DAE.
+///
+/// Each body has three coordinates (x, y, theta) of its centre of mass; each coordinate
+/// is either free (a state) or prescribed by a function of time (a ground, a pulley on a
+/// fixed axle, a speed-driven pulley). With n free coordinates the unknowns are
+/// y = [q (n), u (n)] and the residual is
+///     F = [ q' - u ;  M u' - f(t, q, u) ],   M = diag(mass or inertia),
+/// all equations differential. Force elements act on one or two bodies; each evaluates
+/// its generalized forces templated on the scalar, and the Jacobian
+/// dF/dy + cj dF/dy' is assembled from per-element exact derivatives (forward-mode
+/// automatic differentiation, Eigen::AutoDiffScalar), never by finite differences.
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+#include <unsupported/Eigen/AutoDiff>
+#include <vector>
+
+#include "beltcore/integrator/dae_system.hpp"
+
+namespace beltcore {
+
+/// Derivative carrier for one element: 12 = coordinates and velocities of two bodies.
+using ElementAd = Eigen::AutoDiffScalar<Eigen::Matrix<double, 12, 1>>;
+
+/// A coordinate prescribed by a function of time: value and rate.
+struct PrescribedMotion {
+  std::function<double(double)> value;  ///< s -> m or rad
+  std::function<double(double)> rate;   ///< s -> m/s or rad/s
+  /// A constant coordinate.
+  static PrescribedMotion constant(double value);
+};
+
+/// One rigid body. `prescribed[k]` empty means coordinate k is free.
+struct Body {
+  std::string name;
+  double mass_kg = 0.0;
+  double inertia_kg_m2 = 0.0;  ///< about the centre of mass
+  PrescribedMotion prescribed[3];
+  bool is_free(int k) const { return !prescribed[k].value; }
+};
+
+/// A force element on one or two bodies (b may be -1 for an element on body a only).
+/// Inputs z = [q_a (3), u_a (3), q_b (3), u_b (3)]; outputs f = [f_a (3), f_b (3)]:
+/// generalized forces (N, N, N m) on each body.
+class ForceElement {
+ public:
+  ForceElement(int body_a, int body_b) : body_a_(body_a), body_b_(body_b) {}
+  virtual ~ForceElement() = default;
+  int body_a() const { return body_a_; }
+  int body_b() const { return body_b_; }
+  /// Generalized forces for values.
+  virtual void forces(double t, const double* z, double* f) const = 0;
+  /// The same with derivatives.
+  virtual void forces(double t, const ElementAd* z, ElementAd* f) const = 0;
+  /// Potential energy stored in the element, J (0 for non-conservative elements).
+  virtual double potential_energy(const double* /*z*/) const { return 0.0; }
+  /// Power dissipated by the element at this state, W (>= 0 for passive elements).
+  virtual double dissipated_power(double /*t*/, const double* /*z*/) const { return 0.0; }
+
+ private:
+  int body_a_;
+  int body_b_;
+};
+
+/// Implements both `forces` overloads from one template `compute<S>(t, z, f)`.
+template <typename Derived>
+class ForceElementT : public ForceElement {
+ public:
+  using ForceElement::ForceElement;
+  void forces(double t, const double* z, double* f) const final {
+    static_cast<const Derived*>(this)->compute(t, z, f);
+  }
+  void forces(double t, const ElementAd* z, ElementAd* f) const final {
+    static_cast<const Derived*>(this)->compute(t, z, f);
+  }
+};
+
+/// The assembled system. Bodies and elements are fixed after construction (frozen
+/// model); the state lives in the integrator's vectors.
+class MultibodySystem : public DaeSystem {
+ public:
+  MultibodySystem(std::vector<Body> bodies, std::vector<std::unique_ptr<ForceElement>> elements);
+
+  int size() const override { return 2 * free_count_; }
+  ResidualStatus residual(double t, const double* y, const double* yp, double* r) override;
+  void jacobian(double t, double cj, const double* y, const double* yp,
+                std::vector<Eigen::Triplet<double>>& out) override;
+  int jacobian_capacity() const override;
+  void differential_ids(double* id) const override;
+
+  /// Number of free coordinates n.
+  int free_count() const { return free_count_; }
+  /// Index of body b's coordinate k among the free ones, or -1 if prescribed.
+  int free_index(int body, int k) const { return index_[3 * body + k]; }
+  const std::vector<Body>& bodies() const { return bodies_; }
+
+  /// Coordinates and velocities of body b at time t for the state y (3 each).
+  void body_state(int body, double t, const double* y, double* q, double* u) const;
+
+  /// Kinetic energy of the free motion, J.
+  double kinetic_energy(double t, const double* y) const;
+  /// Potential energy in the elements, J.
+  double potential_energy(double t, const double* y) const;
+  /// Total generalized force on every free coordinate (length n), for diagnostics.
+  void generalized_forces(double t, const double* y, double* f) const;
+
+ private:
+  void gather(int element, double t, const double* y, double* z) const;
+
+  std::vector<Body> bodies_;
+  std::vector<std::unique_ptr<ForceElement>> elements_;
+  std::vector<int> index_;    // (3 x bodies) free index or -1
+  std::vector<double> mass_;  // (n) mass or inertia of each free coordinate
+  int free_count_ = 0;
+};
+
+/// Isotropic zero-length spring-damper between a point of body a and a point of body b
+/// (local coordinates, m). With b = -1 the second point is fixed at `ground` (global, m).
+/// Force on a: k d + c d', d = p_b - p_a (and the opposite on b).
+class PointSpringDamper : public ForceElementT<PointSpringDamper> {
+ public:
+  PointSpringDamper(int body_a, Eigen::Vector2d local_a, int body_b, Eigen::Vector2d local_b,
+                    double stiffness_n_per_m, double damping_n_s_per_m,
+                    Eigen::Vector2d ground = Eigen::Vector2d::Zero());
+  template <typename S>
+  void compute(double t, const S* z, S* f) const;
+  double potential_energy(const double* z) const override;
+  double dissipated_power(double t, const double* z) const override;
+
+ private:
+  Eigen::Vector2d local_a_, local_b_, ground_;
+  double k_, c_;
+};
+
+/// Rotational spring-damper between bodies a and b: torque on a
+/// k (theta_b - theta_a - rest) + c (omega_b - omega_a), the opposite on b.
+class RotarySpringDamper : public ForceElementT<RotarySpringDamper> {
+ public:
+  RotarySpringDamper(int body_a, int body_b, double stiffness_n_m_per_rad,
+                     double damping_n_m_s_per_rad, double rest_angle_rad);
+  template <typename S>
+  void compute(double t, const S* z, S* f) const;
+  double potential_energy(const double* z) const override;
+  double dissipated_power(double t, const double* z) const override;
+
+ private:
+  double k_, c_, rest_;
+};
+
+}  // namespace beltcore

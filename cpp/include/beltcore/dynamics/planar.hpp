@@ -1,0 +1,77 @@
+#pragma once
+/// Planar rigid-body kinematics, templated on the scalar so that the same code gives
+/// values (double) and exact derivatives (Eigen::AutoDiffScalar). Math utilities: they
+/// take coordinates, not the model.
+///
+/// A body's coordinates are q = (x, y, theta): the position of its reference point (its
+/// centre of mass) and the rotation of its frame; its velocities u = (vx, vy, omega).
+
+#include <cmath>
+
+namespace beltcore::planar {
+
+/// A 2-vector of any scalar.
+template <typename S>
+struct Vec {
+  S x;
+  S y;
+};
+
+template <typename S>
+Vec<S> operator+(const Vec<S>& a, const Vec<S>& b) {
+  return {a.x + b.x, a.y + b.y};
+}
+template <typename S>
+Vec<S> operator-(const Vec<S>& a, const Vec<S>& b) {
+  return {a.x - b.x, a.y - b.y};
+}
+template <typename S>
+Vec<S> operator*(const S& s, const Vec<S>& a) {
+  return {s * a.x, s * a.y};
+}
+template <typename S>
+S dot(const Vec<S>& a, const Vec<S>& b) {
+  return a.x * b.x + a.y * b.y;
+}
+/// z-component of a x b.
+template <typename S>
+S cross(const Vec<S>& a, const Vec<S>& b) {
+  return a.x * b.y - a.y * b.x;
+}
+/// a rotated by +90 degrees.
+template <typename S>
+Vec<S> perp(const Vec<S>& a) {
+  return {-a.y, a.x};
+}
+
+/// Body-fixed vector (local, in the body frame) rotated into the global frame.
+template <typename S>
+Vec<S> rotate(const S& theta, double local_x, double local_y) {
+  using std::cos;
+  using std::sin;
+  const S c = cos(theta);
+  const S s = sin(theta);
+  return {c * local_x - s * local_y, s * local_x + c * local_y};
+}
+
+/// Position and velocity of a body-fixed point.
+template <typename S>
+struct PointMotion {
+  Vec<S> position;  ///< global, m
+  Vec<S> velocity;  ///< global, m/s
+  Vec<S> arm;       ///< from the body reference point to the point, global, m
+};
+
+/// Motion of the body point with local coordinates (lx, ly), for coordinates q and
+/// velocities u (each 3 long).
+template <typename S>
+PointMotion<S> point_motion(const S* q, const S* u, double lx, double ly) {
+  PointMotion<S> m;
+  m.arm = rotate(q[2], lx, ly);
+  m.position = {q[0] + m.arm.x, q[1] + m.arm.y};
+  const Vec<S> swirl = perp(m.arm);
+  m.velocity = {u[0] + u[2] * swirl.x, u[1] + u[2] * swirl.y};
+  return m;
+}
+
+}  // namespace beltcore::planar

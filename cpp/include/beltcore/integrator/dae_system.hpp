@@ -1,0 +1,63 @@
+#pragma once
+/// The interface between a model and the IDA integrator: a residual-form DAE
+/// F(t, y, y') = 0 with a sparse analytic Jacobian, root functions for events, and an
+/// event handler that may change the active set and the state.
+///
+/// Callbacks may throw: the integrator catches inside the SUNDIALS callback, returns -1 to
+/// SUNDIALS and rethrows after IDASolve (../shared/STYLE.md item 6).
+
+#include <Eigen/SparseCore>
+#include <vector>
+
+namespace beltcore {
+
+/// Result code of a residual evaluation, as IDA reads it.
+enum class ResidualStatus {
+  kOk = 0,           ///< residual computed
+  kRecoverable = 1,  ///< e.g. a state out of the model's domain: IDA retries a smaller step
+};
+
+/// A DAE system in residual form for IDA. Sizes are fixed for the system's lifetime;
+/// what changes at events (which contacts are active) lives inside the system.
+class DaeSystem {
+ public:
+  virtual ~DaeSystem() = default;
+
+  /// Number of unknowns n (length of y and y').
+  virtual int size() const = 0;
+
+  /// Residual r = F(t, y, y'), each of length n. May throw for fatal errors.
+  virtual ResidualStatus residual(double t, const double* y, const double* yp, double* r) = 0;
+
+  /// Iteration matrix J = dF/dy + cj dF/dy' as triplets (row, column, value), duplicates
+  /// summed. `out` arrives empty. The pattern may differ between calls.
+  virtual void jacobian(double t, double cj, const double* y, const double* yp,
+                        std::vector<Eigen::Triplet<double>>& out) = 0;
+
+  /// Upper bound on the number of distinct non-zeros of the Jacobian (for allocation).
+  virtual int jacobian_capacity() const = 0;
+
+  /// Writes 1.0 for differential and 0.0 for algebraic components (length n), as IDASetId.
+  virtual void differential_ids(double* id) const = 0;
+
+  /// Number of root functions (fixed; an inactive one should keep a constant sign).
+  virtual int root_count() const { return 0; }
+
+  /// Root functions g (length root_count()). Events are located where one changes sign.
+  virtual void roots(double /*t*/, const double* /*y*/, const double* /*yp*/, double* /*g*/) {}
+
+  /// Direction of each root to report (length root_count()): +1 rising only, -1 falling
+  /// only, 0 both. Default: both.
+  virtual void root_directions(int* direction) const {
+    for (int i = 0; i < root_count(); ++i) direction[i] = 0;
+  }
+
+  /// Called at a located event time t with found[i] = +1 / -1 for roots that crossed
+  /// rising / falling (0 for the others). May update the active set and y, y' in place.
+  /// Returns true when the integrator must be re-initialised (IDAReInit) at t.
+  virtual bool handle_event(double /*t*/, const int* /*found*/, double* /*y*/, double* /*yp*/) {
+    return false;
+  }
+};
+
+}  // namespace beltcore

@@ -1,0 +1,65 @@
+#pragma once
+/// SUNDIALS IDA driver: variable-order BDF on a DaeSystem with a sparse direct linear
+/// solver (KLU), root-finding events with re-initialisation, and output on an exact
+/// uniform grid t_k = t_first + k dt (computed from k, never accumulated) by IDA's dense
+/// output (IDA_NORMAL with a stop time past the grid point, as in the SUNDIALS examples).
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "beltcore/integrator/dae_system.hpp"
+
+namespace beltcore {
+
+/// Integrator settings (SI).
+struct IntegratorOptions {
+  double relative_tolerance = 1e-6;  ///< IDA rtol
+  double absolute_tolerance = 1e-9;  ///< IDA atol, applied to every component
+  /// Per-component absolute tolerances (length n); overrides absolute_tolerance if set.
+  std::vector<double> absolute_tolerances;
+  double max_step_s = 0.0;             ///< 0: no limit
+  double initial_step_s = 0.0;         ///< 0: IDA chooses
+  long max_steps_per_sample = 100000;  ///< IDA mxstep between two output times
+  int max_order = 5;                   ///< BDF order limit, 1..5
+  /// Compute consistent algebraic components and y' at t0 (IDACalcIC, IDA_YA_YDP_INIT)
+  /// before integrating. Off: y0, y'0 must be consistent already.
+  bool compute_initial_conditions = false;
+};
+
+/// What the integrator did (summed over re-initialisations).
+struct IntegratorStats {
+  long steps = 0;
+  long residual_evaluations = 0;  ///< including those for the Jacobian, if any
+  long jacobian_evaluations = 0;
+  long error_test_failures = 0;
+  long nonlinear_convergence_failures = 0;
+  long nonlinear_iterations = 0;
+  long events = 0;  ///< root returns handled
+  long reinitialisations = 0;
+  double last_step_s = 0.0;
+  double wall_s = 0.0;
+};
+
+/// Thrown when IDA fails (negative flag), with the flag name, time and IDA's message.
+class IntegrationError : public std::runtime_error {
+ public:
+  IntegrationError(const std::string& what, double t, int flag);
+  double time;  ///< s
+  int flag;     ///< IDA return flag
+};
+
+/// Observer of output samples: sample index k, time t_k, y and y' there (length n).
+using SampleObserver = std::function<void(long k, double t, const double* y, const double* yp)>;
+
+/// Integrates `system` from t0 with initial y0, y'0 (length n; updated to the final state)
+/// and calls `observer` at t_k = t_first + k dt, k = 0 .. samples - 1 (t_first >= t0,
+/// dt > 0). `interrupted`, if given, is polled after every sample; when it returns true
+/// the run stops and IntegrationError("interrupted", ...) is thrown.
+/// Exceptions from the system's callbacks are rethrown unchanged.
+IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
+                          std::vector<double>& yp0, double t_first, double dt, long samples,
+                          const IntegratorOptions& options, const SampleObserver& observer,
+                          const std::function<bool()>& interrupted = {});
+
+}  // namespace beltcore

@@ -1,0 +1,267 @@
+#include "beltcore/dynamics/multibody.hpp"
+
+#include "beltcore/common/error.hpp"
+#include "beltcore/dynamics/planar.hpp"
+
+namespace beltcore {
+
+PrescribedMotion PrescribedMotion::constant(double value) {
+  return {[value](double) { return value; }, [](double) { return 0.0; }};
+}
+
+MultibodySystem::MultibodySystem(std::vector<Body> bodies,
+                                 std::vector<std::unique_ptr<ForceElement>> elements)
+    : bodies_(std::move(bodies)), elements_(std::move(elements)) {
+  // Number the free coordinates body by body.
+  index_.assign(3 * bodies_.size(), -1);
+  for (std::size_t b = 0; b < bodies_.size(); ++b) {
+    for (int k = 0; k < 3; ++k) {
+      if (!bodies_[b].is_free(k)) continue;
+      const double m = k < 2 ? bodies_[b].mass_kg : bodies_[b].inertia_kg_m2;
+      BELTCORE_DEMAND(m > 0.0,
+                      "a free coordinate needs a positive mass or inertia: " + bodies_[b].name);
+      index_[3 * b + k] = free_count_++;
+      mass_.push_back(m);
+    }
+  }
+  const int body_count = static_cast<int>(bodies_.size());
+  for (const auto& e : elements_) {
+    BELTCORE_DEMAND(e->body_a() >= 0 && e->body_a() < body_count && e->body_b() >= -1 &&
+                        e->body_b() < body_count,
+                    "element body index out of range");
+  }
+}
+
+void MultibodySystem::body_state(int body, double t, const double* y, double* q, double* u) const {
+  const int n = free_count_;
+  for (int k = 0; k < 3; ++k) {
+    const int i = index_[3 * body + k];
+    if (i >= 0) {
+      q[k] = y[i];
+      u[k] = y[n + i];
+    } else {
+      q[k] = bodies_[body].prescribed[k].value(t);
+      u[k] = bodies_[body].prescribed[k].rate(t);
+    }
+  }
+}
+
+void MultibodySystem::gather(int element, double t, const double* y, double* z) const {
+  const ForceElement& e = *elements_[element];
+  body_state(e.body_a(), t, y, z, z + 3);
+  if (e.body_b() >= 0) {
+    body_state(e.body_b(), t, y, z + 6, z + 9);
+  } else {
+    for (int j = 6; j < 12; ++j) z[j] = 0.0;
+  }
+}
+
+ResidualStatus MultibodySystem::residual(double t, const double* y, const double* yp, double* r) {
+  const int n = free_count_;
+  // Kinematics and inertia.
+  for (int i = 0; i < n; ++i) {
+    r[i] = yp[i] - y[n + i];
+    r[n + i] = mass_[i] * yp[n + i];
+  }
+  // Element forces move to the right-hand side.
+  double z[12];
+  double f[6];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    gather(static_cast<int>(e), t, y, z);
+    elements_[e]->forces(t, z, f);
+    const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
+    for (int side = 0; side < 2; ++side) {
+      if (bodies[side] < 0) continue;
+      for (int k = 0; k < 3; ++k) {
+        const int i = index_[3 * bodies[side] + k];
+        if (i >= 0) r[n + i] -= f[3 * side + k];
+      }
+    }
+  }
+  return ResidualStatus::kOk;
+}
+
+void MultibodySystem::jacobian(double t, double cj, const double* y, const double* /*yp*/,
+                               std::vector<Eigen::Triplet<double>>& out) {
+  const int n = free_count_;
+  // dF/dy + cj dF/dy' of the kinematic and inertial rows.
+  for (int i = 0; i < n; ++i) {
+    out.emplace_back(i, i, cj);
+    out.emplace_back(i, n + i, -1.0);
+    out.emplace_back(n + i, n + i, cj * mass_[i]);
+  }
+  // Elements: -df/dz by forward automatic differentiation, scattered to free coordinates.
+  double z[12];
+  ElementAd z_ad[12];
+  ElementAd f_ad[6];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    gather(static_cast<int>(e), t, y, z);
+    for (int j = 0; j < 12; ++j) {
+      z_ad[j].value() = z[j];
+      z_ad[j].derivatives() = Eigen::Matrix<double, 12, 1>::Unit(j);
+    }
+    elements_[e]->forces(t, z_ad, f_ad);
+    const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
+    int columns[12];
+    for (int j = 0; j < 12; ++j) {
+      const int body = bodies[j / 6];
+      const int k = (j % 6) % 3;
+      const bool velocity = (j % 6) >= 3;
+      const int i = body < 0 ? -1 : index_[3 * body + k];
+      columns[j] = i < 0 ? -1 : (velocity ? n + i : i);
+    }
+    for (int o = 0; o < 6; ++o) {
+      const int body = bodies[o / 3];
+      if (body < 0) continue;
+      const int i = index_[3 * body + o % 3];
+      if (i < 0) continue;
+      for (int j = 0; j < 12; ++j) {
+        const double d = f_ad[o].derivatives()[j];
+        if (columns[j] >= 0 && d != 0.0) out.emplace_back(n + i, columns[j], -d);
+      }
+    }
+  }
+}
+
+int MultibodySystem::jacobian_capacity() const {
+  return 3 * free_count_ + 72 * static_cast<int>(elements_.size());
+}
+
+void MultibodySystem::differential_ids(double* id) const {
+  for (int i = 0; i < 2 * free_count_; ++i) id[i] = 1.0;
+}
+
+double MultibodySystem::kinetic_energy(double t, const double* y) const {
+  double energy = 0.0;
+  for (std::size_t b = 0; b < bodies_.size(); ++b) {
+    double q[3], u[3];
+    body_state(static_cast<int>(b), t, y, q, u);
+    energy += 0.5 * bodies_[b].mass_kg * (u[0] * u[0] + u[1] * u[1]) +
+              0.5 * bodies_[b].inertia_kg_m2 * u[2] * u[2];
+  }
+  return energy;
+}
+
+double MultibodySystem::potential_energy(double t, const double* y) const {
+  double energy = 0.0;
+  double z[12];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    gather(static_cast<int>(e), t, y, z);
+    energy += elements_[e]->potential_energy(z);
+  }
+  return energy;
+}
+
+void MultibodySystem::generalized_forces(double t, const double* y, double* f_total) const {
+  for (int i = 0; i < free_count_; ++i) f_total[i] = 0.0;
+  double z[12];
+  double f[6];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    gather(static_cast<int>(e), t, y, z);
+    elements_[e]->forces(t, z, f);
+    const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
+    for (int side = 0; side < 2; ++side) {
+      if (bodies[side] < 0) continue;
+      for (int k = 0; k < 3; ++k) {
+        const int i = index_[3 * bodies[side] + k];
+        if (i >= 0) f_total[i] += f[3 * side + k];
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Point spring-damper
+
+PointSpringDamper::PointSpringDamper(int body_a, Eigen::Vector2d local_a, int body_b,
+                                     Eigen::Vector2d local_b, double stiffness_n_per_m,
+                                     double damping_n_s_per_m, Eigen::Vector2d ground)
+    : ForceElementT(body_a, body_b),
+      local_a_(local_a),
+      local_b_(local_b),
+      ground_(ground),
+      k_(stiffness_n_per_m),
+      c_(damping_n_s_per_m) {}
+
+template <typename S>
+void PointSpringDamper::compute(double /*t*/, const S* z, S* f) const {
+  using planar::Vec;
+  const auto a = planar::point_motion(z, z + 3, local_a_.x(), local_a_.y());
+  Vec<S> pb{S(ground_.x()), S(ground_.y())};
+  Vec<S> vb{S(0.0), S(0.0)};
+  planar::PointMotion<S> b;
+  if (body_b() >= 0) {
+    b = planar::point_motion(z + 6, z + 9, local_b_.x(), local_b_.y());
+    pb = b.position;
+    vb = b.velocity;
+  }
+  const Vec<S> d = pb - a.position;
+  const Vec<S> dd = vb - a.velocity;
+  const Vec<S> force{k_ * d.x + c_ * dd.x, k_ * d.y + c_ * dd.y};  // on a
+  f[0] = force.x;
+  f[1] = force.y;
+  f[2] = planar::cross(a.arm, force);
+  if (body_b() >= 0) {
+    f[3] = -force.x;
+    f[4] = -force.y;
+    f[5] = -planar::cross(b.arm, force);
+  } else {
+    f[3] = f[4] = f[5] = S(0.0);
+  }
+}
+
+double PointSpringDamper::potential_energy(const double* z) const {
+  const auto a = planar::point_motion(z, z + 3, local_a_.x(), local_a_.y());
+  planar::Vec<double> pb{ground_.x(), ground_.y()};
+  if (body_b() >= 0) pb = planar::point_motion(z + 6, z + 9, local_b_.x(), local_b_.y()).position;
+  const auto d = pb - a.position;
+  return 0.5 * k_ * planar::dot(d, d);
+}
+
+double PointSpringDamper::dissipated_power(double /*t*/, const double* z) const {
+  const auto a = planar::point_motion(z, z + 3, local_a_.x(), local_a_.y());
+  planar::Vec<double> vb{0.0, 0.0};
+  if (body_b() >= 0) vb = planar::point_motion(z + 6, z + 9, local_b_.x(), local_b_.y()).velocity;
+  const auto dd = vb - a.velocity;
+  return c_ * planar::dot(dd, dd);
+}
+
+// ---------------------------------------------------------------------------------------
+// Rotary spring-damper
+
+RotarySpringDamper::RotarySpringDamper(int body_a, int body_b, double stiffness_n_m_per_rad,
+                                       double damping_n_m_s_per_rad, double rest_angle_rad)
+    : ForceElementT(body_a, body_b),
+      k_(stiffness_n_m_per_rad),
+      c_(damping_n_m_s_per_rad),
+      rest_(rest_angle_rad) {
+  BELTCORE_DEMAND(body_b >= 0, "a rotary spring joins two bodies");
+}
+
+template <typename S>
+void RotarySpringDamper::compute(double /*t*/, const S* z, S* f) const {
+  const S torque = k_ * (z[8] - z[2] - rest_) + c_ * (z[11] - z[5]);  // on a
+  f[0] = f[1] = f[3] = f[4] = S(0.0);
+  f[2] = torque;
+  f[5] = -torque;
+}
+
+double RotarySpringDamper::potential_energy(const double* z) const {
+  const double twist = z[8] - z[2] - rest_;
+  return 0.5 * k_ * twist * twist;
+}
+
+double RotarySpringDamper::dissipated_power(double /*t*/, const double* z) const {
+  const double rate = z[11] - z[5];
+  return c_ * rate * rate;
+}
+
+}  // namespace beltcore
+
+namespace beltcore {
+// Both scalar types are used through the virtual overloads; instantiate them here.
+template void PointSpringDamper::compute<double>(double, const double*, double*) const;
+template void PointSpringDamper::compute<ElementAd>(double, const ElementAd*, ElementAd*) const;
+template void RotarySpringDamper::compute<double>(double, const double*, double*) const;
+template void RotarySpringDamper::compute<ElementAd>(double, const ElementAd*, ElementAd*) const;
+}  // namespace beltcore

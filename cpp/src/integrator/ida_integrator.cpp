@@ -1,0 +1,372 @@
+#include "beltcore/integrator/ida_integrator.hpp"
+
+#include <ida/ida.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_config.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <memory>
+
+#include "beltcore/common/error.hpp"
+
+namespace beltcore {
+
+IntegrationError::IntegrationError(const std::string& what, double t, int flag_)
+    : std::runtime_error(what), time(t), flag(flag_) {}
+
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// RAII for the SUNDIALS objects.
+
+struct ContextDeleter {
+  void operator()(SUNContext ctx) const { SUNContext_Free(&ctx); }
+};
+struct VectorDeleter {
+  void operator()(N_Vector v) const { N_VDestroy(v); }
+};
+struct MatrixDeleter {
+  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
+};
+struct SolverDeleter {
+  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
+};
+struct IdaDeleter {
+  void operator()(void* mem) const { IDAFree(&mem); }
+};
+using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
+using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
+using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
+using SolverPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, SolverDeleter>;
+using IdaPtr = std::unique_ptr<void, IdaDeleter>;
+
+// IDA's own messages, kept for the exception text instead of printed to stderr.
+struct MessageLog {
+  std::string last;
+};
+thread_local MessageLog* t_log = nullptr;  // the log of the run in progress on this thread
+
+#if SUNDIALS_VERSION_MAJOR >= 7
+void error_handler(int /*line*/, const char* function, const char* /*file*/, const char* message,
+                   SUNErrCode /*code*/, void* user, SUNContext /*ctx*/) {
+  static_cast<MessageLog*>(user)->last =
+      std::string(function ? function : "") + ": " + (message ? message : "");
+}
+#else
+void error_handler(int /*code*/, const char* /*module*/, const char* function, char* message,
+                   void* user) {
+  static_cast<MessageLog*>(user)->last =
+      std::string(function ? function : "") + ": " + (message ? message : "");
+}
+#endif
+
+std::string flag_name(int flag) {
+  char* name = IDAGetReturnFlagName(flag);
+  std::string text = name ? name : "unknown flag";
+  std::free(name);
+  return text;
+}
+
+// Throws IntegrationError for a negative SUNDIALS return value, with IDA's message.
+void check(int flag, const char* call, double t) {
+  if (flag < 0) {
+    std::string text = std::string(call) + " failed with " + flag_name(flag) +
+                       " at t = " + format_number(t) + " s";
+    if (t_log != nullptr && !t_log->last.empty()) text += " (" + t_log->last + ")";
+    throw IntegrationError(text, t, flag);
+  }
+}
+
+template <typename T>
+T* check_created(T* object, const char* what) {
+  if (object == nullptr) throw IntegrationError(std::string("cannot create ") + what, 0.0, -1);
+  return object;
+}
+
+// What the C callbacks see. No exception crosses a callback: it is stored here and
+// rethrown after IDASolve returns.
+struct CallbackData {
+  DaeSystem* system = nullptr;
+  std::exception_ptr error;
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> matrix;
+  std::vector<sunindextype> pattern_pointers;  // pattern of the last factorised matrix
+  std::vector<sunindextype> pattern_indices;
+  SUNLinearSolver solver = nullptr;
+  bool pattern_changed = false;
+};
+
+int residual_callback(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
+  auto* data = static_cast<CallbackData*>(user);
+  try {
+    return static_cast<int>(data->system->residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                                   N_VGetArrayPointer(r)));
+  } catch (...) {
+    data->error = std::current_exception();
+    return -1;
+  }
+}
+
+int root_callback(sunrealtype t, N_Vector y, N_Vector yp, sunrealtype* g, void* user) {
+  auto* data = static_cast<CallbackData*>(user);
+  try {
+    data->system->roots(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), g);
+    return 0;
+  } catch (...) {
+    data->error = std::current_exception();
+    return -1;
+  }
+}
+
+int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_Vector /*r*/,
+                      SUNMatrix jac, void* user, N_Vector, N_Vector, N_Vector) {
+  auto* data = static_cast<CallbackData*>(user);
+  try {
+    // Triplets from the system, summed into compressed columns.
+    data->triplets.clear();
+    data->system->jacobian(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), data->triplets);
+    const auto n = static_cast<sunindextype>(data->system->size());
+    data->matrix.resize(n, n);
+    data->matrix.setFromTriplets(data->triplets.begin(), data->triplets.end());
+    data->matrix.makeCompressed();
+    const sunindextype nnz = data->matrix.nonZeros();
+
+    // Grow the SUNDIALS matrix when the pattern outgrew it.
+    if (nnz > SUNSparseMatrix_NNZ(jac)) {
+      if (SUNSparseMatrix_Reallocate(jac, nnz) != 0) {
+        throw IntegrationError("cannot grow the sparse Jacobian", t, -1);
+      }
+    }
+    sunindextype* pointers = SUNSparseMatrix_IndexPointers(jac);
+    sunindextype* indices = SUNSparseMatrix_IndexValues(jac);
+    sunrealtype* values = SUNSparseMatrix_Data(jac);
+    std::copy(data->matrix.outerIndexPtr(), data->matrix.outerIndexPtr() + n + 1, pointers);
+    std::copy(data->matrix.innerIndexPtr(), data->matrix.innerIndexPtr() + nnz, indices);
+    std::copy(data->matrix.valuePtr(), data->matrix.valuePtr() + nnz, values);
+
+    // KLU refactors with the symbolic analysis of the first pattern: a new pattern needs
+    // a new analysis (SUNLinSol_KLUReInit before the solver's setup, which follows).
+    const bool same = data->pattern_pointers.size() == static_cast<std::size_t>(n + 1) &&
+                      data->pattern_indices.size() == static_cast<std::size_t>(nnz) &&
+                      std::equal(pointers, pointers + n + 1, data->pattern_pointers.begin()) &&
+                      std::equal(indices, indices + nnz, data->pattern_indices.begin());
+    if (!same) {
+      data->pattern_pointers.assign(pointers, pointers + n + 1);
+      data->pattern_indices.assign(indices, indices + nnz);
+      if (data->solver != nullptr &&
+          SUNLinSol_KLUReInit(data->solver, jac, SUNSparseMatrix_NNZ(jac), SUNKLU_REINIT_PARTIAL) !=
+              0) {
+        throw IntegrationError("KLU re-initialisation failed", t, -1);
+      }
+      data->pattern_changed = true;
+    }
+    return 0;
+  } catch (...) {
+    data->error = std::current_exception();
+    return -1;
+  }
+}
+
+// Counters of one IDA life (between re-initialisations).
+struct Counters {
+  long steps = 0, residuals = 0, jacobians = 0, linear_residuals = 0, error_tests = 0,
+       convergence = 0, iterations = 0;
+};
+
+Counters read_counters(void* mem) {
+  Counters c;
+  long v = 0;
+  if (IDAGetNumSteps(mem, &v) == IDA_SUCCESS) c.steps = v;
+  if (IDAGetNumResEvals(mem, &v) == IDA_SUCCESS) c.residuals = v;
+  if (IDAGetNumJacEvals(mem, &v) == IDA_SUCCESS) c.jacobians = v;
+  if (IDAGetNumLinResEvals(mem, &v) == IDA_SUCCESS) c.linear_residuals = v;
+  if (IDAGetNumErrTestFails(mem, &v) == IDA_SUCCESS) c.error_tests = v;
+  if (IDAGetNumNonlinSolvConvFails(mem, &v) == IDA_SUCCESS) c.convergence = v;
+  if (IDAGetNumNonlinSolvIters(mem, &v) == IDA_SUCCESS) c.iterations = v;
+  return c;
+}
+
+// Adds (now - since) to the totals, counter by counter.
+void accumulate(IntegratorStats& stats, const Counters& now, const Counters& since) {
+  stats.steps += now.steps - since.steps;
+  stats.residual_evaluations +=
+      (now.residuals - since.residuals) + (now.linear_residuals - since.linear_residuals);
+  stats.jacobian_evaluations += now.jacobians - since.jacobians;
+  stats.error_test_failures += now.error_tests - since.error_tests;
+  stats.nonlinear_convergence_failures += now.convergence - since.convergence;
+  stats.nonlinear_iterations += now.iterations - since.iterations;
+}
+
+}  // namespace
+
+IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
+                          std::vector<double>& yp0, double t_first, double dt, long samples,
+                          const IntegratorOptions& options, const SampleObserver& observer,
+                          const std::function<bool()>& interrupted) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  const int n = system.size();
+  BELTCORE_DEMAND(n > 0 && static_cast<int>(y0.size()) == n && static_cast<int>(yp0.size()) == n,
+                  "integrate: state sizes");
+  BELTCORE_DEMAND(dt > 0.0 && t_first >= t0 && samples >= 0, "integrate: sample grid");
+  BELTCORE_DEMAND(options.absolute_tolerances.empty() ||
+                      static_cast<int>(options.absolute_tolerances.size()) == n,
+                  "integrate: absolute_tolerances size");
+
+  // Context, vectors, matrix, solver, IDA memory.
+  SUNContext raw_ctx = nullptr;
+#if SUNDIALS_VERSION_MAJOR >= 7
+  check(SUNContext_Create(SUN_COMM_NULL, &raw_ctx), "SUNContext_Create", t0);
+#else
+  check(SUNContext_Create(nullptr, &raw_ctx), "SUNContext_Create", t0);
+#endif
+  ContextPtr ctx(raw_ctx);
+  MessageLog log;
+  struct LogScope {
+    explicit LogScope(MessageLog* l) : previous(t_log) { t_log = l; }
+    ~LogScope() { t_log = previous; }
+    MessageLog* previous;
+  } log_scope(&log);
+#if SUNDIALS_VERSION_MAJOR >= 7
+  check(SUNContext_ClearErrHandlers(ctx.get()), "SUNContext_ClearErrHandlers", t0);
+  check(SUNContext_PushErrHandler(ctx.get(), error_handler, &log), "SUNContext_PushErrHandler", t0);
+#endif
+  VectorPtr y(check_created(N_VNew_Serial(n, ctx.get()), "state vector"));
+  VectorPtr yp(check_created(N_VNew_Serial(n, ctx.get()), "derivative vector"));
+  VectorPtr id(check_created(N_VNew_Serial(n, ctx.get()), "id vector"));
+  std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y.get()));
+  std::copy(yp0.begin(), yp0.end(), N_VGetArrayPointer(yp.get()));
+  system.differential_ids(N_VGetArrayPointer(id.get()));
+  bool has_algebraic = false;
+  for (int i = 0; i < n; ++i) has_algebraic |= N_VGetArrayPointer(id.get())[i] == 0.0;
+
+  CallbackData data;
+  data.system = &system;
+  IdaPtr mem(check_created(IDACreate(ctx.get()), "IDA memory"));
+  check(IDAInit(mem.get(), residual_callback, t0, y.get(), yp.get()), "IDAInit", t0);
+  check(IDASetUserData(mem.get(), &data), "IDASetUserData", t0);
+#if SUNDIALS_VERSION_MAJOR < 7
+  check(IDASetErrHandlerFn(mem.get(), error_handler, &log), "IDASetErrHandlerFn", t0);
+#endif
+  VectorPtr atol;
+  if (options.absolute_tolerances.empty()) {
+    check(IDASStolerances(mem.get(), options.relative_tolerance, options.absolute_tolerance),
+          "IDASStolerances", t0);
+  } else {
+    atol.reset(check_created(N_VNew_Serial(n, ctx.get()), "tolerance vector"));
+    std::copy(options.absolute_tolerances.begin(), options.absolute_tolerances.end(),
+              N_VGetArrayPointer(atol.get()));
+    check(IDASVtolerances(mem.get(), options.relative_tolerance, atol.get()), "IDASVtolerances",
+          t0);
+  }
+  const sunindextype capacity = std::max(system.jacobian_capacity(), n);
+  MatrixPtr matrix(
+      check_created(SUNSparseMatrix(n, n, capacity, CSC_MAT, ctx.get()), "sparse Jacobian"));
+  SolverPtr solver(check_created(SUNLinSol_KLU(y.get(), matrix.get(), ctx.get()), "KLU solver"));
+  data.solver = solver.get();
+  check(IDASetLinearSolver(mem.get(), solver.get(), matrix.get()), "IDASetLinearSolver", t0);
+  check(IDASetJacFn(mem.get(), jacobian_callback), "IDASetJacFn", t0);
+  check(IDASetId(mem.get(), id.get()), "IDASetId", t0);
+  if (options.max_step_s > 0.0)
+    check(IDASetMaxStep(mem.get(), options.max_step_s), "IDASetMaxStep", t0);
+  if (options.initial_step_s > 0.0) {
+    check(IDASetInitStep(mem.get(), options.initial_step_s), "IDASetInitStep", t0);
+  }
+  check(IDASetMaxNumSteps(mem.get(), options.max_steps_per_sample), "IDASetMaxNumSteps", t0);
+  check(IDASetMaxOrd(mem.get(), options.max_order), "IDASetMaxOrd", t0);
+  const int roots = system.root_count();
+  std::vector<int> found(std::max(roots, 1), 0);
+  if (roots > 0) {
+    check(IDARootInit(mem.get(), roots, root_callback), "IDARootInit", t0);
+    std::vector<int> direction(roots, 0);
+    system.root_directions(direction.data());
+    check(IDASetRootDirection(mem.get(), direction.data()), "IDASetRootDirection", t0);
+  }
+
+  IntegratorStats stats;
+  Counters since;  // counters at the start of the current IDA life
+  auto rethrow_callback_error = [&] {
+    if (data.error) {
+      std::exception_ptr error = data.error;
+      data.error = nullptr;
+      std::rethrow_exception(error);
+    }
+  };
+  // Consistent initial conditions, at t0 or after a re-initialisation at t.
+  auto consistent_ic = [&](double t, double toward) {
+    if (!options.compute_initial_conditions || !has_algebraic) return;
+    const double tout1 = toward > t ? toward : t + (dt > 0 ? dt : 1e-6);
+    const int flag = IDACalcIC(mem.get(), IDA_YA_YDP_INIT, tout1);
+    rethrow_callback_error();
+    check(flag, "IDACalcIC", t);
+    check(IDAGetConsistentIC(mem.get(), y.get(), yp.get()), "IDAGetConsistentIC", t);
+  };
+  consistent_ic(t0, t_first > t0 ? t_first : t0 + dt);
+
+  // March over the exact output grid, handling events on the way.
+  double t_now = t0;
+  for (long k = 0; k < samples; ++k) {
+    const double tk = t_first + static_cast<double>(k) * dt;
+    if (tk > t_now) {
+      int same_time_roots = 0;
+      double t_last_root = t_now;
+      while (true) {
+        sunrealtype tret = t_now;
+        const int flag = IDASolve(mem.get(), tk, &tret, y.get(), yp.get(), IDA_NORMAL);
+        rethrow_callback_error();
+        if (flag == IDA_ROOT_RETURN) {
+          t_now = tret;
+          same_time_roots = tret <= t_last_root ? same_time_roots + 1 : 0;
+          t_last_root = tret;
+          if (same_time_roots > 1000) {
+            throw IntegrationError(
+                "more than 1000 events at t = " + format_number(tret) + " s without time advancing",
+                tret, flag);
+          }
+          check(IDAGetRootInfo(mem.get(), found.data()), "IDAGetRootInfo", tret);
+          ++stats.events;
+          if (system.handle_event(tret, found.data(), N_VGetArrayPointer(y.get()),
+                                  N_VGetArrayPointer(yp.get()))) {
+            const Counters now = read_counters(mem.get());
+            accumulate(stats, now, since);
+            check(IDAReInit(mem.get(), tret, y.get(), yp.get()), "IDAReInit", tret);
+            since = read_counters(mem.get());
+            ++stats.reinitialisations;
+            consistent_ic(tret, tk);
+            // An event on the sample time itself: the re-initialised state is the sample
+            // (IDA cannot start a step of zero length).
+            if (tk - tret <= 1e-12 * std::max(1.0, std::abs(tk))) break;
+          }
+          continue;
+        }
+        check(flag, "IDASolve", tret);
+        break;
+      }
+      t_now = tk;
+    }
+    observer(k, tk, N_VGetArrayPointer(y.get()), N_VGetArrayPointer(yp.get()));
+    if (interrupted && interrupted()) {
+      throw IntegrationError("interrupted at t = " + format_number(tk) + " s", tk, 0);
+    }
+  }
+
+  // Totals and the final state.
+  accumulate(stats, read_counters(mem.get()), since);
+  sunrealtype last = 0.0;
+  if (IDAGetLastStep(mem.get(), &last) == IDA_SUCCESS) stats.last_step_s = last;
+  std::copy(N_VGetArrayPointer(y.get()), N_VGetArrayPointer(y.get()) + n, y0.begin());
+  std::copy(N_VGetArrayPointer(yp.get()), N_VGetArrayPointer(yp.get()) + n, yp0.begin());
+  stats.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return stats;
+}
+
+}  // namespace beltcore
