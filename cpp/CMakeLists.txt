@@ -2,6 +2,7 @@
 # dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
 #   common <- spec <- geometry <- (bindings, app)
 #   common <- integrator <- dynamics
+#   (geometry, dynamics) <- model
 
 function(beltcore_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
@@ -31,8 +32,12 @@ beltcore_module(integrator
        SUNDIALS::nvecserial)
 
 beltcore_module(dynamics
-  SOURCES src/dynamics/multibody.cpp
+  SOURCES src/dynamics/multibody.cpp src/dynamics/tooth_contact.cpp
   DEPS beltcore_integrator)
+
+beltcore_module(model
+  SOURCES src/model/chain_placement.cpp
+  DEPS beltcore_geometry beltcore_dynamics)
 
 if(BELTCORE_BUILD_APP)
   add_executable(beltcore-sim app/beltcore_sim.cpp)

@@ -65,23 +65,77 @@ class BeltConfig(_Strict):
         "is its pitch diameter minus 2 PLD.",
     )
 
+    bending_stiffness_nmm_per_deg: float = Field(
+        17.3,
+        ge=0,
+        description="Rotational stiffness at each fulcrum (paper: bending stiffness), N mm/deg. "
+        "Paper Table 6: 17.3 (= 0.99 N m/rad).",
+    )
+    bending_damping_nmms_per_deg: float = Field(
+        0.05,
+        ge=0,
+        description="Rotational damping at each fulcrum (paper: bending damping), N mm s/deg. "
+        "Paper Table 6: 0.05.",
+    )
+    cord_damping_ns_per_m: float = Field(
+        20.0,
+        ge=0,
+        description="Cord damping at each fulcrum, N s/m. Estimate: about 5 % of critical "
+        "for one element on its cord stiffness EA / pitch.",
+    )
+    fulcrum_offset_mm: float = Field(
+        0.0,
+        description="Fulcrum position: the joints sit on the cord line at +-pitch/2 + this "
+        "from the tooth centre, mm (the paper calls it one of the most important parameters).",
+    )
+
     @model_validator(mode="after")
     def _tooth_fits(self) -> BeltConfig:
         if self.tooth_width_mm >= self.pitch_mm:
             raise _KeyError("tooth_width_mm", "must be smaller than pitch_mm", self.tooth_width_mm)
+        if abs(self.fulcrum_offset_mm) >= 0.5 * self.pitch_mm:
+            raise _KeyError(
+                "fulcrum_offset_mm",
+                "must lie within half a pitch of the tooth centre",
+                self.fulcrum_offset_mm,
+            )
         return self
+
+
+class SpeedHarmonic(_Strict):
+    """One speed fluctuation: amplitude_rpm cos(order theta + phase), theta the pulley angle."""
+
+    order: int = Field(ge=1, description="Order in the pulley's own rotation (required).")
+    amplitude_rpm: float = Field(description="Speed amplitude, r/min (required).")
+    phase_deg: float = Field(0.0, description="Phase, deg.")
+
+
+class TorqueHarmonic(_Strict):
+    """One torque fluctuation: amplitude_nm cos(order theta + phase), theta the pulley angle."""
+
+    order: int = Field(ge=1, description="Order in the pulley's own rotation (required).")
+    amplitude_nm: float = Field(description="Torque amplitude, N m (required).")
+    phase_deg: float = Field(0.0, description="Phase, deg.")
 
 
 class DriveConfig(_Strict):
     """``drive = { speed_rpm = ... }``: the pulley is driven at a set speed."""
 
     speed_rpm: float = Field(gt=0, description="Mean drive speed, r/min (required in a drive).")
+    harmonics: list[SpeedHarmonic] = Field(
+        default_factory=list, max_length=5, description="Speed fluctuation, up to 5 harmonics."
+    )
 
 
 class LoadConfig(_Strict):
     """``load = { torque_nm = ... }``: a resisting torque the belt must supply."""
 
     torque_nm: float = Field(0.0, description="Mean load torque absorbed from the belt, N m.")
+    harmonics: list[TorqueHarmonic] = Field(
+        default_factory=list,
+        max_length=5,
+        description="Torque fluctuation (valve train), up to 5 harmonics.",
+    )
 
 
 class PulleyConfig(_Strict):
@@ -127,6 +181,12 @@ class PulleyConfig(_Strict):
         None,
         gt=0,
         description="Eccentric mount: throw, mm. Default: distance from the pivot to center_mm.",
+    )
+    inertia_kg_m2: float | None = Field(
+        None,
+        gt=0,
+        description="Rotary inertia with its shaft, kg m^2 (for pulleys not speed-driven). "
+        "Default: a solid steel disc of the outer diameter, belt width + 5 mm wide (estimate).",
     )
 
     @model_validator(mode="after")
@@ -189,6 +249,81 @@ class PreloadConfig(_Strict):
     )
 
 
+class ContactConfig(_Strict):
+    """``[contact]``: contact force laws (paper Tables 4-6) and groove geometry."""
+
+    flank_stiffness_n_per_m: float = Field(
+        5.0e5,
+        gt=0,
+        description="Belt tooth flank vs groove flank, N/m. Estimate (tooth shear "
+        "stiffness, physics reference).",
+    )
+    flank_damping_ns_per_m: float = Field(
+        50.0, ge=0, description="Flank contact damping, N s/m. Estimate."
+    )
+    radial_stiffness_n_per_m: float = Field(
+        1.0e6,
+        gt=0,
+        description="Belt land on pulley tooth tip and tooth tip on groove bottom, "
+        "N/m per contact point. Estimate.",
+    )
+    radial_damping_ns_per_mm: float = Field(
+        1.0, ge=0, description="Paper's radial damping, N s/mm. Paper Table 6: 1.0."
+    )
+    back_stiffness_n_per_m: float = Field(
+        1.0e6,
+        gt=0,
+        description="Belt back on idlers (and teeth on plain pulleys), N/m per "
+        "contact point. Estimate.",
+    )
+    back_damping_ns_per_mm: float = Field(
+        0.49, ge=0, description="Paper's back damping, N s/mm. Paper Table 6: 0.49."
+    )
+    friction_coefficient: float = Field(
+        0.3, ge=0, description="Coulomb friction, nylon facing on steel (catalogue 0.2-0.4)."
+    )
+    friction_regularisation_m_per_s: float = Field(
+        1.0e-3, gt=0, description="Slip speed at which friction reaches its full value, m/s."
+    )
+    point_of_applied_force_mm: float = Field(
+        1.44, ge=0, description="Height of the flank force above the land, mm. Paper: 1.44."
+    )
+    angle_of_applied_force_rad: float = Field(
+        0.175,
+        ge=0,
+        lt=1.5707963,
+        description="Inclination of the flank force from the "
+        "circumferential direction, rad. Paper: 0.175.",
+    )
+    backlash_mm: float = Field(
+        0.2,
+        ge=0,
+        description="Normal flank clearance of a seated tooth, both flanks together, mm. Estimate.",
+    )
+    tip_clearance_mm: float = Field(
+        0.2, ge=0, description="Groove depth minus tooth height, mm. Estimate."
+    )
+
+
+class SimulationConfig(_Strict):
+    """``[simulation]``: integration and output."""
+
+    settle_revolutions: float = Field(
+        2.0, ge=0, description="Revolutions of the driving pulley discarded as transient."
+    )
+    record_revolutions: float = Field(
+        2.0, gt=0, description="Revolutions of the driving pulley recorded."
+    )
+    sample_rate_hz: float = Field(20000.0, gt=0, description="Output sample rate, Hz.")
+    relative_tolerance: float = Field(1.0e-5, gt=0, lt=0.1, description="IDA relative tolerance.")
+    absolute_tolerance_mm: float = Field(
+        1.0e-5, gt=0, description="IDA absolute tolerance on positions, mm."
+    )
+    max_order: int = Field(
+        2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."
+    )
+
+
 class DriveFile(_Strict):
     """A whole drive configuration file."""
 
@@ -198,6 +333,12 @@ class DriveFile(_Strict):
     )
     preload: PreloadConfig = Field(
         default_factory=PreloadConfig, description="Static preload; defaults as below."
+    )
+    contact: ContactConfig = Field(
+        default_factory=ContactConfig, description="Contact laws; defaults as below."
+    )
+    simulation: SimulationConfig = Field(
+        default_factory=SimulationConfig, description="Integration; defaults as below."
     )
 
     @model_validator(mode="after")
@@ -419,6 +560,10 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "cord_stiffness_n": belt.cord_stiffness_n,
         "pitch_line_to_back_m": belt.pitch_line_to_back_mm * mm,
         "pitch_line_differential_m": belt.pitch_line_differential_mm * mm,
+        "bending_stiffness_n_m_per_rad": belt.bending_stiffness_nmm_per_deg * mm * 180.0 / math.pi,
+        "bending_damping_n_m_s_per_rad": belt.bending_damping_nmms_per_deg * mm * 180.0 / math.pi,
+        "cord_damping_n_s_per_m": belt.cord_damping_ns_per_m,
+        "fulcrum_offset_m": belt.fulcrum_offset_mm * mm,
     }
     pulleys = [_resolve_pulley(p, config) for p in config.pulley]
     preload_set = "tension_n" in config.preload.model_fields_set or config.preload.adjust
@@ -426,7 +571,37 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "tension_n": config.preload.tension_n if preload_set else 0.0,
         "adjust": config.preload.adjust or "",
     }
-    return {"belt": spec_belt, "pulley": pulleys, "preload": preload}
+    c = config.contact
+    contact = {
+        "flank_stiffness_n_per_m": c.flank_stiffness_n_per_m,
+        "flank_damping_n_s_per_m": c.flank_damping_ns_per_m,
+        "radial_stiffness_n_per_m": c.radial_stiffness_n_per_m,
+        "radial_damping_n_s_per_m": c.radial_damping_ns_per_mm * 1e3,
+        "back_stiffness_n_per_m": c.back_stiffness_n_per_m,
+        "back_damping_n_s_per_m": c.back_damping_ns_per_mm * 1e3,
+        "friction_coefficient": c.friction_coefficient,
+        "friction_regularisation_m_per_s": c.friction_regularisation_m_per_s,
+        "force_height_m": c.point_of_applied_force_mm * mm,
+        "force_angle_rad": c.angle_of_applied_force_rad,
+        "backlash_m": c.backlash_mm * mm,
+        "tip_clearance_m": c.tip_clearance_mm * mm,
+    }
+    sim = config.simulation
+    simulation = {
+        "settle_revolutions": sim.settle_revolutions,
+        "record_revolutions": sim.record_revolutions,
+        "sample_rate_hz": sim.sample_rate_hz,
+        "relative_tolerance": sim.relative_tolerance,
+        "absolute_tolerance_m": sim.absolute_tolerance_mm * mm,
+        "max_order": sim.max_order,
+    }
+    return {
+        "belt": spec_belt,
+        "pulley": pulleys,
+        "preload": preload,
+        "contact": contact,
+        "simulation": simulation,
+    }
 
 
 def _resolve_pulley(p: PulleyConfig, config: DriveFile) -> dict[str, Any]:
@@ -443,6 +618,19 @@ def _resolve_pulley(p: PulleyConfig, config: DriveFile) -> dict[str, Any]:
     if mount == "eccentric" and radius is None:
         radius = math.hypot(p.center_mm[0] - pivot[0], p.center_mm[1] - pivot[1])
     tip_land = p.tip_land_mm if p.tip_land_mm is not None else belt.pitch_mm - belt.tooth_width_mm
+    rpm = math.pi / 30.0
+    drive_harmonics = [
+        {
+            "order": h.order,
+            "amplitude_rad_per_s": h.amplitude_rpm * rpm,
+            "phase_rad": math.radians(h.phase_deg),
+        }
+        for h in (p.drive.harmonics if p.drive else [])
+    ]
+    load_harmonics = [
+        {"order": h.order, "amplitude_n_m": h.amplitude_nm, "phase_rad": math.radians(h.phase_deg)}
+        for h in (p.load.harmonics if p.load else [])
+    ]
     return {
         "name": p.name,
         "teeth": p.teeth or 0,
@@ -451,6 +639,9 @@ def _resolve_pulley(p: PulleyConfig, config: DriveFile) -> dict[str, Any]:
         "center_m": [p.center_mm[0] * mm, p.center_mm[1] * mm],
         "drive_speed_rad_per_s": p.drive.speed_rpm * math.pi / 30.0 if p.drive else None,
         "load_torque_n_m": p.load.torque_nm if p.load else 0.0,
+        "drive_harmonics": drive_harmonics,
+        "load_harmonics": load_harmonics,
+        "inertia_kg_m2": p.inertia_kg_m2 or default_inertia_kg_m2(p, belt),
         "tip_land_m": tip_land * mm if p.toothed else 0.0,
         "mount": mount,
         "slide_direction": list(p.slide_direction or [0.0, 0.0]),
@@ -458,6 +649,19 @@ def _resolve_pulley(p: PulleyConfig, config: DriveFile) -> dict[str, Any]:
         "eccentric_pivot_m": [pivot[0] * mm, pivot[1] * mm],
         "eccentric_radius_m": (radius or 0.0) * mm,
     }
+
+
+STEEL_DENSITY_KG_PER_M3 = 7850.0
+
+
+def default_inertia_kg_m2(pulley: PulleyConfig, belt: BeltConfig) -> float:
+    """Estimate: a solid steel disc of the pulley's outer diameter, belt width + 5 mm wide."""
+    if pulley.toothed:
+        radius_mm = pulley.teeth * belt.pitch_mm / (2 * math.pi) - belt.pitch_line_differential_mm
+    else:
+        radius_mm = 0.5 * pulley.diameter_mm
+    r, w = radius_mm * 1e-3, (belt.width_mm + 5.0) * 1e-3
+    return 0.5 * STEEL_DENSITY_KG_PER_M3 * math.pi * r**4 * w
 
 
 def iter_fields(model: type[BaseModel] = DriveFile, prefix: str = "") -> Iterator[tuple[str, Any]]:

@@ -20,6 +20,8 @@ ModelSpec equal_pair(int belt_teeth, double distance) {
   spec.belt = testing::paper_belt(belt_teeth);
   spec.pulleys = {testing::toothed("a", 30, 0.0, 0.0), testing::toothed("b", 30, distance, 0.0)};
   spec.pulleys[0].drive_speed_rad_per_s = 100.0;
+  spec.contact = testing::default_contact();
+  spec.simulation = testing::default_simulation();
   return spec;
 }
 
@@ -130,6 +132,8 @@ TEST(Layout, SpanThroughPulley) {
   spec.pulleys = {testing::toothed("a", 48, 0.0, -0.04), testing::toothed("b", 22, 0.5, 0.0),
                   testing::toothed("c", 22, -0.3, 0.0)};
   spec.pulleys[0].drive_speed_rad_per_s = 100.0;
+  spec.contact = testing::default_contact();
+  spec.simulation = testing::default_simulation();
   const double R = 48 * kPitch / (2 * M_PI), r = 22 * kPitch / (2 * M_PI);
   const double needed = R - 0.686e-3 + 3.5e-3 + 0.686e-3;  // outer radius + tooth side
   const std::string e = error_of(spec);

@@ -18,6 +18,8 @@ ModelSpec two_pulley() {
   spec.pulleys[0].drive_speed_rad_per_s = 200.0;
   spec.pulleys[1].load_torque_n_m = 5.0;
   spec.preload.tension_n = 150.0;
+  spec.contact = testing::default_contact();
+  spec.simulation = testing::default_simulation();
   return spec;
 }
 

@@ -1,5 +1,7 @@
 #pragma once
 // Small specs built in code for the C++ tests (SI).
+#include <cmath>
+
 #include "beltcore/spec/model_spec.hpp"
 
 namespace beltcore::testing {
@@ -15,6 +17,9 @@ inline BeltSpec paper_belt(int teeth) {
   b.cord_stiffness_n = 4e5;
   b.pitch_line_to_back_m = 1.3e-3;
   b.pitch_line_differential_m = 0.686e-3;
+  b.bending_stiffness_n_m_per_rad = 17.3e-3 * 180.0 / M_PI;  // paper Table 6: 17.3 N mm/deg
+  b.bending_damping_n_m_s_per_rad = 0.05e-3 * 180.0 / M_PI;  // 0.05 N mm s/deg
+  b.cord_damping_n_s_per_m = 20.0;
   return b;
 }
 
@@ -24,6 +29,7 @@ inline PulleySpec toothed(const std::string& name, int teeth, double x, double y
   p.teeth = teeth;
   p.center_m = {x, y};
   p.tip_land_m = 6.525e-3;
+  p.inertia_kg_m2 = 1e-3;
   return p;
 }
 
@@ -33,7 +39,37 @@ inline PulleySpec plain_back(const std::string& name, double diameter, double x,
   p.diameter_m = diameter;
   p.side = PulleySide::kBack;
   p.center_m = {x, y};
+  p.inertia_kg_m2 = 2e-4;
   return p;
+}
+
+/// Contact laws and integration settings at the configuration's defaults.
+inline ContactSpec default_contact() {
+  ContactSpec c;
+  c.flank_stiffness_n_per_m = 5e5;
+  c.flank_damping_n_s_per_m = 50.0;
+  c.radial_stiffness_n_per_m = 1e6;
+  c.radial_damping_n_s_per_m = 1000.0;
+  c.back_stiffness_n_per_m = 1e6;
+  c.back_damping_n_s_per_m = 490.0;
+  c.friction_coefficient = 0.3;
+  c.friction_regularisation_m_per_s = 1e-3;
+  c.force_height_m = 1.44e-3;
+  c.force_angle_rad = 0.175;
+  c.backlash_m = 0.2e-3;
+  c.tip_clearance_m = 0.2e-3;
+  return c;
+}
+
+inline SimulationSpec default_simulation() {
+  SimulationSpec s;
+  s.settle_revolutions = 2.0;
+  s.record_revolutions = 2.0;
+  s.sample_rate_hz = 20000.0;
+  s.relative_tolerance = 1e-5;
+  s.absolute_tolerance_m = 1e-8;
+  s.max_order = 2;
+  return s;
 }
 
 }  // namespace beltcore::testing

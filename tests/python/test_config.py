@@ -28,6 +28,11 @@ REQUIRED = {
     "pulley[].name",
     "pulley[].center_mm",
     "pulley[].drive.speed_rpm",
+    # inside an optional harmonic table, these define it
+    "pulley[].drive.harmonics[].order",
+    "pulley[].drive.harmonics[].amplitude_rpm",
+    "pulley[].load.harmonics[].order",
+    "pulley[].load.harmonics[].amplitude_nm",
 }
 
 

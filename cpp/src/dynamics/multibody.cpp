@@ -1,5 +1,7 @@
 #include "beltcore/dynamics/multibody.hpp"
 
+#include <type_traits>
+
 #include "beltcore/common/error.hpp"
 #include "beltcore/dynamics/planar.hpp"
 
@@ -29,6 +31,8 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
     BELTCORE_DEMAND(e->body_a() >= 0 && e->body_a() < body_count && e->body_b() >= -1 &&
                         e->body_b() < body_count,
                     "element body index out of range");
+    root_offset_.push_back(root_total_);
+    root_total_ += e->root_count();
   }
 }
 
@@ -117,7 +121,7 @@ void MultibodySystem::jacobian(double t, double cj, const double* y, const doubl
       if (i < 0) continue;
       for (int j = 0; j < 12; ++j) {
         const double d = f_ad[o].derivatives()[j];
-        if (columns[j] >= 0 && d != 0.0) out.emplace_back(n + i, columns[j], -d);
+        if (columns[j] >= 0) out.emplace_back(n + i, columns[j], -d);  // fixed pattern
       }
     }
   }
@@ -129,6 +133,48 @@ int MultibodySystem::jacobian_capacity() const {
 
 void MultibodySystem::differential_ids(double* id) const {
   for (int i = 0; i < 2 * free_count_; ++i) id[i] = 1.0;
+}
+
+void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, double* g) {
+  double z[12];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (elements_[e]->root_count() == 0) continue;
+    gather(static_cast<int>(e), t, y, z);
+    elements_[e]->roots(t, z, g + root_offset_[e]);
+  }
+}
+
+void MultibodySystem::root_directions(int* direction) const {
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (elements_[e]->root_count() > 0) elements_[e]->root_directions(direction + root_offset_[e]);
+  }
+}
+
+bool MultibodySystem::handle_event(double t, const int* found, double* y, double* /*yp*/) {
+  // Only the modes change: the state is continuous across an event. A re-initialisation
+  // restarts IDA on the new (smooth) force law.
+  bool changed = false;
+  double z[12];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const int count = elements_[e]->root_count();
+    if (count == 0) continue;
+    const int* mine = found + root_offset_[e];
+    bool any = false;
+    for (int i = 0; i < count; ++i) any |= mine[i] != 0;
+    if (!any) continue;
+    gather(static_cast<int>(e), t, y, z);
+    changed |= elements_[e]->update_modes(t, mine, z);
+  }
+  return changed;
+}
+
+void MultibodySystem::initialise_modes(double t, const double* y) {
+  double z[12];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (elements_[e]->root_count() == 0) continue;
+    gather(static_cast<int>(e), t, y, z);
+    elements_[e]->initialise_modes(t, z);
+  }
 }
 
 double MultibodySystem::kinetic_energy(double t, const double* y) const {
@@ -259,7 +305,25 @@ double RotarySpringDamper::dissipated_power(double /*t*/, const double* z) const
 }  // namespace beltcore
 
 namespace beltcore {
+
+AppliedTorque::AppliedTorque(int body, Law law) : ForceElementT(body, -1), law_(std::move(law)) {}
+
+template <typename S>
+void AppliedTorque::compute(double t, const S* z, S* f) const {
+  f[0] = f[1] = f[3] = f[4] = f[5] = S(0.0);
+  if constexpr (std::is_same_v<S, double>) {
+    f[2] = law_.value(t, z[2], z[5]);
+  } else {
+    // Value and the chain rule through the body's angle and speed.
+    const double value = law_.value(t, z[2].value(), z[5].value());
+    f[2] = S(value, law_.d_angle(t, z[2].value(), z[5].value()) * z[2].derivatives() +
+                        law_.d_speed(t, z[2].value(), z[5].value()) * z[5].derivatives());
+  }
+}
+
 // Both scalar types are used through the virtual overloads; instantiate them here.
+template void AppliedTorque::compute<double>(double, const double*, double*) const;
+template void AppliedTorque::compute<ElementAd>(double, const ElementAd*, ElementAd*) const;
 template void PointSpringDamper::compute<double>(double, const double*, double*) const;
 template void PointSpringDamper::compute<ElementAd>(double, const ElementAd*, ElementAd*) const;
 template void RotarySpringDamper::compute<double>(double, const double*, double*) const;

@@ -105,6 +105,30 @@ const char* enum_name(Enum e, const std::vector<std::pair<const char*, Enum>>& c
 
 json vec2_json(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
 
+std::vector<Harmonic> harmonics(const json& list, const std::string& path,
+                                const std::string& amplitude_key) {
+  if (!list.is_array()) throw InputError(path, "must be an array", list.dump());
+  std::vector<Harmonic> out;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    ObjectReader r(list[i], path + "[" + std::to_string(i) + "]");
+    Harmonic h;
+    h.order = r.integer("order");
+    h.amplitude = r.number(amplitude_key);
+    h.phase_rad = r.number("phase_rad");
+    r.finish();
+    out.push_back(h);
+  }
+  return out;
+}
+
+json harmonics_json(const std::vector<Harmonic>& list, const char* amplitude_key) {
+  json out = json::array();
+  for (const Harmonic& h : list) {
+    out.push_back({{"order", h.order}, {amplitude_key, h.amplitude}, {"phase_rad", h.phase_rad}});
+  }
+  return out;
+}
+
 void require_positive(const std::string& key, double value) {
   if (!(value > 0.0)) throw InputError(key, "must be > 0", format_number(value));
 }
@@ -130,6 +154,14 @@ void validate(const ModelSpec& spec) {
   require_positive("belt.cord_stiffness_n", belt.cord_stiffness_n);
   require_positive("belt.pitch_line_to_back_m", belt.pitch_line_to_back_m);
   require_positive("belt.pitch_line_differential_m", belt.pitch_line_differential_m);
+
+  require_non_negative("belt.bending_stiffness_n_m_per_rad", belt.bending_stiffness_n_m_per_rad);
+  require_non_negative("belt.bending_damping_n_m_s_per_rad", belt.bending_damping_n_m_s_per_rad);
+  require_non_negative("belt.cord_damping_n_s_per_m", belt.cord_damping_n_s_per_m);
+  if (!(std::abs(belt.fulcrum_offset_m) < 0.5 * belt.pitch_m)) {
+    throw InputError("belt.fulcrum_offset_m", "must lie within half a pitch of the tooth centre",
+                     format_number(belt.fulcrum_offset_m));
+  }
 
   if (spec.pulleys.size() < 2) {
     throw InputError("pulley", "a drive needs at least 2 pulleys",
@@ -176,12 +208,64 @@ void validate(const ModelSpec& spec) {
     if (p.mount == MountKind::kSlide) {
       require_positive(at + ".slide_travel_m", p.slide_travel_m);
     }
+    require_positive(at + ".inertia_kg_m2", p.inertia_kg_m2);
+    for (const char* which : {"drive_harmonics", "load_harmonics"}) {
+      const auto& list = std::string(which) == "drive_harmonics" ? p.drive_harmonics : p.load_harmonics;
+      if (list.size() > 5) {
+        throw InputError(at + "." + which, "takes at most 5 harmonics",
+                         std::to_string(list.size()));
+      }
+      for (std::size_t h = 0; h < list.size(); ++h) {
+        const std::string hk = at + "." + which + "[" + std::to_string(h) + "]";
+        if (list[h].order < 1) {
+          throw InputError(hk + ".order", "must be >= 1", std::to_string(list[h].order));
+        }
+        if (!std::isfinite(list[h].amplitude) || !std::isfinite(list[h].phase_rad)) {
+          throw InputError(hk, "amplitude and phase must be finite");
+        }
+      }
+    }
+    if (!p.drive_harmonics.empty() && !p.drive_speed_rad_per_s) {
+      throw InputError(at + ".drive_harmonics", "need a speed drive");
+    }
     if (p.mount == MountKind::kEccentric)
       require_positive(at + ".eccentric_radius_m", p.eccentric_radius_m);
   }
   if (drivers != 1) {
     throw InputError("pulley", "exactly one pulley must have a drive (speed)",
                      std::to_string(drivers) + " driven");
+  }
+
+  const ContactSpec& c = spec.contact;
+  require_positive("contact.flank_stiffness_n_per_m", c.flank_stiffness_n_per_m);
+  require_non_negative("contact.flank_damping_n_s_per_m", c.flank_damping_n_s_per_m);
+  require_positive("contact.radial_stiffness_n_per_m", c.radial_stiffness_n_per_m);
+  require_non_negative("contact.radial_damping_n_s_per_m", c.radial_damping_n_s_per_m);
+  require_positive("contact.back_stiffness_n_per_m", c.back_stiffness_n_per_m);
+  require_non_negative("contact.back_damping_n_s_per_m", c.back_damping_n_s_per_m);
+  require_non_negative("contact.friction_coefficient", c.friction_coefficient);
+  require_positive("contact.friction_regularisation_m_per_s", c.friction_regularisation_m_per_s);
+  if (!(c.force_height_m >= 0.0 && c.force_height_m <= belt.tooth_height_m)) {
+    throw InputError("contact.force_height_m", "must lie on the tooth (0 to belt.tooth_height_m)",
+                     format_number(c.force_height_m));
+  }
+  if (!(c.force_angle_rad >= 0.0 && c.force_angle_rad < 0.5 * M_PI)) {
+    throw InputError("contact.force_angle_rad", "must be in [0, pi/2)",
+                     format_number(c.force_angle_rad));
+  }
+  require_non_negative("contact.backlash_m", c.backlash_m);
+  require_non_negative("contact.tip_clearance_m", c.tip_clearance_m);
+  const SimulationSpec& sim = spec.simulation;
+  require_non_negative("simulation.settle_revolutions", sim.settle_revolutions);
+  require_positive("simulation.record_revolutions", sim.record_revolutions);
+  require_positive("simulation.sample_rate_hz", sim.sample_rate_hz);
+  if (!(sim.relative_tolerance > 0.0 && sim.relative_tolerance < 0.1)) {
+    throw InputError("simulation.relative_tolerance", "must be in (0, 0.1)",
+                     format_number(sim.relative_tolerance));
+  }
+  require_positive("simulation.absolute_tolerance_m", sim.absolute_tolerance_m);
+  if (sim.max_order < 1 || sim.max_order > 5) {
+    throw InputError("simulation.max_order", "must be in 1..5", std::to_string(sim.max_order));
   }
 
   require_non_negative("preload.tension_n", spec.preload.tension_n);
@@ -228,6 +312,10 @@ ModelSpec spec_from_json(const json& root) {
   spec.belt.cord_stiffness_n = belt.number("cord_stiffness_n");
   spec.belt.pitch_line_to_back_m = belt.number("pitch_line_to_back_m");
   spec.belt.pitch_line_differential_m = belt.number("pitch_line_differential_m");
+  spec.belt.bending_stiffness_n_m_per_rad = belt.number("bending_stiffness_n_m_per_rad");
+  spec.belt.bending_damping_n_m_s_per_rad = belt.number("bending_damping_n_m_s_per_rad");
+  spec.belt.cord_damping_n_s_per_m = belt.number("cord_damping_n_s_per_m");
+  spec.belt.fulcrum_offset_m = belt.number("fulcrum_offset_m");
   belt.finish();
 
   const json& pulleys = top.at("pulley");
@@ -242,6 +330,11 @@ ModelSpec spec_from_json(const json& root) {
     p.center_m = r.vec2("center_m");
     p.drive_speed_rad_per_s = r.optional_number("drive_speed_rad_per_s");
     p.load_torque_n_m = r.number("load_torque_n_m");
+    p.drive_harmonics = harmonics(r.at("drive_harmonics"), r.key_path("drive_harmonics"),
+                                  "amplitude_rad_per_s");
+    p.load_harmonics =
+        harmonics(r.at("load_harmonics"), r.key_path("load_harmonics"), "amplitude_n_m");
+    p.inertia_kg_m2 = r.number("inertia_kg_m2");
     p.tip_land_m = r.number("tip_land_m");
     p.mount = parse_enum(r.key_path("mount"), r.text("mount"), kMounts);
     p.slide_direction = r.vec2("slide_direction");
@@ -251,6 +344,32 @@ ModelSpec spec_from_json(const json& root) {
     r.finish();
     spec.pulleys.push_back(p);
   }
+
+  ObjectReader contact(top.at("contact"), "contact");
+  ContactSpec& c = spec.contact;
+  c.flank_stiffness_n_per_m = contact.number("flank_stiffness_n_per_m");
+  c.flank_damping_n_s_per_m = contact.number("flank_damping_n_s_per_m");
+  c.radial_stiffness_n_per_m = contact.number("radial_stiffness_n_per_m");
+  c.radial_damping_n_s_per_m = contact.number("radial_damping_n_s_per_m");
+  c.back_stiffness_n_per_m = contact.number("back_stiffness_n_per_m");
+  c.back_damping_n_s_per_m = contact.number("back_damping_n_s_per_m");
+  c.friction_coefficient = contact.number("friction_coefficient");
+  c.friction_regularisation_m_per_s = contact.number("friction_regularisation_m_per_s");
+  c.force_height_m = contact.number("force_height_m");
+  c.force_angle_rad = contact.number("force_angle_rad");
+  c.backlash_m = contact.number("backlash_m");
+  c.tip_clearance_m = contact.number("tip_clearance_m");
+  contact.finish();
+
+  ObjectReader simulation(top.at("simulation"), "simulation");
+  SimulationSpec& sim = spec.simulation;
+  sim.settle_revolutions = simulation.number("settle_revolutions");
+  sim.record_revolutions = simulation.number("record_revolutions");
+  sim.sample_rate_hz = simulation.number("sample_rate_hz");
+  sim.relative_tolerance = simulation.number("relative_tolerance");
+  sim.absolute_tolerance_m = simulation.number("absolute_tolerance_m");
+  sim.max_order = simulation.integer("max_order");
+  simulation.finish();
 
   ObjectReader preload(top.at("preload"), "preload");
   spec.preload.tension_n = preload.number("tension_n");
@@ -282,7 +401,11 @@ json spec_to_json(const ModelSpec& spec) {
                {"mass_per_length_kg_per_m", spec.belt.mass_per_length_kg_per_m},
                {"cord_stiffness_n", spec.belt.cord_stiffness_n},
                {"pitch_line_to_back_m", spec.belt.pitch_line_to_back_m},
-               {"pitch_line_differential_m", spec.belt.pitch_line_differential_m}};
+               {"pitch_line_differential_m", spec.belt.pitch_line_differential_m},
+               {"bending_stiffness_n_m_per_rad", spec.belt.bending_stiffness_n_m_per_rad},
+               {"bending_damping_n_m_s_per_rad", spec.belt.bending_damping_n_m_s_per_rad},
+               {"cord_damping_n_s_per_m", spec.belt.cord_damping_n_s_per_m},
+               {"fulcrum_offset_m", spec.belt.fulcrum_offset_m}};
   json pulleys = json::array();
   for (const PulleySpec& p : spec.pulleys) {
     pulleys.push_back({{"name", p.name},
@@ -293,6 +416,9 @@ json spec_to_json(const ModelSpec& spec) {
                        {"drive_speed_rad_per_s",
                         p.drive_speed_rad_per_s ? json(*p.drive_speed_rad_per_s) : json(nullptr)},
                        {"load_torque_n_m", p.load_torque_n_m},
+                       {"drive_harmonics", harmonics_json(p.drive_harmonics, "amplitude_rad_per_s")},
+                       {"load_harmonics", harmonics_json(p.load_harmonics, "amplitude_n_m")},
+                       {"inertia_kg_m2", p.inertia_kg_m2},
                        {"tip_land_m", p.tip_land_m},
                        {"mount", enum_name(p.mount, kMounts)},
                        {"slide_direction", vec2_json(p.slide_direction)},
@@ -300,8 +426,30 @@ json spec_to_json(const ModelSpec& spec) {
                        {"eccentric_pivot_m", vec2_json(p.eccentric_pivot_m)},
                        {"eccentric_radius_m", p.eccentric_radius_m}});
   }
+  const ContactSpec& c = spec.contact;
+  const SimulationSpec& sim = spec.simulation;
+  json contact = {{"flank_stiffness_n_per_m", c.flank_stiffness_n_per_m},
+                  {"flank_damping_n_s_per_m", c.flank_damping_n_s_per_m},
+                  {"radial_stiffness_n_per_m", c.radial_stiffness_n_per_m},
+                  {"radial_damping_n_s_per_m", c.radial_damping_n_s_per_m},
+                  {"back_stiffness_n_per_m", c.back_stiffness_n_per_m},
+                  {"back_damping_n_s_per_m", c.back_damping_n_s_per_m},
+                  {"friction_coefficient", c.friction_coefficient},
+                  {"friction_regularisation_m_per_s", c.friction_regularisation_m_per_s},
+                  {"force_height_m", c.force_height_m},
+                  {"force_angle_rad", c.force_angle_rad},
+                  {"backlash_m", c.backlash_m},
+                  {"tip_clearance_m", c.tip_clearance_m}};
+  json simulation = {{"settle_revolutions", sim.settle_revolutions},
+                     {"record_revolutions", sim.record_revolutions},
+                     {"sample_rate_hz", sim.sample_rate_hz},
+                     {"relative_tolerance", sim.relative_tolerance},
+                     {"absolute_tolerance_m", sim.absolute_tolerance_m},
+                     {"max_order", sim.max_order}};
   return {{"belt", belt},
           {"pulley", pulleys},
+          {"contact", contact},
+          {"simulation", simulation},
           {"preload", {{"tension_n", spec.preload.tension_n}, {"adjust", spec.preload.adjust}}}};
 }
 

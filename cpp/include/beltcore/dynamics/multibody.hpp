@@ -60,6 +60,26 @@ class ForceElement {
   /// Power dissipated by the element at this state, W (>= 0 for passive elements).
   virtual double dissipated_power(double /*t*/, const double* /*z*/) const { return 0.0; }
 
+  // Event state. An element whose force law switches (contact on/off, friction
+  // saturation) keeps its current mode here, frozen between events so that the residual
+  // is smooth in every interval, and reports root functions where the mode must change.
+
+  /// Number of root functions of the element (fixed).
+  virtual int root_count() const { return 0; }
+  /// Root functions (root_count() values). Located crossings are passed to update_modes.
+  virtual void roots(double /*t*/, const double* /*z*/, double* /*g*/) const {}
+  /// Directions to report (root_count() values): -1 falling, +1 rising, 0 both.
+  virtual void root_directions(int* direction) const {
+    for (int i = 0; i < root_count(); ++i) direction[i] = 0;
+  }
+  /// Sets the modes from the state (at the start of a run).
+  virtual void initialise_modes(double /*t*/, const double* /*z*/) {}
+  /// Updates the modes after root crossings; found[i] is +1 / -1 for a rising / falling
+  /// crossing of root i, 0 otherwise. Returns true if a mode changed.
+  virtual bool update_modes(double /*t*/, const int* /*found*/, const double* /*z*/) {
+    return false;
+  }
+
  private:
   int body_a_;
   int body_b_;
@@ -90,6 +110,19 @@ class MultibodySystem : public DaeSystem {
                 std::vector<Eigen::Triplet<double>>& out) override;
   int jacobian_capacity() const override;
   void differential_ids(double* id) const override;
+  int root_count() const override { return root_total_; }
+  void roots(double t, const double* y, const double* yp, double* g) override;
+  void root_directions(int* direction) const override;
+  bool handle_event(double t, const int* found, double* y, double* yp) override;
+
+  /// Sets every element's modes from the state y at time t (call before integrating).
+  void initialise_modes(double t, const double* y);
+  /// The elements (for reading forces and modes in outputs).
+  const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
+  /// Gathers the element's inputs z (12) for state y at time t.
+  void element_inputs(int element, double t, const double* y, double* z) const {
+    gather(element, t, y, z);
+  }
 
   /// Number of free coordinates n.
   int free_count() const { return free_count_; }
@@ -114,7 +147,9 @@ class MultibodySystem : public DaeSystem {
   std::vector<std::unique_ptr<ForceElement>> elements_;
   std::vector<int> index_;    // (3 x bodies) free index or -1
   std::vector<double> mass_;  // (n) mass or inertia of each free coordinate
+  std::vector<int> root_offset_;  // (elements) first root of each element
   int free_count_ = 0;
+  int root_total_ = 0;
 };
 
 /// Isotropic zero-length spring-damper between a point of body a and a point of body b
@@ -148,6 +183,24 @@ class RotarySpringDamper : public ForceElementT<RotarySpringDamper> {
 
  private:
   double k_, c_, rest_;
+};
+
+/// A torque on body a given by a function of time and of the body's angle and speed
+/// (drive or load torques with harmonics of the body's own rotation). N m.
+class AppliedTorque : public ForceElementT<AppliedTorque> {
+ public:
+  /// torque(t, angle, speed) with its derivatives d/dangle and d/dspeed.
+  struct Law {
+    std::function<double(double, double, double)> value;
+    std::function<double(double, double, double)> d_angle;
+    std::function<double(double, double, double)> d_speed;
+  };
+  AppliedTorque(int body, Law law);
+  template <typename S>
+  void compute(double t, const S* z, S* f) const;
+
+ private:
+  Law law_;
 };
 
 }  // namespace beltcore

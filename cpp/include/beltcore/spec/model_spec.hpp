@@ -31,6 +31,22 @@ struct BeltSpec {
   double cord_stiffness_n = 0.0;           ///< cord EA, N per unit strain
   double pitch_line_to_back_m = 0.0;       ///< pitch line to belt back, m
   double pitch_line_differential_m = 0.0;  ///< PLD: pitch line to belt land, m
+  /// Rotational stiffness at each fulcrum (paper: "bending stiffness"), N m/rad.
+  double bending_stiffness_n_m_per_rad = 0.0;
+  /// Rotational damping at each fulcrum (paper: "bending damping"), N m s/rad.
+  double bending_damping_n_m_s_per_rad = 0.0;
+  /// Axial (and shear) damping of the cord at each fulcrum, N s/m.
+  double cord_damping_n_s_per_m = 0.0;
+  /// Fulcrums at x = +-pitch/2 + this along the pitch line from the tooth centre, m.
+  double fulcrum_offset_m = 0.0;
+};
+
+/// One harmonic of a drive or load, in the pulley's own rotation angle theta:
+/// amplitude cos(order theta + phase).
+struct Harmonic {
+  int order = 1;           ///< 1..
+  double amplitude = 0.0;  ///< rad/s for a speed drive, N m for a load torque
+  double phase_rad = 0.0;
 };
 
 /// Which face of the belt wraps a pulley.
@@ -49,6 +65,9 @@ struct PulleySpec {
   /// Kinematic drive speed, rad/s, in the belt's running sense; empty if not driven.
   std::optional<double> drive_speed_rad_per_s;
   double load_torque_n_m = 0.0;  ///< resisting torque absorbed from the belt, N m
+  std::vector<Harmonic> drive_harmonics;  ///< speed drive fluctuation (up to 5), rad/s
+  std::vector<Harmonic> load_harmonics;   ///< load torque fluctuation (up to 5), N m
+  double inertia_kg_m2 = 0.0;  ///< rotary inertia about the axle (free pulleys), kg m^2
   double tip_land_m = 0.0;       ///< tooth thickness on the pitch circle (paper eq. 1), m
   MountKind mount = MountKind::kFixed;
   /// Slide mount: unit-free direction of travel; zero means "along the hub load".
@@ -66,11 +85,39 @@ struct PreloadSpec {
   std::string adjust;      ///< pulley moved to reach tension_n; empty: geometry decides
 };
 
+/// Contact force laws and groove geometry. JSON object "contact".
+struct ContactSpec {
+  double flank_stiffness_n_per_m = 0.0;   ///< belt tooth flank vs groove flank
+  double flank_damping_n_s_per_m = 0.0;
+  double radial_stiffness_n_per_m = 0.0;  ///< belt land on pulley tip, tooth tip on groove bottom
+  double radial_damping_n_s_per_m = 0.0;  ///< paper: "radial damping"
+  double back_stiffness_n_per_m = 0.0;    ///< belt back on idlers; teeth on plain pulleys
+  double back_damping_n_s_per_m = 0.0;    ///< paper: "back damping"
+  double friction_coefficient = 0.0;      ///< Coulomb, all contacts
+  double friction_regularisation_m_per_s = 0.0;  ///< slip speed of full friction, m/s
+  double force_height_m = 0.0;     ///< paper: "point of applied force", above the land, m
+  double force_angle_rad = 0.0;    ///< paper: "angle of applied force", rad
+  double backlash_m = 0.0;         ///< normal flank clearance of a seated tooth, both sides, m
+  double tip_clearance_m = 0.0;    ///< groove depth minus tooth height, m
+};
+
+/// Integration and output. JSON object "simulation".
+struct SimulationSpec {
+  double settle_revolutions = 0.0;  ///< of the driving pulley, discarded transient
+  double record_revolutions = 0.0;  ///< of the driving pulley, recorded
+  double sample_rate_hz = 0.0;      ///< output grid
+  double relative_tolerance = 0.0;  ///< IDA rtol
+  double absolute_tolerance_m = 0.0;  ///< IDA atol on positions; velocities scaled by 1e3/s
+  int max_order = 2;                ///< BDF order limit (2: A-stable for the stiff cord)
+};
+
 /// The whole resolved drive.
 struct ModelSpec {
   BeltSpec belt;
   std::vector<PulleySpec> pulleys;
   PreloadSpec preload;
+  ContactSpec contact;
+  SimulationSpec simulation;
 };
 
 /// Checks every invariant of the spec (ranges, names, references, exactly one

@@ -1,0 +1,121 @@
+#pragma once
+/// Contact between one belt element (tooth + its pitch of belt) and one pulley, with the
+/// force laws switched by gap functions computed from the geometry of the moving bodies.
+///
+/// Element frame (as in geometry/tooth_section.hpp): origin on the pitch (cord) line at
+/// the tooth centre, x along the belt's running direction, y towards the teeth. The body
+/// reference point is the element's centre of mass, at (0, centroid_offset).
+///
+/// Contact points and their gaps (positive open):
+/// - toothed pulley wrapped by the teeth:
+///   * land (rear and front): the belt land at each fulcrum, (x_fulcrum, PLD), on the
+///     pulley's tip circle (paper: belt bottom land vs pulley tooth tip);
+///   * tip: the tooth tip (0, PLD + h) on the groove bottom;
+///   * flanks (front and rear): in the frame of the nearest groove, with s the tooth
+///     root's circumferential offset from the groove centre and u its lift above the tip
+///     circle, g = backlash/2 -+ s cos(a) + u sin(a) for the paper's "angle of applied
+///     force" a; the force acts at the paper's "point of applied force" (height above the
+///     land) on the flank, along the gap's gradient (-+cos a e_t + sin a e_r). A flank
+///     exists only while the tooth is in the groove (u < tooth height).
+/// - plain pulley wrapped by the teeth: the tooth tip on the pulley surface;
+/// - any pulley wrapped by the back: three back points (fulcrums and middle, y = -back).
+/// Normal law: linear spring-damper F = -k g - c g', active between onset (g falls
+/// through 0) and separation (F falls through 0), so the force never pulls. Friction:
+/// Coulomb regularised linearly, F_t = -mu F sat(v_slip / v_reg), with the two kinks as
+/// root functions. Modes are frozen between events (MultibodySystem re-initialises IDA).
+
+#include <array>
+
+#include "beltcore/dynamics/multibody.hpp"
+
+namespace beltcore {
+
+/// Geometry of the belt element (m, in the element frame).
+struct ElementGeometry {
+  double pitch_m = 0.0;
+  double fulcrum_offset_m = 0.0;   ///< fulcrums at x = +-pitch/2 + this
+  double centroid_offset_m = 0.0;  ///< centre of mass at y = this
+  double land_m = 0.0;             ///< PLD: the land at y = land
+  double tooth_height_m = 0.0;     ///< tooth from y = land to land + height
+  double tooth_width_m = 0.0;      ///< root width of the parabolic tooth
+  double back_m = 0.0;             ///< pitch line to back: the back at y = -back
+};
+
+/// Which face of the element meets what.
+enum class ContactKind { kToothedTeeth, kPlainTeeth, kBack };
+
+/// The pulley side of a contact (m).
+struct PulleyContactGeometry {
+  ContactKind kind = ContactKind::kToothedTeeth;
+  int teeth = 0;                ///< grooves (toothed)
+  double tip_radius_m = 0.0;    ///< toothed: outside radius (pulley tooth tips)
+  double root_radius_m = 0.0;   ///< toothed: groove bottom radius
+  double surface_radius_m = 0.0;  ///< plain teeth side or back side: contact surface radius
+  double backlash_m = 0.0;      ///< toothed: normal clearance of both flanks together
+};
+
+/// Force laws (SI).
+struct ContactLaw {
+  double flank_stiffness_n_per_m = 0.0;
+  double flank_damping_n_s_per_m = 0.0;
+  double radial_stiffness_n_per_m = 0.0;  ///< land and tip
+  double radial_damping_n_s_per_m = 0.0;
+  double back_stiffness_n_per_m = 0.0;    ///< back and plain-pulley contacts
+  double back_damping_n_s_per_m = 0.0;
+  double friction_coefficient = 0.0;
+  double friction_speed_m_per_s = 1e-3;   ///< regularisation speed v_reg
+  double force_height_m = 0.0;            ///< paper's point of applied force, above the land
+  double force_angle_rad = 0.0;           ///< paper's angle of applied force
+};
+
+/// Contact point kinds, for outputs.
+enum class ContactPoint { kLandRear, kLandFront, kTip, kFlankFront, kFlankRear, kBack, kPlainTip };
+
+/// One tooth (body a) against one pulley (body b, its reference point at its centre).
+class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
+ public:
+  static constexpr int kMaxPoints = 5;
+  static constexpr int kRootsPerPoint = 3;
+
+  ToothPulleyContact(int tooth_body, int pulley_body, const ElementGeometry& element,
+                     const PulleyContactGeometry& pulley, const ContactLaw& law);
+
+  template <typename S>
+  void compute(double t, const S* z, S* f) const;
+
+  int root_count() const override { return kMaxPoints * kRootsPerPoint; }
+  void roots(double t, const double* z, double* g) const override;
+  void root_directions(int* direction) const override;
+  void initialise_modes(double t, const double* z) override;
+  bool update_modes(double t, const int* found, const double* z) override;
+  double dissipated_power(double t, const double* z) const override;
+
+  /// Number of contact points of this pair and the kind of each.
+  int point_count() const { return point_count_; }
+  ContactPoint point_kind(int i) const { return kinds_[i]; }
+  /// Normal force magnitude (N, >= 0) at each point for inputs z (point_count() values).
+  void normal_forces(const double* z, double* out) const;
+  /// Whether point i is in contact (its current mode).
+  bool active(int i) const { return active_[i]; }
+
+ private:
+  // Kinematics of point i for inputs z: gap, gap rate, normal on the tooth, application
+  // point (element frame), slip velocity and its direction. Returns false when the tooth
+  // is too far from the pulley for any contact.
+  template <typename S>
+  struct PointState;
+  template <typename S>
+  bool near(const S* z) const;
+  template <typename S>
+  PointState<S> point_state(int i, const S* z) const;
+
+  ElementGeometry element_;
+  PulleyContactGeometry pulley_;
+  ContactLaw law_;
+  int point_count_ = 0;
+  std::array<ContactPoint, kMaxPoints> kinds_{};
+  std::array<bool, kMaxPoints> active_{};
+  std::array<int, kMaxPoints> friction_mode_{};  // -1, 0 (linear), +1
+};
+
+}  // namespace beltcore

@@ -1,0 +1,277 @@
+#include "beltcore/dynamics/tooth_contact.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+
+#include "beltcore/common/error.hpp"
+#include "beltcore/dynamics/planar.hpp"
+
+namespace beltcore {
+
+namespace {
+
+template <typename S>
+double value_of(const S& x) {
+  if constexpr (std::is_same_v<S, double>) {
+    return x;
+  } else {
+    return x.value();
+  }
+}
+
+}  // namespace
+
+template <typename S>
+struct ToothPulleyContact::PointState {
+  S gap;                     // m, positive open
+  S gap_rate;                // m/s
+  double gate = 0.0;         // onset root value (m): the gap, or for a flank max(gap, u - h)
+  double stiffness = 0.0;    // N/m
+  double damping = 0.0;      // N s/m
+  planar::Vec<S> normal;     // unit, on the tooth, along the gap's gradient
+  planar::Vec<S> position;   // application point, global, m
+  planar::Vec<S> arm;        // from the tooth's centre of mass to the point, m
+  planar::Vec<S> slip_direction;  // unit, perpendicular to the normal
+  S slip;                    // tooth point velocity relative to the pulley surface, m/s
+};
+
+ToothPulleyContact::ToothPulleyContact(int tooth_body, int pulley_body,
+                                       const ElementGeometry& element,
+                                       const PulleyContactGeometry& pulley, const ContactLaw& law)
+    : ForceElementT(tooth_body, pulley_body), element_(element), pulley_(pulley), law_(law) {
+  BELTCORE_DEMAND(pulley_body >= 0, "a tooth contact needs a pulley body");
+  switch (pulley_.kind) {
+    case ContactKind::kToothedTeeth:
+      kinds_ = {ContactPoint::kLandRear, ContactPoint::kLandFront, ContactPoint::kTip,
+                ContactPoint::kFlankFront, ContactPoint::kFlankRear};
+      point_count_ = 5;
+      BELTCORE_DEMAND(pulley_.teeth > 0 && pulley_.tip_radius_m > 0.0, "toothed pulley geometry");
+      break;
+    case ContactKind::kPlainTeeth:
+      kinds_[0] = ContactPoint::kPlainTip;
+      point_count_ = 1;
+      break;
+    case ContactKind::kBack:
+      kinds_[0] = kinds_[1] = kinds_[2] = ContactPoint::kBack;
+      point_count_ = 3;
+      break;
+  }
+}
+
+template <typename S>
+bool ToothPulleyContact::near(const S* z) const {
+  const double dx = value_of(z[0]) - value_of(z[6]);
+  const double dy = value_of(z[1]) - value_of(z[7]);
+  const double reach = std::max(pulley_.tip_radius_m, pulley_.surface_radius_m) +
+                       element_.pitch_m + element_.tooth_height_m + element_.land_m +
+                       element_.back_m;
+  return dx * dx + dy * dy < reach * reach;
+}
+
+template <typename S>
+ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S* z) const {
+  using planar::Vec;
+  const ElementGeometry& e = element_;
+  const double cy = e.centroid_offset_m;
+  const Vec<S> center{z[6], z[7]};
+  const Vec<S> center_velocity{z[9], z[10]};
+  const S omega = z[11];
+  PointState<S> st;
+  const ContactPoint kind = kinds_[i];
+
+  // Radial contacts: a point of the element against a circle of the pulley.
+  if (kind != ContactPoint::kFlankFront && kind != ContactPoint::kFlankRear) {
+    double ex = 0.0, ey = 0.0, radius = 0.0;
+    const double rear = -0.5 * e.pitch_m + e.fulcrum_offset_m;
+    const double front = 0.5 * e.pitch_m + e.fulcrum_offset_m;
+    switch (kind) {
+      case ContactPoint::kLandRear:
+        ex = rear, ey = e.land_m, radius = pulley_.tip_radius_m;
+        break;
+      case ContactPoint::kLandFront:
+        ex = front, ey = e.land_m, radius = pulley_.tip_radius_m;
+        break;
+      case ContactPoint::kTip:
+        ex = 0.0, ey = e.land_m + e.tooth_height_m, radius = pulley_.root_radius_m;
+        break;
+      case ContactPoint::kPlainTip:
+        ex = 0.0, ey = e.land_m + e.tooth_height_m, radius = pulley_.surface_radius_m;
+        break;
+      default:  // back points: rear fulcrum, middle, front fulcrum
+        ex = i == 0 ? rear : (i == 1 ? 0.5 * (rear + front) : front);
+        ey = -e.back_m, radius = pulley_.surface_radius_m;
+        break;
+    }
+    const auto m = planar::point_motion(z, z + 3, ex, ey - cy);
+    const Vec<S> rel = m.position - center;
+    const S r = sqrt(planar::dot(rel, rel));
+    st.normal = {rel.x / r, rel.y / r};
+    st.gap = r - radius;
+    st.gap_rate = planar::dot(st.normal, m.velocity - center_velocity);
+    st.gate = value_of(st.gap);
+    st.position = m.position;
+    st.arm = m.arm;
+    st.slip_direction = planar::perp(st.normal);
+    const Vec<S> surface = center_velocity + omega * planar::perp(rel);
+    st.slip = planar::dot(st.slip_direction, m.velocity - surface);
+    const bool back = kind == ContactPoint::kBack || kind == ContactPoint::kPlainTip;
+    st.stiffness = back ? law_.back_stiffness_n_per_m : law_.radial_stiffness_n_per_m;
+    st.damping = back ? law_.back_damping_n_s_per_m : law_.radial_damping_n_s_per_m;
+    return st;
+  }
+
+  // Flanks, in the frame of the groove nearest to the tooth root.
+  const auto root = planar::point_motion(z, z + 3, 0.0, e.land_m - cy);
+  const Vec<S> rel = root.position - center;
+  const S r = sqrt(planar::dot(rel, rel));
+  const Vec<S> er{rel.x / r, rel.y / r};
+  const Vec<S> et = planar::perp(er);
+  const S bearing = atan2(rel.y, rel.x);
+  const double groove_angle = 2.0 * M_PI / pulley_.teeth;
+  const double k = std::round((value_of(bearing) - value_of(z[8])) / groove_angle);
+  const S delta = bearing - z[8] - k * groove_angle;  // rad, offset from the groove centre
+  const S s = r * delta;                              // m, along the circumference
+  const S u = r - pulley_.tip_radius_m;               // m, lift above the tip circle
+  const Vec<S> vrel = root.velocity - center_velocity;
+  const S r_rate = planar::dot(er, vrel);
+  const S delta_rate = planar::dot(et, vrel) / r - omega;
+  const S s_rate = r_rate * delta + r * delta_rate;
+  const double ca = std::cos(law_.force_angle_rad), sa = std::sin(law_.force_angle_rad);
+  const double side = kind == ContactPoint::kFlankFront ? 1.0 : -1.0;
+  st.gap = 0.5 * pulley_.backlash_m - side * ca * s + sa * u;
+  st.gap_rate = -side * ca * s_rate + sa * r_rate;
+  st.normal = {-side * ca * et.x + sa * er.x, -side * ca * et.y + sa * er.y};
+  st.gate = std::max(value_of(st.gap), value_of(u) - e.tooth_height_m);
+  const double h = std::clamp(law_.force_height_m, 0.0, e.tooth_height_m);
+  const double half_width = 0.5 * e.tooth_width_m * std::sqrt(1.0 - h / e.tooth_height_m);
+  const auto m = planar::point_motion(z, z + 3, side * half_width, e.land_m + h - cy);
+  st.position = m.position;
+  st.arm = m.arm;
+  st.slip_direction = planar::perp(st.normal);
+  const Vec<S> surface = center_velocity + omega * planar::perp(m.position - center);
+  st.slip = planar::dot(st.slip_direction, m.velocity - surface);
+  st.stiffness = law_.flank_stiffness_n_per_m;
+  st.damping = law_.flank_damping_n_s_per_m;
+  return st;
+}
+
+template <typename S>
+void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
+  for (int j = 0; j < 6; ++j) f[j] = S(0.0);
+  if (!near(z)) return;
+  for (int i = 0; i < point_count_; ++i) {
+    if (!active_[i]) continue;
+    const PointState<S> st = point_state(i, z);
+    const S normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+    const S friction_factor =
+        friction_mode_[i] == 0 ? S(st.slip / law_.friction_speed_m_per_s) : S(friction_mode_[i]);
+    const S tangential = -law_.friction_coefficient * normal * friction_factor;
+    const planar::Vec<S> force{normal * st.normal.x + tangential * st.slip_direction.x,
+                               normal * st.normal.y + tangential * st.slip_direction.y};
+    const planar::Vec<S> center{z[6], z[7]};
+    f[0] += force.x;
+    f[1] += force.y;
+    f[2] += planar::cross(st.arm, force);
+    f[3] -= force.x;
+    f[4] -= force.y;
+    f[5] -= planar::cross(st.position - center, force);
+  }
+}
+
+void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
+  for (int j = 0; j < root_count(); ++j) g[j] = 1.0;
+  if (!near(z)) {
+    // Out of reach: an active point (left without a separation) reports a crossing.
+    for (int i = 0; i < point_count_; ++i) g[kRootsPerPoint * i] = active_[i] ? -1.0 : 1.0;
+    return;
+  }
+  for (int i = 0; i < point_count_; ++i) {
+    const PointState<double> st = point_state(i, z);
+    double* gi = g + kRootsPerPoint * i;
+    if (active_[i]) {
+      gi[0] = -st.stiffness * st.gap - st.damping * st.gap_rate;  // separation: F falls to 0
+      gi[1] = st.slip / law_.friction_speed_m_per_s - 1.0;
+      gi[2] = st.slip / law_.friction_speed_m_per_s + 1.0;
+    } else {
+      gi[0] = st.gate;  // onset: the gap falls through 0
+    }
+  }
+}
+
+void ToothPulleyContact::root_directions(int* direction) const {
+  for (int i = 0; i < kMaxPoints; ++i) {
+    direction[kRootsPerPoint * i] = -1;  // onset and separation are both falling crossings
+    direction[kRootsPerPoint * i + 1] = 0;
+    direction[kRootsPerPoint * i + 2] = 0;
+  }
+}
+
+void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
+  const bool reach = near(z);
+  for (int i = 0; i < kMaxPoints; ++i) {
+    active_[i] = false;
+    friction_mode_[i] = 0;
+    if (i >= point_count_ || !reach) continue;
+    const PointState<double> st = point_state(i, z);
+    active_[i] = st.gate < 0.0;
+    const double ratio = st.slip / law_.friction_speed_m_per_s;
+    friction_mode_[i] = ratio > 1.0 ? 1 : (ratio < -1.0 ? -1 : 0);
+  }
+}
+
+bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const double* z) {
+  bool changed = false;
+  for (int i = 0; i < point_count_; ++i) {
+    const int* fi = found + kRootsPerPoint * i;
+    if (fi[0] != 0) {
+      active_[i] = !active_[i];
+      changed = true;
+      if (active_[i] && near(z)) {
+        const double ratio = point_state(i, z).slip / law_.friction_speed_m_per_s;
+        friction_mode_[i] = ratio > 1.0 ? 1 : (ratio < -1.0 ? -1 : 0);
+      }
+      continue;
+    }
+    if (!active_[i]) continue;
+    if (fi[1] != 0) {
+      friction_mode_[i] = fi[1] > 0 ? 1 : 0;
+      changed = true;
+    }
+    if (fi[2] != 0) {
+      friction_mode_[i] = fi[2] < 0 ? -1 : 0;
+      changed = true;
+    }
+  }
+  return changed;
+}
+
+void ToothPulleyContact::normal_forces(const double* z, double* out) const {
+  const bool reach = near(z);
+  for (int i = 0; i < point_count_; ++i) {
+    out[i] = 0.0;
+    if (!active_[i] || !reach) continue;
+    const PointState<double> st = point_state(i, z);
+    out[i] = std::max(0.0, -st.stiffness * st.gap - st.damping * st.gap_rate);
+  }
+}
+
+double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const {
+  if (!near(z)) return 0.0;
+  double power = 0.0;
+  for (int i = 0; i < point_count_; ++i) {
+    if (!active_[i]) continue;
+    const PointState<double> st = point_state(i, z);
+    const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+    const double factor = friction_mode_[i] == 0 ? st.slip / law_.friction_speed_m_per_s
+                                                 : static_cast<double>(friction_mode_[i]);
+    power += st.damping * st.gap_rate * st.gap_rate +
+             law_.friction_coefficient * normal * factor * st.slip;
+  }
+  return power;
+}
+
+template void ToothPulleyContact::compute<double>(double, const double*, double*) const;
+template void ToothPulleyContact::compute<ElementAd>(double, const ElementAd*, ElementAd*) const;
+
+}  // namespace beltcore
