@@ -2,7 +2,7 @@
 # dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
 #   common <- spec <- geometry <- (bindings, app)
 #   common <- integrator <- dynamics
-#   (geometry, dynamics) <- model
+#   (geometry, dynamics) <- model <- pipeline
 
 function(beltcore_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
@@ -36,8 +36,12 @@ beltcore_module(dynamics
   DEPS beltcore_integrator)
 
 beltcore_module(model
-  SOURCES src/model/chain_placement.cpp
+  SOURCES src/model/chain_placement.cpp src/model/belt_model.cpp
   DEPS beltcore_geometry beltcore_dynamics)
+
+beltcore_module(pipeline
+  SOURCES src/pipeline/simulate.cpp
+  DEPS beltcore_model)
 
 if(BELTCORE_BUILD_APP)
   add_executable(beltcore-sim app/beltcore_sim.cpp)

@@ -24,16 +24,16 @@ double value_of(const S& x) {
 
 template <typename S>
 struct ToothPulleyContact::PointState {
-  S gap;                     // m, positive open
-  S gap_rate;                // m/s
-  double gate = 0.0;         // onset root value (m): the gap, or for a flank max(gap, u - h)
-  double stiffness = 0.0;    // N/m
-  double damping = 0.0;      // N s/m
-  planar::Vec<S> normal;     // unit, on the tooth, along the gap's gradient
-  planar::Vec<S> position;   // application point, global, m
-  planar::Vec<S> arm;        // from the tooth's centre of mass to the point, m
+  S gap;                          // m, positive open
+  S gap_rate;                     // m/s
+  double gate = 0.0;              // onset root value (m): the gap, or for a flank max(gap, u - h)
+  double stiffness = 0.0;         // N/m
+  double damping = 0.0;           // N s/m
+  planar::Vec<S> normal;          // unit, on the tooth, along the gap's gradient
+  planar::Vec<S> position;        // application point, global, m
+  planar::Vec<S> arm;             // from the tooth's centre of mass to the point, m
   planar::Vec<S> slip_direction;  // unit, perpendicular to the normal
-  S slip;                    // tooth point velocity relative to the pulley surface, m/s
+  S slip;                         // tooth point velocity relative to the pulley surface, m/s
 };
 
 ToothPulleyContact::ToothPulleyContact(int tooth_body, int pulley_body,
@@ -46,15 +46,17 @@ ToothPulleyContact::ToothPulleyContact(int tooth_body, int pulley_body,
       kinds_ = {ContactPoint::kLandRear, ContactPoint::kLandFront, ContactPoint::kTip,
                 ContactPoint::kFlankFront, ContactPoint::kFlankRear};
       point_count_ = 5;
-      BELTCORE_DEMAND(pulley_.teeth > 0 && pulley_.tip_radius_m > 0.0, "toothed pulley geometry");
+      BELTCORE_DEMAND(pulley_.teeth > 0 && pulley_.land_radius_m > 0.0 &&
+                          pulley_.flank_radius_m > 0.0 && pulley_.root_radius_m > 0.0,
+                      "toothed pulley geometry");
       break;
     case ContactKind::kPlainTeeth:
       kinds_[0] = ContactPoint::kPlainTip;
       point_count_ = 1;
       break;
     case ContactKind::kBack:
-      kinds_[0] = kinds_[1] = kinds_[2] = ContactPoint::kBack;
-      point_count_ = 3;
+      kinds_[0] = kinds_[1] = ContactPoint::kBack;
+      point_count_ = 2;
       break;
   }
 }
@@ -63,7 +65,7 @@ template <typename S>
 bool ToothPulleyContact::near(const S* z) const {
   const double dx = value_of(z[0]) - value_of(z[6]);
   const double dy = value_of(z[1]) - value_of(z[7]);
-  const double reach = std::max(pulley_.tip_radius_m, pulley_.surface_radius_m) +
+  const double reach = std::max(pulley_.land_radius_m, pulley_.surface_radius_m) +
                        element_.pitch_m + element_.tooth_height_m + element_.land_m +
                        element_.back_m;
   return dx * dx + dy * dy < reach * reach;
@@ -87,10 +89,10 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
     const double front = 0.5 * e.pitch_m + e.fulcrum_offset_m;
     switch (kind) {
       case ContactPoint::kLandRear:
-        ex = rear, ey = e.land_m, radius = pulley_.tip_radius_m;
+        ex = rear, ey = e.land_m, radius = pulley_.land_radius_m;
         break;
       case ContactPoint::kLandFront:
-        ex = front, ey = e.land_m, radius = pulley_.tip_radius_m;
+        ex = front, ey = e.land_m, radius = pulley_.land_radius_m;
         break;
       case ContactPoint::kTip:
         ex = 0.0, ey = e.land_m + e.tooth_height_m, radius = pulley_.root_radius_m;
@@ -98,8 +100,8 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
       case ContactPoint::kPlainTip:
         ex = 0.0, ey = e.land_m + e.tooth_height_m, radius = pulley_.surface_radius_m;
         break;
-      default:  // back points: rear fulcrum, middle, front fulcrum
-        ex = i == 0 ? rear : (i == 1 ? 0.5 * (rear + front) : front);
+      default:  // back points: rear and front fulcrum
+        ex = i == 0 ? rear : front;
         ey = -e.back_m, radius = pulley_.surface_radius_m;
         break;
     }
@@ -132,7 +134,7 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
   const double k = std::round((value_of(bearing) - value_of(z[8])) / groove_angle);
   const S delta = bearing - z[8] - k * groove_angle;  // rad, offset from the groove centre
   const S s = r * delta;                              // m, along the circumference
-  const S u = r - pulley_.tip_radius_m;               // m, lift above the tip circle
+  const S u = r - pulley_.flank_radius_m;             // m, lift above the seated position
   const Vec<S> vrel = root.velocity - center_velocity;
   const S r_rate = planar::dot(er, vrel);
   const S delta_rate = planar::dot(et, vrel) / r - omega;
@@ -191,8 +193,10 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
     double* gi = g + kRootsPerPoint * i;
     if (active_[i]) {
       gi[0] = -st.stiffness * st.gap - st.damping * st.gap_rate;  // separation: F falls to 0
-      gi[1] = st.slip / law_.friction_speed_m_per_s - 1.0;
-      gi[2] = st.slip / law_.friction_speed_m_per_s + 1.0;
+      if (law_.friction_coefficient > 0.0) {
+        gi[1] = st.slip / law_.friction_speed_m_per_s - 1.0;
+        gi[2] = st.slip / law_.friction_speed_m_per_s + 1.0;
+      }
     } else {
       gi[0] = st.gate;  // onset: the gap falls through 0
     }
@@ -221,29 +225,26 @@ void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
 }
 
 bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const double* z) {
-  bool changed = false;
+  // Only an onset makes the force jump (the damper's -c g' appears at g = 0): it needs a
+  // re-initialisation. Separation (F = 0) and the friction kinks are continuous in the
+  // state, so the new mode takes over without restarting the integrator.
+  bool discontinuous = false;
   for (int i = 0; i < point_count_; ++i) {
     const int* fi = found + kRootsPerPoint * i;
     if (fi[0] != 0) {
       active_[i] = !active_[i];
-      changed = true;
       if (active_[i] && near(z)) {
         const double ratio = point_state(i, z).slip / law_.friction_speed_m_per_s;
         friction_mode_[i] = ratio > 1.0 ? 1 : (ratio < -1.0 ? -1 : 0);
+        discontinuous = true;
       }
       continue;
     }
     if (!active_[i]) continue;
-    if (fi[1] != 0) {
-      friction_mode_[i] = fi[1] > 0 ? 1 : 0;
-      changed = true;
-    }
-    if (fi[2] != 0) {
-      friction_mode_[i] = fi[2] < 0 ? -1 : 0;
-      changed = true;
-    }
+    if (fi[1] != 0) friction_mode_[i] = fi[1] > 0 ? 1 : 0;
+    if (fi[2] != 0) friction_mode_[i] = fi[2] < 0 ? -1 : 0;
   }
-  return changed;
+  return discontinuous;
 }
 
 void ToothPulleyContact::normal_forces(const double* z, double* out) const {

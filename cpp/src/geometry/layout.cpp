@@ -156,10 +156,7 @@ PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector
     direction.normalize();
     adj.direction = direction;
   }
-  auto place = [&](double q) -> Eigen::Vector2d {
-    if (p.mount == MountKind::kSlide) return p.center_m + q * direction;
-    return p.eccentric_pivot_m + p.eccentric_radius_m * Eigen::Vector2d(std::cos(q), std::sin(q));
-  };
+  auto place = [&](double q) -> Eigen::Vector2d { return adjusted_center(p, direction, q); };
   // f(q) = path length - target, or NaN where the geometry is infeasible.
   auto residual = [&](double q) -> double {
     std::vector<Eigen::Vector2d> trial = centers;
@@ -233,6 +230,14 @@ PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector
 }
 
 }  // namespace
+
+Eigen::Vector2d adjusted_center(const PulleySpec& p, const Eigen::Vector2d& direction,
+                                double travel) {
+  if (p.mount == MountKind::kSlide) return p.center_m + travel * direction;
+  BELTCORE_DEMAND(p.mount == MountKind::kEccentric, "adjusted_center of a fixed pulley");
+  return p.eccentric_pivot_m +
+         p.eccentric_radius_m * Eigen::Vector2d(std::cos(travel), std::sin(travel));
+}
 
 std::vector<PathCircle> path_circles(const ModelSpec& spec,
                                      const std::vector<Eigen::Vector2d>& centers) {
@@ -372,7 +377,9 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
       out.frequencies_moving_hz.push_back(
           moving_string_frequency_hz(mode, s.length, tension[i], rho, v));
     }
-    if (v >= out.critical_speed_m_per_s) {
+    if (report.meshing_frequency_hz <= 0.0) {
+      // A static drive: no meshing, no resonance to report.
+    } else if (v >= out.critical_speed_m_per_s) {
       report.warnings.push_back("span " + label + ": the belt speed reaches the critical speed " +
                                 format_number(out.critical_speed_m_per_s) + " m/s");
     } else {

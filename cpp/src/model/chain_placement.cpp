@@ -41,7 +41,8 @@ Eigen::Vector2d PathWalker::point(double s) const {
   const Eigen::Vector2d start = path_.spans[(i + n - 1) % n].end - c.center;
   const double angle = c.sense * local / c.radius;
   const double ca = std::cos(angle), sa = std::sin(angle);
-  return c.center + Eigen::Vector2d(ca * start.x() - sa * start.y(), sa * start.x() + ca * start.y());
+  return c.center +
+         Eigen::Vector2d(ca * start.x() - sa * start.y(), sa * start.x() + ca * start.y());
 }
 
 Eigen::Vector2d PathWalker::tangent(double s) const {
@@ -61,73 +62,63 @@ int PathWalker::circle_at(double s) const {
 }
 
 namespace {
+// Arc length of the point one chord after s.
+double next_point(const PathWalker& walker, double s, double chord) {
+  // The chord to a later point grows with arc length; the arc is at least the chord
+  // and, on circles larger than the chord, below 1.2 chords.
+  const Eigen::Vector2d from = walker.point(s);
+  double lo = s + chord * (1.0 - 1e-12), hi = s + 1.2 * chord;
+  for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if ((walker.point(mid) - from).norm() < chord) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+}  // namespace
 
-// Walks `elements` chords of length c from arc length s0; returns the arc lengths.
-std::vector<double> walk(const PathWalker& walker, double s0, double c, int elements) {
+std::vector<double> walk_chords(const PathWalker& walker, const Chords& chords, int elements) {
   std::vector<double> s(elements + 1);
-  s[0] = s0;
+  s[0] = 0.0;
   for (int i = 0; i < elements; ++i) {
-    // The chord to the next point grows with the arc length; arc >= chord, and on
-    // circles of radius >= c the arc is below 1.1 chords.
-    const Eigen::Vector2d from = walker.point(s[i]);
-    double lo = s[i] + c * (1.0 - 1e-12), hi = s[i] + 1.2 * c;
-    for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      if ((walker.point(mid) - from).norm() < c) {
-        lo = mid;
-      } else {
-        hi = mid;
+    // On an arc, try the arc's chord; keep it if the next point stays on that arc.
+    const int circle = walker.circle_at(s[i]);
+    if (circle >= 0 && chords.wrap[circle] > 0.0) {
+      const double candidate = next_point(walker, s[i], chords.wrap[circle]);
+      if (walker.circle_at(candidate) == circle && candidate < walker.length()) {
+        s[i + 1] = candidate;
+        continue;
       }
     }
-    s[i + 1] = 0.5 * (lo + hi);
+    s[i + 1] = next_point(walker, s[i], chords.span);
   }
   return s;
 }
 
-}  // namespace
-
-ChainPlacement place_chain(const std::vector<PathCircle>& circles, const std::vector<int>& teeth,
-                           int elements, double pitch_m, double speed_m_per_s) {
-  BELTCORE_DEMAND(circles.size() == teeth.size() && elements > 2, "place_chain arguments");
-  std::vector<PathCircle> fulcrum_circles = circles;
-  double c = pitch_m;
-  std::vector<double> s;
-  // Fixed point: the chord sets the chain pitch circles, which set the path, whose
-  // closure with N chords sets the chord.
-  for (int outer = 0; outer < 20; ++outer) {
-    for (std::size_t j = 0; j < circles.size(); ++j) {
-      if (teeth[j] > 0) fulcrum_circles[j].radius = c / (2.0 * std::sin(M_PI / teeth[j]));
-    }
-    const PathWalker walker(fulcrum_circles);
-    const double L = walker.length();
-    // Closure: the N-th point lands back on the first. Secant on c.
-    auto closure = [&](double chord) { return walk(walker, 0.0, chord, elements).back() - L; };
-    double c0 = L / elements * 0.999, c1 = L / elements;
-    double f0 = closure(c0), f1 = closure(c1);
-    for (int it = 0; it < 50 && std::abs(f1) > 1e-13 * L; ++it) {
-      const double c2 = c1 - f1 * (c1 - c0) / (f1 - f0);
-      c0 = c1;
-      f0 = f1;
-      c1 = c2;
-      f1 = closure(c1);
-    }
-    const bool settled = std::abs(c1 - c) < 1e-15 * pitch_m;
-    c = c1;
-    if (settled && outer > 0) break;
-  }
-  for (std::size_t j = 0; j < circles.size(); ++j) {
-    if (teeth[j] > 0) fulcrum_circles[j].radius = c / (2.0 * std::sin(M_PI / teeth[j]));
-  }
+double closure_error(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
+                     int elements) {
   const PathWalker walker(fulcrum_circles);
-  s = walk(walker, 0.0, c, elements);
+  return walk_chords(walker, chords, elements).back() - walker.length();
+}
 
+double chain_pitch_radius(double chord, int teeth) {
+  return chord / (2.0 * std::sin(M_PI / teeth));
+}
+
+ChainPlacement place_chain(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
+                           int elements) {
+  BELTCORE_DEMAND(elements > 2 && chords.span > 0.0, "place_chain arguments");
+  const PathWalker walker(fulcrum_circles);
+  const std::vector<double> s = walk_chords(walker, chords, elements);
   ChainPlacement out;
-  out.chord_m = c;
-  for (const PathCircle& fc : fulcrum_circles) out.fulcrum_radii_m.push_back(fc.radius);
+  out.chords = chords;
+  out.circles = fulcrum_circles;
   for (int i = 0; i < elements; ++i) {
-    out.arc_lengths.push_back(s[i]);
     out.fulcrums.push_back(walker.point(s[i]));
-    out.velocities.push_back(speed_m_per_s * walker.tangent(s[i]));
+    out.tangents.push_back(walker.tangent(s[i]));
   }
   return out;
 }

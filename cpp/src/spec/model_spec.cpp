@@ -196,7 +196,8 @@ void validate(const ModelSpec& spec) {
     }
     if (p.drive_speed_rad_per_s) {
       ++drivers;
-      require_positive(at + ".drive_speed_rad_per_s", *p.drive_speed_rad_per_s);
+      // Zero is a static run (verification); the configuration asks for a speed > 0.
+      require_non_negative(at + ".drive_speed_rad_per_s", *p.drive_speed_rad_per_s);
     }
     if (!std::isfinite(p.load_torque_n_m)) {
       throw InputError(at + ".load_torque_n_m", "must be finite", format_number(p.load_torque_n_m));
@@ -210,7 +211,8 @@ void validate(const ModelSpec& spec) {
     }
     require_positive(at + ".inertia_kg_m2", p.inertia_kg_m2);
     for (const char* which : {"drive_harmonics", "load_harmonics"}) {
-      const auto& list = std::string(which) == "drive_harmonics" ? p.drive_harmonics : p.load_harmonics;
+      const auto& list =
+          std::string(which) == "drive_harmonics" ? p.drive_harmonics : p.load_harmonics;
       if (list.size() > 5) {
         throw InputError(at + "." + which, "takes at most 5 harmonics",
                          std::to_string(list.size()));
@@ -330,8 +332,8 @@ ModelSpec spec_from_json(const json& root) {
     p.center_m = r.vec2("center_m");
     p.drive_speed_rad_per_s = r.optional_number("drive_speed_rad_per_s");
     p.load_torque_n_m = r.number("load_torque_n_m");
-    p.drive_harmonics = harmonics(r.at("drive_harmonics"), r.key_path("drive_harmonics"),
-                                  "amplitude_rad_per_s");
+    p.drive_harmonics =
+        harmonics(r.at("drive_harmonics"), r.key_path("drive_harmonics"), "amplitude_rad_per_s");
     p.load_harmonics =
         harmonics(r.at("load_harmonics"), r.key_path("load_harmonics"), "amplitude_n_m");
     p.inertia_kg_m2 = r.number("inertia_kg_m2");
@@ -408,23 +410,24 @@ json spec_to_json(const ModelSpec& spec) {
                {"fulcrum_offset_m", spec.belt.fulcrum_offset_m}};
   json pulleys = json::array();
   for (const PulleySpec& p : spec.pulleys) {
-    pulleys.push_back({{"name", p.name},
-                       {"teeth", p.teeth},
-                       {"diameter_m", p.diameter_m},
-                       {"side", enum_name(p.side, kSides)},
-                       {"center_m", vec2_json(p.center_m)},
-                       {"drive_speed_rad_per_s",
-                        p.drive_speed_rad_per_s ? json(*p.drive_speed_rad_per_s) : json(nullptr)},
-                       {"load_torque_n_m", p.load_torque_n_m},
-                       {"drive_harmonics", harmonics_json(p.drive_harmonics, "amplitude_rad_per_s")},
-                       {"load_harmonics", harmonics_json(p.load_harmonics, "amplitude_n_m")},
-                       {"inertia_kg_m2", p.inertia_kg_m2},
-                       {"tip_land_m", p.tip_land_m},
-                       {"mount", enum_name(p.mount, kMounts)},
-                       {"slide_direction", vec2_json(p.slide_direction)},
-                       {"slide_travel_m", p.slide_travel_m},
-                       {"eccentric_pivot_m", vec2_json(p.eccentric_pivot_m)},
-                       {"eccentric_radius_m", p.eccentric_radius_m}});
+    pulleys.push_back(
+        {{"name", p.name},
+         {"teeth", p.teeth},
+         {"diameter_m", p.diameter_m},
+         {"side", enum_name(p.side, kSides)},
+         {"center_m", vec2_json(p.center_m)},
+         {"drive_speed_rad_per_s",
+          p.drive_speed_rad_per_s ? json(*p.drive_speed_rad_per_s) : json(nullptr)},
+         {"load_torque_n_m", p.load_torque_n_m},
+         {"drive_harmonics", harmonics_json(p.drive_harmonics, "amplitude_rad_per_s")},
+         {"load_harmonics", harmonics_json(p.load_harmonics, "amplitude_n_m")},
+         {"inertia_kg_m2", p.inertia_kg_m2},
+         {"tip_land_m", p.tip_land_m},
+         {"mount", enum_name(p.mount, kMounts)},
+         {"slide_direction", vec2_json(p.slide_direction)},
+         {"slide_travel_m", p.slide_travel_m},
+         {"eccentric_pivot_m", vec2_json(p.eccentric_pivot_m)},
+         {"eccentric_radius_m", p.eccentric_radius_m}});
   }
   const ContactSpec& c = spec.contact;
   const SimulationSpec& sim = spec.simulation;

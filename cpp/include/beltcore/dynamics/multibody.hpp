@@ -75,7 +75,8 @@ class ForceElement {
   /// Sets the modes from the state (at the start of a run).
   virtual void initialise_modes(double /*t*/, const double* /*z*/) {}
   /// Updates the modes after root crossings; found[i] is +1 / -1 for a rising / falling
-  /// crossing of root i, 0 otherwise. Returns true if a mode changed.
+  /// crossing of root i, 0 otherwise. Returns true if the force jumped (the integrator
+  /// must restart); a change that keeps the force continuous returns false.
   virtual bool update_modes(double /*t*/, const int* /*found*/, const double* /*z*/) {
     return false;
   }
@@ -145,8 +146,8 @@ class MultibodySystem : public DaeSystem {
 
   std::vector<Body> bodies_;
   std::vector<std::unique_ptr<ForceElement>> elements_;
-  std::vector<int> index_;    // (3 x bodies) free index or -1
-  std::vector<double> mass_;  // (n) mass or inertia of each free coordinate
+  std::vector<int> index_;        // (3 x bodies) free index or -1
+  std::vector<double> mass_;      // (n) mass or inertia of each free coordinate
   std::vector<int> root_offset_;  // (elements) first root of each element
   int free_count_ = 0;
   int root_total_ = 0;

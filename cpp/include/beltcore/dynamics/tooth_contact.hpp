@@ -18,7 +18,7 @@
 ///     land) on the flank, along the gap's gradient (-+cos a e_t + sin a e_r). A flank
 ///     exists only while the tooth is in the groove (u < tooth height).
 /// - plain pulley wrapped by the teeth: the tooth tip on the pulley surface;
-/// - any pulley wrapped by the back: three back points (fulcrums and middle, y = -back).
+/// - any pulley wrapped by the back: the back at the two fulcrums (y = -back).
 /// Normal law: linear spring-damper F = -k g - c g', active between onset (g falls
 /// through 0) and separation (F falls through 0), so the force never pulls. Friction:
 /// Coulomb regularised linearly, F_t = -mu F sat(v_slip / v_reg), with the two kinks as
@@ -47,11 +47,12 @@ enum class ContactKind { kToothedTeeth, kPlainTeeth, kBack };
 /// The pulley side of a contact (m).
 struct PulleyContactGeometry {
   ContactKind kind = ContactKind::kToothedTeeth;
-  int teeth = 0;                ///< grooves (toothed)
-  double tip_radius_m = 0.0;    ///< toothed: outside radius (pulley tooth tips)
-  double root_radius_m = 0.0;   ///< toothed: groove bottom radius
+  int teeth = 0;                  ///< grooves (toothed)
+  double land_radius_m = 0.0;     ///< toothed: circle the belt lands rest on (pulley tips)
+  double flank_radius_m = 0.0;    ///< toothed: tooth-root radius of a seated element (u = 0)
+  double root_radius_m = 0.0;     ///< toothed: groove bottom radius
   double surface_radius_m = 0.0;  ///< plain teeth side or back side: contact surface radius
-  double backlash_m = 0.0;      ///< toothed: normal clearance of both flanks together
+  double backlash_m = 0.0;        ///< toothed: normal clearance of both flanks together
 };
 
 /// Force laws (SI).
@@ -60,12 +61,12 @@ struct ContactLaw {
   double flank_damping_n_s_per_m = 0.0;
   double radial_stiffness_n_per_m = 0.0;  ///< land and tip
   double radial_damping_n_s_per_m = 0.0;
-  double back_stiffness_n_per_m = 0.0;    ///< back and plain-pulley contacts
+  double back_stiffness_n_per_m = 0.0;  ///< back and plain-pulley contacts
   double back_damping_n_s_per_m = 0.0;
   double friction_coefficient = 0.0;
-  double friction_speed_m_per_s = 1e-3;   ///< regularisation speed v_reg
-  double force_height_m = 0.0;            ///< paper's point of applied force, above the land
-  double force_angle_rad = 0.0;           ///< paper's angle of applied force
+  double friction_speed_m_per_s = 1e-3;  ///< regularisation speed v_reg
+  double force_height_m = 0.0;           ///< paper's point of applied force, above the land
+  double force_angle_rad = 0.0;          ///< paper's angle of applied force
 };
 
 /// Contact point kinds, for outputs.

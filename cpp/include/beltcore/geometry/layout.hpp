@@ -88,6 +88,11 @@ struct LayoutReport {
 /// not close, a slack belt, or no preload solution in the adjuster's range.
 LayoutReport analyze_layout(const ModelSpec& spec);
 
+/// Centre of an adjustable pulley at travel q along its mount: slide, centre + q d
+/// (d = the unit direction used by the preload solve); eccentric, pivot + e (cos q, sin q).
+Eigen::Vector2d adjusted_center(const PulleySpec& pulley, const Eigen::Vector2d& direction,
+                                double travel);
+
 /// Path circles of the spec's pulleys with the given centres (pitch-line radius and
 /// sense from size and side).
 std::vector<PathCircle> path_circles(const ModelSpec& spec,

@@ -2,12 +2,12 @@
 /// Initial placement of the tooth chain on the static belt path.
 ///
 /// N rigid elements joined at fulcrums form a closed polygon: consecutive fulcrums are
-/// one chord c = pitch + joint gap apart and all lie on the path. On a toothed pulley
-/// wrapped by the teeth the fulcrums lie on the chain pitch circle c / (2 sin(pi/z)), so
-/// every element spans exactly one groove (2 pi / z; physics.md: the effective radius of
-/// a rigid-link chain R (pi/z) / sin(pi/z)); elsewhere on the pitch-line circle of the
-/// geometry stage. The chord is solved so that the polygon closes with N elements; the
-/// joint gap c - pitch then sets the cord tension k (c - pitch).
+/// one chord c = pitch + joint gap apart and all lie on a path through "fulcrum
+/// circles", one per pulley. On a toothed pulley wrapped by the teeth the fulcrum circle
+/// is the chain pitch circle c / (2 sin(pi/z)), so that every element spans exactly one
+/// groove (physics.md: a rigid-link chain sits at R (pi/z) / sin(pi/z)); elsewhere it is
+/// the pitch-line circle of the geometry stage. Each circle may be lowered by a static
+/// "sink" (the contact compression that carries the tension).
 
 #include <Eigen/Core>
 #include <vector>
@@ -38,20 +38,37 @@ class PathWalker {
   std::vector<double> piece_start_;  // (2n + 1) arc length at each piece start
 };
 
+/// Fulcrum-to-fulcrum distances: on spans, and on the arc of each circle (0: as on spans).
+/// A wrapped joint bends by the chord angle, so its gap vector is shorter than the
+/// elements' axial gaps by cos(psi): wrapped chords are longer for the same tension.
+struct Chords {
+  double span = 0.0;
+  std::vector<double> wrap;  ///< (circles)
+};
+
+/// Arc lengths of elements + 1 points from s = 0, each one chord after the previous
+/// (the wrap chord of a circle when both points lie on its arc, else the span chord).
+std::vector<double> walk_chords(const PathWalker& walker, const Chords& chords, int elements);
+
+/// Closure error of the polygon: arc length reached after `elements` chords minus the
+/// path length, m (0 when the chain closes).
+double closure_error(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
+                     int elements);
+
+/// Chain pitch circle radius c / (2 sin(pi/z)).
+double chain_pitch_radius(double chord, int teeth);
+
 /// The placed chain.
 struct ChainPlacement {
   std::vector<Eigen::Vector2d> fulcrums;  ///< (N) rear fulcrum of each element, m
-  std::vector<Eigen::Vector2d> velocities;  ///< (N) fulcrum velocities at belt speed, m/s
-  std::vector<double> arc_lengths;        ///< (N) path position of each fulcrum, m
-  double chord_m = 0.0;                   ///< fulcrum-to-fulcrum distance
-  std::vector<double> fulcrum_radii_m;    ///< (pulleys) radius of the fulcrum circles
+  std::vector<Eigen::Vector2d> tangents;  ///< (N) unit path tangent at each fulcrum
+  Chords chords;                          ///< fulcrum-to-fulcrum distances
+  std::vector<PathCircle> circles;        ///< (pulleys) the fulcrum circles used
 };
 
-/// Places `elements` fulcrums on the path through `circles` (pitch-line circles of the
-/// geometry stage); `teeth[i]` > 0 marks a toothed pulley wrapped by the teeth, whose
-/// circle becomes the chain pitch circle. `speed_m_per_s` gives the fulcrum velocities.
-/// The first fulcrum sits where the belt leaves circle 0.
-ChainPlacement place_chain(const std::vector<PathCircle>& circles, const std::vector<int>& teeth,
-                           int elements, double pitch_m, double speed_m_per_s);
+/// Places the fulcrums of `elements` chords on the path through `fulcrum_circles`,
+/// the first where the belt leaves circle 0. The chord should close the chain.
+ChainPlacement place_chain(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
+                           int elements);
 
 }  // namespace beltcore

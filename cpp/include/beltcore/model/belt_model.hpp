@@ -1,0 +1,71 @@
+#pragma once
+/// Model assembly: from the resolved spec to the tooth-chain multibody system and its
+/// initial state (../shared/STYLE.md item 2: the model is built once; the state lives in
+/// the integrator's vectors and the contact modes in the contact elements).
+///
+/// Bodies: belt elements 0..N-1 (free x, y, theta), then the pulleys N..N+P-1 on fixed
+/// centres (the solved layout), their rotation prescribed when speed-driven and free
+/// (with inertia) otherwise. Elements, in this order: N cord joints (element i's front
+/// fulcrum to element i+1's rear, zero-length isotropic spring EA / pitch: a stiff penalty
+/// revolute whose stiffness is the cord's own), N bending springs, N x P tooth-pulley
+/// contacts (index first_contact + i P + j), then the load torques.
+
+#include <memory>
+#include <vector>
+
+#include "beltcore/dynamics/multibody.hpp"
+#include "beltcore/dynamics/tooth_contact.hpp"
+#include "beltcore/geometry/layout.hpp"
+#include "beltcore/model/chain_placement.hpp"
+#include "beltcore/spec/model_spec.hpp"
+
+namespace beltcore {
+
+/// The assembled model.
+struct BeltModel {
+  ModelSpec spec;
+  LayoutReport layout;
+  ElementGeometry element;
+  ChainPlacement placement;
+  int teeth = 0;                           ///< belt elements N
+  int pulleys = 0;                         ///< P
+  int driver = 0;                          ///< index of the speed-driven pulley
+  std::vector<int> pulley_sense;           ///< (P) +1 teeth side (counter-clockwise), -1 back
+  std::vector<double> pulley_phase_rad;    ///< (P) initial angle
+  double chain_speed_m_per_s = 0.0;        ///< mean speed of the fulcrums along the spans
+  double static_tension_n = 0.0;           ///< cord tension of the placed chain, k (chord - pitch)
+  std::vector<Eigen::Vector2d> centers_m;  ///< (P) pulley centres (adjuster re-solved)
+  double driver_speed_rad_per_s = 0.0;     ///< mean, in the belt's running sense
+  int first_joint = 0, first_bending = 0, first_contact = 0, first_load = 0;
+  std::unique_ptr<MultibodySystem> system;
+  std::vector<double> y0;   ///< initial state
+  std::vector<double> yp0;  ///< initial derivatives (consistent)
+
+  /// Body index of pulley j.
+  int pulley_body(int j) const { return teeth + j; }
+  /// The contact element of tooth i with pulley j.
+  const ToothPulleyContact& contact(int i, int j) const;
+};
+
+/// Fulcrum circles, chords and the contact geometry of each pulley for a static tension: lands (or
+/// backs, or tips) at their static compression under the tension, and, on meshing pulleys, one
+/// groove per element.
+std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport& layout,
+                                       const std::vector<Eigen::Vector2d>& centers,
+                                       double tension_n, Chords* chords,
+                                       std::vector<PulleyContactGeometry>* contact);
+
+/// Moves the free coordinates of y (positions; velocities are zeroed) to the static
+/// equilibrium of `sys` at t = 0 by Newton iterations on the element stiffness. Bodies
+/// 0..teeth-1 are belt elements of the given pitch (m), the rest pulleys.
+void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth, double pitch);
+
+/// Mean cord tension over the joints on free spans (first N elements are the joints), N.
+double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y, int teeth,
+                         const std::vector<Eigen::Vector2d>& centers,
+                         const ChainPlacement& placement);
+
+/// Runs the layout stage and assembles the model. Throws InputError for bad input.
+std::unique_ptr<BeltModel> assemble(const ModelSpec& spec);
+
+}  // namespace beltcore

@@ -1,0 +1,54 @@
+#pragma once
+/// Simulation stage: integrates an assembled model with IDA and samples it on an exact
+/// uniform grid after the settling revolutions. Arrays are row-major with the shapes
+/// given (samples first).
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "beltcore/integrator/ida_integrator.hpp"
+#include "beltcore/model/belt_model.hpp"
+
+namespace beltcore {
+
+/// Contact kinds reported per tooth.
+enum ContactOutput { kFlank = 0, kTip = 1, kLand = 2, kBack = 3, kContactKinds = 4 };
+
+/// Sampled results (SI).
+struct SimulationResult {
+  int teeth = 0;
+  int pulleys = 0;
+  std::vector<double> time_s;  ///< (samples)
+  /// (samples x teeth x 6): centre of mass x, y (m), rotation (rad), vx, vy (m/s), omega.
+  std::vector<double> tooth_state;
+  /// (samples x teeth x 4) normal contact force by kind (flank, tip, land, back), N.
+  std::vector<double> contact_force_n;
+  /// (samples x teeth x 4) pulley each force acts with, -1 for none.
+  std::vector<std::int8_t> contact_pulley;
+  /// (samples x teeth) cord tension at the joint after each element, N.
+  std::vector<double> cord_force_n;
+  std::vector<double> pulley_angle_rad;        ///< (samples x pulleys)
+  std::vector<double> pulley_speed_rad_per_s;  ///< (samples x pulleys)
+  std::vector<double> pulley_torque_n_m;       ///< (samples x pulleys) torque of the belt on it
+  std::vector<double> hub_force_n;             ///< (samples x pulleys x 2) belt force on the hub
+  IntegratorStats stats;
+  double settle_s = 0.0;            ///< discarded transient
+  std::vector<double> final_state;  ///< (2 n) integrator state at the last sample
+};
+
+/// Progress: simulated time reached and the end time, s.
+using Progress = std::function<void(double t, double t_end)>;
+
+/// Integrates from the model's initial state (t = 0) over settle + record revolutions of
+/// the driving pulley and samples the record. `interrupted` is polled at every sample.
+SimulationResult simulate(BeltModel& model, const Progress& progress = {},
+                          const std::function<bool()>& interrupted = {});
+
+/// Integrates over [0, t_end_s] and samples every dt_s from t_first_s (for verification
+/// runs that need other windows than the spec's).
+SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s, long samples,
+                                 const Progress& progress = {},
+                                 const std::function<bool()>& interrupted = {});
+
+}  // namespace beltcore

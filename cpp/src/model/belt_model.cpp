@@ -1,0 +1,511 @@
+#include "beltcore/model/belt_model.hpp"
+
+#include <Eigen/SparseLU>
+#include <cmath>
+
+#include "beltcore/common/error.hpp"
+#include "beltcore/dynamics/planar.hpp"
+#include "beltcore/geometry/tooth_section.hpp"
+
+namespace beltcore {
+
+const ToothPulleyContact& BeltModel::contact(int i, int j) const {
+  return static_cast<const ToothPulleyContact&>(
+      *system->elements()[first_contact + i * pulleys + j]);
+}
+
+namespace {
+
+// Prescribed rotation of a speed-driven pulley: speed s (W + sum A_k cos(k W t + p_k)).
+PrescribedMotion drive_motion(double phase0, int sense, double speed,
+                              const std::vector<Harmonic>& harmonics) {
+  auto value = [=](double t) {
+    double angle = speed * t;
+    for (const Harmonic& h : harmonics) {
+      const double w = h.order * speed;
+      angle += h.amplitude / w * (std::sin(w * t + h.phase_rad) - std::sin(h.phase_rad));
+    }
+    return phase0 + sense * angle;
+  };
+  auto rate = [=](double t) {
+    double w_total = speed;
+    for (const Harmonic& h : harmonics) {
+      w_total += h.amplitude * std::cos(h.order * speed * t + h.phase_rad);
+    }
+    return sense * w_total;
+  };
+  if (speed == 0.0) return PrescribedMotion::constant(phase0);
+  return {value, rate};
+}
+
+// Resisting load on a free pulley: torque -s Q(theta), theta = s (phi - phi0) its own
+// rotation, Q = Q0 + sum B_k cos(k theta + p_k).
+AppliedTorque::Law load_law(double phase0, int sense, double torque,
+                            const std::vector<Harmonic>& harmonics) {
+  AppliedTorque::Law law;
+  law.value = [=](double, double phi, double) {
+    const double theta = sense * (phi - phase0);
+    double q = torque;
+    for (const Harmonic& h : harmonics) q += h.amplitude * std::cos(h.order * theta + h.phase_rad);
+    return -sense * q;
+  };
+  law.d_angle = [=](double, double phi, double) {
+    const double theta = sense * (phi - phase0);
+    double dq = 0.0;  // dQ/dtheta
+    for (const Harmonic& h : harmonics) {
+      dq -= h.amplitude * h.order * std::sin(h.order * theta + h.phase_rad);
+    }
+    return -sense * dq * sense;
+  };
+  law.d_speed = [](double, double, double) { return 0.0; };
+  return law;
+}
+
+double wrap_angle(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+// Root of f by the secant method from x0, x1; throws if it does not converge.
+template <typename F>
+double secant_root(const F& f, double x0, double x1, double tolerance) {
+  double f0 = f(x0), f1 = f(x1);
+  for (int it = 0; it < 60; ++it) {
+    if (std::abs(f1) < tolerance) return x1;
+    if (f1 == f0) break;
+    const double x2 = x1 - f1 * (x1 - x0) / (f1 - f0);
+    x0 = x1;
+    f0 = f1;
+    x1 = x2;
+    f1 = f(x1);
+  }
+  if (std::abs(f1) < 1e3 * tolerance) return x1;
+  throw InputError("belt.teeth", "the tooth chain does not close on this layout (closure error " +
+                                     format_number(f1 * 1e3) + " mm)");
+}
+
+// Solves r(R) = target for the radius R of a fulcrum circle, r increasing in R, by
+// bisection in [lo, hi].
+template <typename F>
+double solve_radius(const F& r, double target, double lo, double hi) {
+  for (int it = 0; it < 200 && hi - lo > 1e-16; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (r(mid) < target ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth, double pitch) {
+  // Newton on the generalized forces at rest, f(q) = 0, modes from the current gaps,
+  // with the stiffness K = -df/dq from the same element derivatives as the integrator's
+  // Jacobian. A small diagonal shift fixes directions without stiffness (free rotation
+  // of the chain round the loop, of idle pulleys).
+  const int n = sys.free_count();
+  for (int i = n; i < 2 * n; ++i) y[i] = 0.0;
+  std::vector<double> yp(2 * n, 0.0), force(n);
+  std::vector<Eigen::Triplet<double>> triplets, stiffness;
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    sys.initialise_modes(0.0, y.data());
+    sys.generalized_forces(0.0, y.data(), force.data());
+    double worst = 0.0;
+    for (double f : force) worst = std::max(worst, std::abs(f));
+    if (worst < 1e-7) break;
+    triplets.clear();
+    sys.jacobian(0.0, 0.0, y.data(), yp.data(), triplets);
+    stiffness.clear();
+    double diagonal = 0.0;
+    for (const auto& t : triplets) {
+      if (t.row() >= n && t.col() < n) {
+        stiffness.emplace_back(t.row() - n, t.col(), t.value());
+        if (t.row() - n == t.col()) diagonal = std::max(diagonal, std::abs(t.value()));
+      }
+    }
+    // Levenberg-Marquardt: a diagonal shift lambda grows until the step stays within
+    // the trust region (no point moving more than 20 um: well inside every contact; a
+    // rotation moves points by the angle times the body's size). The shift also fixes
+    // directions without stiffness (the chain sliding round the loop, idle pulleys).
+    auto largest_motion = [&](const Eigen::VectorXd& step) {
+      double largest = 0.0;
+      for (int body = 0; body < static_cast<int>(sys.bodies().size()); ++body) {
+        const double size = body < teeth ? pitch : 0.1;
+        for (int k = 0; k < 3; ++k) {
+          const int i = sys.free_index(body, k);
+          if (i >= 0) largest = std::max(largest, std::abs(step[i]) * (k < 2 ? 1.0 : size));
+        }
+      }
+      return largest;
+    };
+    const std::size_t base = stiffness.size();
+    Eigen::VectorXd step;
+    bool solved = false;
+    for (double lambda = 1e-9; lambda < 1.0 && !solved; lambda *= 100.0) {
+      stiffness.resize(base);
+      for (int i = 0; i < n; ++i) stiffness.emplace_back(i, i, lambda * diagonal);
+      Eigen::SparseMatrix<double> K(n, n);
+      K.setFromTriplets(stiffness.begin(), stiffness.end());
+      Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+      lu.compute(K);
+      if (lu.info() != Eigen::Success) continue;
+      step = lu.solve(Eigen::Map<Eigen::VectorXd>(force.data(), n));
+      if (lu.info() != Eigen::Success || !step.allFinite()) continue;
+      solved = largest_motion(step) <= 2e-5;
+    }
+    if (step.size() != n) break;
+    const double largest = largest_motion(step);
+    const double scale = largest > 2e-5 ? 2e-5 / largest : 1.0;
+    for (int i = 0; i < n; ++i) y[i] += scale * step[i];
+  }
+}
+
+double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y, int teeth,
+                         const std::vector<Eigen::Vector2d>& centers,
+                         const ChainPlacement& placement) {
+  // Joints more than two pitches from every fulcrum circle are on free spans.
+  double sum = 0.0;
+  int count = 0;
+  double z[12], f[6];
+  for (int i = 0; i < teeth; ++i) {
+    const Eigen::Vector2d joint = placement.fulcrums[(i + 1) % teeth];
+    bool free_span = true;
+    for (std::size_t j = 0; j < centers.size(); ++j) {
+      if ((joint - centers[j]).norm() < placement.circles[j].radius + 2.0 * placement.chords.span) {
+        free_span = false;
+      }
+    }
+    if (!free_span) continue;
+    sys.element_inputs(i, 0.0, y.data(), z);
+    sys.elements()[i]->forces(0.0, z, f);
+    sum += std::hypot(f[0], f[1]);
+    ++count;
+  }
+  BELTCORE_DEMAND(count > 0, "a drive without free spans");
+  return sum / count;
+}
+
+std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport& layout,
+                                       const std::vector<Eigen::Vector2d>& centers,
+                                       double tension_n, Chords* chords,
+                                       std::vector<PulleyContactGeometry>* contact) {
+  const BeltSpec& belt = spec.belt;
+  const double k_cord = belt.cord_stiffness_n / belt.pitch_m;
+  const double chord = belt.pitch_m + tension_n / k_cord;
+  chords->span = chord;
+  chords->wrap.assign(spec.pulleys.size(), 0.0);
+  const ContactSpec& c = spec.contact;
+  const int P = static_cast<int>(spec.pulleys.size());
+  std::vector<PathCircle> circles = path_circles(spec, centers);
+  contact->assign(P, PulleyContactGeometry{});
+  const double pld = belt.pitch_line_differential_m, back = belt.pitch_line_to_back_m;
+  const double h = belt.tooth_height_m;
+  for (int j = 0; j < P; ++j) {
+    const PulleySpec& p = spec.pulleys[j];
+    PulleyContactGeometry& g = (*contact)[j];
+    const double outer = layout.pulleys[j].outer_radius_m;
+    // Half-angle of a chord on a fulcrum circle of radius R, and the radial load one
+    // element puts on its pulley at the static tension: 2 T sin(psi).
+    auto half = [chord](double R) { return std::asin(std::min(1.0, chord / (2.0 * R))); };
+    const double R0 = circles[j].radius;
+    // Wrapped chord: the joint's gap vector g cos(psi) must carry the tension.
+    auto wrapped = [&](double psi) { return belt.pitch_m + tension_n / (k_cord * std::cos(psi)); };
+    if (p.side == PulleySide::kTeeth && p.toothed()) {
+      // Lands of a chain spanning one groove per element define the land circle; the
+      // tension sinks them by F / (2 k_radial) (two land points per element).
+      g.kind = ContactKind::kToothedTeeth;
+      g.teeth = p.teeth;
+      const double cw = wrapped(M_PI / p.teeth);
+      chords->wrap[j] = cw;
+      const double Rc = chain_pitch_radius(cw, p.teeth);
+      auto land = [&](double R) {
+        const double psi = std::asin(std::min(1.0, cw / (2.0 * R)));
+        return std::hypot(R * std::sin(psi), R * std::cos(psi) - pld);
+      };
+      g.land_radius_m = land(Rc);
+      const double psi = M_PI / p.teeth;
+      g.flank_radius_m = Rc * std::cos(psi) - pld;
+      g.root_radius_m = g.flank_radius_m - h - c.tip_clearance_m;
+      g.backlash_m = c.backlash_m;
+      // Each land force is radial through its land point, psi off the element's bisector.
+      const double sink =
+          2.0 * tension_n * std::sin(psi) / (2.0 * std::cos(psi) * c.radial_stiffness_n_per_m);
+      circles[j].radius = solve_radius(land, g.land_radius_m - sink, Rc - 0.01 * Rc, Rc);
+    } else if (p.side == PulleySide::kBack) {
+      // The back at both fulcrums on the pulley surface, sunk by F / (2 k_back).
+      g.kind = ContactKind::kBack;
+      g.surface_radius_m = outer;
+      chords->wrap[j] = wrapped(half(R0));
+      // The pulley is outside the loop: each back point lies `back` inside its fulcrum.
+      auto fulcrum_to_back = [&](double R) {
+        const double psi = half(R);
+        return std::hypot(R * std::sin(psi), R * std::cos(psi) - back);
+      };
+      const double sink = 2.0 * tension_n * std::sin(half(R0)) / (2.0 * c.back_stiffness_n_per_m);
+      circles[j].radius =
+          solve_radius(fulcrum_to_back, outer - sink, outer, outer + back + 0.01 * outer);
+    } else {
+      // Tooth tips (middle of each element) on a plain pulley, sunk by F / k_back.
+      g.kind = ContactKind::kPlainTeeth;
+      g.surface_radius_m = outer;
+      chords->wrap[j] = wrapped(half(R0));
+      auto tip = [&](double R) { return R * std::cos(half(R)) - pld - h; };
+      const double sink = 2.0 * tension_n * std::sin(half(R0)) / c.back_stiffness_n_per_m;
+      circles[j].radius = solve_radius(tip, outer - sink, outer, outer + pld + h + 0.01 * outer);
+    }
+  }
+  return circles;
+}
+
+namespace {}  // namespace
+
+std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
+  auto model = std::make_unique<BeltModel>();
+  BeltModel& m = *model;
+  m.spec = spec;
+  m.layout = analyze_layout(spec);
+  const BeltSpec& belt = spec.belt;
+  const ToothSection section = tooth_section(belt);
+  m.teeth = belt.teeth;
+  m.pulleys = static_cast<int>(spec.pulleys.size());
+  m.driver = m.layout.driver;
+  const int N = m.teeth, P = m.pulleys;
+
+  m.element.pitch_m = belt.pitch_m;
+  m.element.fulcrum_offset_m = belt.fulcrum_offset_m;
+  m.element.centroid_offset_m = section.centroid_offset_m;
+  m.element.land_m = belt.pitch_line_differential_m;
+  m.element.tooth_height_m = belt.tooth_height_m;
+  m.element.tooth_width_m = belt.tooth_width_m;
+  m.element.back_m = belt.pitch_line_to_back_m;
+
+  // Chain placement on the solved path, consistent with the contact geometry: the chord
+  // carries the static tension, each fulcrum circle sits where its contacts carry it.
+  std::vector<Eigen::Vector2d> centers;
+  for (const PulleyLayout& p : m.layout.pulleys) centers.push_back(p.center_m);
+  std::vector<int> mesh_teeth(P, 0);
+  for (int j = 0; j < P; ++j) {
+    const PulleySpec& p = spec.pulleys[j];
+    m.pulley_sense.push_back(p.side == PulleySide::kTeeth ? 1 : -1);
+    if (p.toothed() && p.side == PulleySide::kTeeth) mesh_teeth[j] = p.teeth;
+  }
+  const PulleySpec& drv = spec.pulleys[m.driver];
+  m.driver_speed_rad_per_s = *drv.drive_speed_rad_per_s;
+  const double k_cord = belt.cord_stiffness_n / belt.pitch_m;
+  std::vector<PulleyContactGeometry> geometry;
+  Chords chords;
+  const double cy = section.centroid_offset_m;
+  const ContactSpec& c = spec.contact;
+  ContactLaw law;
+  law.flank_stiffness_n_per_m = c.flank_stiffness_n_per_m;
+  law.flank_damping_n_s_per_m = c.flank_damping_n_s_per_m;
+  law.radial_stiffness_n_per_m = c.radial_stiffness_n_per_m;
+  law.radial_damping_n_s_per_m = c.radial_damping_n_s_per_m;
+  law.back_stiffness_n_per_m = c.back_stiffness_n_per_m;
+  law.back_damping_n_s_per_m = c.back_damping_n_s_per_m;
+  law.friction_coefficient = c.friction_coefficient;
+  law.friction_speed_m_per_s = c.friction_regularisation_m_per_s;
+  law.force_height_m = c.force_height_m;
+  law.force_angle_rad = c.force_angle_rad;
+
+  // Polygon placement for pulley centres and a tension; sets the pulley phases so that a
+  // groove of each meshing pulley faces a tooth on it.
+  auto place = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
+    const auto circles = chain_geometry(spec, m.layout, at, tension, &chords, &geometry);
+    m.placement = place_chain(circles, chords, N);
+    m.pulley_phase_rad.assign(P, 0.0);
+    for (int j = 0; j < P; ++j) {
+      if (mesh_teeth[j] == 0) continue;
+      for (int i = 0; i < N; ++i) {
+        const Eigen::Vector2d fa = m.placement.fulcrums[i];
+        const Eigen::Vector2d fb = m.placement.fulcrums[(i + 1) % N];
+        const double rf = m.placement.circles[j].radius;
+        if (std::abs((fa - at[j]).norm() - rf) < 1e-9 &&
+            std::abs((fb - at[j]).norm() - rf) < 1e-9) {
+          const Eigen::Vector2d mid = 0.5 * (fa + fb) - at[j];
+          m.pulley_phase_rad[j] = std::atan2(mid.y(), mid.x());
+          break;
+        }
+      }
+    }
+  };
+
+  // The multibody system for pulley centres `at` (loads only for the dynamic one).
+  auto build_system = [&](const std::vector<Eigen::Vector2d>& at, bool with_loads) {
+    std::vector<Body> bodies(N + P);
+    for (int i = 0; i < N; ++i) {
+      bodies[i].name = "tooth" + std::to_string(i);
+      bodies[i].mass_kg = section.mass_kg;
+      bodies[i].inertia_kg_m2 = section.inertia_kg_m2;
+    }
+    for (int j = 0; j < P; ++j) {
+      const PulleySpec& p = spec.pulleys[j];
+      Body& body = bodies[N + j];
+      body.name = p.name;
+      body.mass_kg = 1.0;  // centre prescribed: the mass does not enter
+      body.inertia_kg_m2 = p.inertia_kg_m2;
+      body.prescribed[0] = PrescribedMotion::constant(at[j].x());
+      body.prescribed[1] = PrescribedMotion::constant(at[j].y());
+      if (p.drive_speed_rad_per_s) {
+        body.prescribed[2] = with_loads ? drive_motion(m.pulley_phase_rad[j], m.pulley_sense[j],
+                                                       *p.drive_speed_rad_per_s, p.drive_harmonics)
+                                        : PrescribedMotion::constant(m.pulley_phase_rad[j]);
+      }
+    }
+    std::vector<std::unique_ptr<ForceElement>> elements;
+    const Eigen::Vector2d rear(-0.5 * belt.pitch_m + belt.fulcrum_offset_m, -cy);
+    const Eigen::Vector2d front(0.5 * belt.pitch_m + belt.fulcrum_offset_m, -cy);
+    m.first_joint = 0;
+    for (int i = 0; i < N; ++i) {
+      elements.push_back(std::make_unique<PointSpringDamper>(i, front, (i + 1) % N, rear, k_cord,
+                                                             belt.cord_damping_n_s_per_m));
+    }
+    m.first_bending = N;
+    for (int i = 0; i < N; ++i) {
+      // Angles are continuous around the loop; the last joint closes one full turn.
+      const double rest = i == N - 1 ? -2.0 * M_PI : 0.0;
+      elements.push_back(
+          std::make_unique<RotarySpringDamper>(i, (i + 1) % N, belt.bending_stiffness_n_m_per_rad,
+                                               belt.bending_damping_n_m_s_per_rad, rest));
+    }
+    m.first_contact = 2 * N;
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < P; ++j) {
+        elements.push_back(
+            std::make_unique<ToothPulleyContact>(i, N + j, m.element, geometry[j], law));
+      }
+    }
+    m.first_load = static_cast<int>(elements.size());
+    for (int j = 0; with_loads && j < P; ++j) {
+      const PulleySpec& p = spec.pulleys[j];
+      if (p.drive_speed_rad_per_s || (p.load_torque_n_m == 0.0 && p.load_harmonics.empty())) {
+        continue;
+      }
+      elements.push_back(std::make_unique<AppliedTorque>(
+          N + j,
+          load_law(m.pulley_phase_rad[j], m.pulley_sense[j], p.load_torque_n_m, p.load_harmonics)));
+    }
+    return std::make_unique<MultibodySystem>(std::move(bodies), std::move(elements));
+  };
+
+  // Positions of the placed polygon; velocities for a chain speed along the path.
+  auto placed_state = [&](const MultibodySystem& sys, double chain_speed) {
+    const int n = sys.free_count();
+    std::vector<double> y(2 * n, 0.0);
+    double theta_previous = 0.0;
+    for (int i = 0; i < N; ++i) {
+      const Eigen::Vector2d fa = m.placement.fulcrums[i];
+      const Eigen::Vector2d fb = m.placement.fulcrums[(i + 1) % N];
+      const Eigen::Vector2d va = chain_speed * m.placement.tangents[i];
+      const Eigen::Vector2d vb = chain_speed * m.placement.tangents[(i + 1) % N];
+      const double length = (fb - fa).norm();
+      const Eigen::Vector2d t = (fb - fa) / length;
+      double theta = std::atan2(t.y(), t.x());
+      if (i > 0) theta = theta_previous + wrap_angle(theta - theta_previous);
+      theta_previous = theta;
+      // Rear body point sits half a gap after fulcrum a: origin = mid - offset t.
+      const Eigen::Vector2d origin = 0.5 * (fa + fb) - belt.fulcrum_offset_m * t;
+      const Eigen::Vector2d normal(-t.y(), t.x());
+      const Eigen::Vector2d centroid = origin + cy * normal;
+      const double omega = (t.x() * (vb - va).y() - t.y() * (vb - va).x()) / length;
+      const Eigen::Vector2d arm = centroid - 0.5 * (fa + fb);
+      const Eigen::Vector2d velocity = 0.5 * (va + vb) + omega * Eigen::Vector2d(-arm.y(), arm.x());
+      const double q[3] = {centroid.x(), centroid.y(), theta};
+      const double u[3] = {velocity.x(), velocity.y(), omega};
+      for (int k = 0; k < 3; ++k) {
+        y[sys.free_index(i, k)] = q[k];
+        y[n + sys.free_index(i, k)] = u[k];
+      }
+    }
+    for (int j = 0; j < P; ++j) {
+      const int idx = sys.free_index(N + j, 2);
+      if (idx < 0) continue;
+      const PulleySpec& p = spec.pulleys[j];
+      const double rate = mesh_teeth[j] > 0 && mesh_teeth[m.driver] > 0
+                              ? m.driver_speed_rad_per_s * mesh_teeth[m.driver] / p.teeth
+                              : chain_speed / m.placement.circles[j].radius;
+      y[idx] = m.pulley_phase_rad[j];
+      y[n + idx] = m.pulley_sense[j] * rate * (chain_speed != 0.0 ? 1.0 : 0.0);
+    }
+    return y;
+  };
+
+  // Static equilibrium (no loads, at rest) from the placed polygon: its mean span
+  // tension is the installation tension of the chain model.
+  std::vector<double> static_y;
+  auto static_tension = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
+    place(at, tension);
+    auto sys = build_system(at, false);
+    static_y = placed_state(*sys, 0.0);
+    relax_to_equilibrium(*sys, static_y, N, belt.pitch_m);
+    return mean_span_tension(*sys, static_y, N, at, m.placement);
+  };
+
+  std::vector<Eigen::Vector2d> centers_now = centers;
+  double tension = m.layout.preload_tension_n;
+  if (m.layout.adjustment) {
+    // Move the adjuster until the static span tension of the chain equals the preload.
+    const PreloadAdjustment& adj = *m.layout.adjustment;
+    const PulleySpec& p = spec.pulleys[adj.pulley];
+    tension = spec.preload.tension_n;
+    auto error = [&](double q) {
+      centers_now[adj.pulley] = adjusted_center(p, adj.direction, q);
+      return static_tension(centers_now, tension) - tension;
+    };
+    // First the geometric closure of the ideal polygon, then the relaxed tension.
+    auto closure = [&](double q) {
+      std::vector<Eigen::Vector2d> at = centers;
+      at[adj.pulley] = adjusted_center(p, adj.direction, q);
+      const auto circles = chain_geometry(spec, m.layout, at, tension, &chords, &geometry);
+      return closure_error(circles, chords, N);
+    };
+    const double step = p.mount == MountKind::kSlide ? 1e-4 : 1e-3;
+    double q = secant_root(closure, adj.travel, adj.travel + step, 1e-13);
+    // Newton on the relaxed tension with the geometric slope dT/dq = -EA/(N p) d(closure)/dq.
+    const double h = 1e-3 * step;
+    const double slope =
+        -belt.cord_stiffness_n / (N * belt.pitch_m) * (closure(q + h) - closure(q - h)) / (2.0 * h);
+    double excess = error(q);
+    for (int it = 0; it < 6 && std::abs(excess) > 1e-4 * tension && slope != 0.0; ++it) {
+      q -= excess / slope;
+      excess = error(q);
+    }
+    centers_now[adj.pulley] = adjusted_center(p, adj.direction, q);
+    m.static_tension_n = excess + tension;
+  } else {
+    // Fixed centres: the tension closes the polygon, then the chain relaxes.
+    auto closure = [&](double t) {
+      const auto circles = chain_geometry(spec, m.layout, centers, t, &chords, &geometry);
+      return closure_error(circles, chords, N);
+    };
+    tension = secant_root(closure, tension, tension + 1.0, 1e-13);
+    m.static_tension_n = static_tension(centers_now, tension);
+  }
+  m.centers_m = centers_now;
+
+  // Fulcrum speed along the spans: one chord per tooth passing a toothed driver, else R w.
+  const double chord = chords.span;
+  m.chain_speed_m_per_s =
+      mesh_teeth[m.driver] > 0
+          ? m.driver_speed_rad_per_s * mesh_teeth[m.driver] * chord / (2.0 * M_PI)
+          : m.driver_speed_rad_per_s * m.placement.circles[m.driver].radius;
+
+  // The dynamic system starts from the static equilibrium with the belt moving.
+  m.system = build_system(centers_now, true);
+  MultibodySystem& sys = *m.system;
+  const int n = sys.free_count();
+  m.y0 = placed_state(sys, m.chain_speed_m_per_s);
+  for (int i = 0; i < n; ++i) m.y0[i] = static_y[i];
+  m.yp0.assign(2 * n, 0.0);
+  sys.initialise_modes(0.0, m.y0.data());
+  std::vector<double> force(n);
+  sys.generalized_forces(0.0, m.y0.data(), force.data());
+  for (int i = 0; i < n; ++i) m.yp0[i] = m.y0[n + i];
+  for (int b = 0; b < N + P; ++b) {
+    for (int k = 0; k < 3; ++k) {
+      const int idx = sys.free_index(b, k);
+      if (idx < 0) continue;
+      const double mass = k < 2 ? sys.bodies()[b].mass_kg : sys.bodies()[b].inertia_kg_m2;
+      m.yp0[n + idx] = force[idx] / mass;
+    }
+  }
+  return model;
+}
+
+}  // namespace beltcore

@@ -1,0 +1,133 @@
+#include "beltcore/pipeline/simulate.hpp"
+
+#include <cmath>
+
+#include "beltcore/common/error.hpp"
+
+namespace beltcore {
+
+namespace {
+
+int output_kind(ContactPoint p) {
+  switch (p) {
+    case ContactPoint::kFlankFront:
+    case ContactPoint::kFlankRear:
+      return kFlank;
+    case ContactPoint::kTip:
+    case ContactPoint::kPlainTip:
+      return kTip;
+    case ContactPoint::kLandRear:
+    case ContactPoint::kLandFront:
+      return kLand;
+    case ContactPoint::kBack:
+      return kBack;
+  }
+  return kBack;
+}
+
+}  // namespace
+
+SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s, long samples,
+                                 const Progress& progress,
+                                 const std::function<bool()>& interrupted) {
+  MultibodySystem& sys = *model.system;
+  const SimulationSpec& sim = model.spec.simulation;
+  const int N = model.teeth, P = model.pulleys, n = sys.free_count();
+  SimulationResult r;
+  r.teeth = N;
+  r.pulleys = P;
+  r.settle_s = t_first_s;
+  r.time_s.reserve(samples);
+  r.tooth_state.reserve(static_cast<std::size_t>(samples) * N * 6);
+  r.contact_force_n.reserve(static_cast<std::size_t>(samples) * N * kContactKinds);
+  r.contact_pulley.reserve(static_cast<std::size_t>(samples) * N * kContactKinds);
+  r.cord_force_n.reserve(static_cast<std::size_t>(samples) * N);
+
+  // Tolerances: positions atol, rotations atol / pitch, velocities 1e3 times those per s.
+  IntegratorOptions options;
+  options.relative_tolerance = sim.relative_tolerance;
+  options.max_order = sim.max_order;
+  options.absolute_tolerances.assign(2 * n, sim.absolute_tolerance_m);
+  for (int b = 0; b < N + P; ++b) {
+    const int k = sys.free_index(b, 2);
+    if (k >= 0) options.absolute_tolerances[k] = sim.absolute_tolerance_m / model.spec.belt.pitch_m;
+  }
+  for (int i = 0; i < n; ++i)
+    options.absolute_tolerances[n + i] = 1e3 * options.absolute_tolerances[i];
+
+  std::vector<double> y = model.y0, yp = model.yp0;
+  sys.initialise_modes(0.0, y.data());
+  const double t_end = t_first_s + dt_s * static_cast<double>(samples - 1);
+
+  // One sample: states, per-tooth contact forces by kind, cord forces, pulley loads.
+  auto observe = [&](long, double t, const double* ys, const double*) {
+    r.time_s.push_back(t);
+    double z[12], f[6], normals[ToothPulleyContact::kMaxPoints];
+    for (int i = 0; i < N; ++i) {
+      double q[3], u[3];
+      sys.body_state(i, t, ys, q, u);
+      r.tooth_state.insert(r.tooth_state.end(), {q[0], q[1], q[2], u[0], u[1], u[2]});
+    }
+    std::vector<double> torque(P, 0.0), hub(2 * P, 0.0);
+    for (int i = 0; i < N; ++i) {
+      double force[kContactKinds] = {0, 0, 0, 0};
+      std::int8_t with[kContactKinds] = {-1, -1, -1, -1};
+      for (int j = 0; j < P; ++j) {
+        const int e = model.first_contact + i * P + j;
+        const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
+        sys.element_inputs(e, t, ys, z);
+        contact.normal_forces(z, normals);
+        bool any = false;
+        for (int k = 0; k < contact.point_count(); ++k) {
+          if (normals[k] <= 0.0) continue;
+          const int kind = output_kind(contact.point_kind(k));
+          force[kind] += normals[k];
+          with[kind] = static_cast<std::int8_t>(j);
+          any = true;
+        }
+        if (!any) continue;
+        contact.forces(t, z, f);
+        hub[2 * j] += f[3];
+        hub[2 * j + 1] += f[4];
+        torque[j] += f[5];
+      }
+      r.contact_force_n.insert(r.contact_force_n.end(), force, force + kContactKinds);
+      r.contact_pulley.insert(r.contact_pulley.end(), with, with + kContactKinds);
+      // Cord tension: the joint force magnitude, negative if it pushes element i back.
+      const int e = model.first_joint + i;
+      sys.element_inputs(e, t, ys, z);
+      sys.elements()[e]->forces(t, z, f);
+      const double along = f[0] * std::cos(z[2]) + f[1] * std::sin(z[2]);
+      r.cord_force_n.push_back(std::copysign(std::hypot(f[0], f[1]), along));
+    }
+    for (int j = 0; j < P; ++j) {
+      double q[3], u[3];
+      sys.body_state(N + j, t, ys, q, u);
+      r.pulley_angle_rad.push_back(q[2]);
+      r.pulley_speed_rad_per_s.push_back(u[2]);
+      r.pulley_torque_n_m.push_back(torque[j]);
+      r.hub_force_n.push_back(hub[2 * j]);
+      r.hub_force_n.push_back(hub[2 * j + 1]);
+    }
+    if (progress) progress(t, t_end);
+  };
+  r.stats = integrate(sys, 0.0, y, yp, t_first_s, dt_s, samples, options, observe, interrupted);
+  r.final_state = y;
+  return r;
+}
+
+SimulationResult simulate(BeltModel& model, const Progress& progress,
+                          const std::function<bool()>& interrupted) {
+  const SimulationSpec& sim = model.spec.simulation;
+  if (!(model.driver_speed_rad_per_s > 0.0)) {
+    throw InputError("pulley", "a simulation by revolutions needs a driving speed above 0");
+  }
+  const double revolution = 2.0 * M_PI / model.driver_speed_rad_per_s;
+  const double settle = sim.settle_revolutions * revolution;
+  const double dt = 1.0 / sim.sample_rate_hz;
+  const long samples =
+      static_cast<long>(std::floor(sim.record_revolutions * revolution * sim.sample_rate_hz)) + 1;
+  return simulate_window(model, settle, dt, samples, progress, interrupted);
+}
+
+}  // namespace beltcore

@@ -1,0 +1,142 @@
+// Tooth-pulley contact: gap functions against their geometric definitions, and the
+// element's derivatives against finite differences.
+#include "beltcore/dynamics/tooth_contact.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace beltcore {
+namespace {
+
+struct Fixture {
+  ElementGeometry element;
+  PulleyContactGeometry pulley;
+  ContactLaw law;
+  double Rc = 0.0, psi = 0.0;
+
+  Fixture() {
+    element.pitch_m = 9.525e-3;
+    element.centroid_offset_m = 0.339e-3;
+    element.land_m = 0.686e-3;
+    element.tooth_height_m = 3.5e-3;
+    element.tooth_width_m = 3.0e-3;
+    element.back_m = 1.3e-3;
+    pulley.kind = ContactKind::kToothedTeeth;
+    pulley.teeth = 22;
+    psi = M_PI / 22;
+    Rc = element.pitch_m / (2 * std::sin(psi));
+    pulley.flank_radius_m = Rc * std::cos(psi) - element.land_m;
+    pulley.land_radius_m = std::hypot(Rc * std::sin(psi), Rc * std::cos(psi) - element.land_m);
+    pulley.root_radius_m = pulley.flank_radius_m - element.tooth_height_m - 0.2e-3;
+    pulley.backlash_m = 0.2e-3;
+    law.flank_stiffness_n_per_m = 5e5;
+    law.flank_damping_n_s_per_m = 50;
+    law.radial_stiffness_n_per_m = 1e6;
+    law.radial_damping_n_s_per_m = 1000;
+    law.back_stiffness_n_per_m = 1e6;
+    law.back_damping_n_s_per_m = 490;
+    law.friction_coefficient = 0.3;
+    law.friction_speed_m_per_s = 1e-3;
+    law.force_height_m = 1.44e-3;
+    law.force_angle_rad = 0.175;
+  }
+
+  // Inputs z for the element seated on groove 0 (pulley at the origin, angle 0), then
+  // turned by `delta` about the pulley centre and lifted radially by `lift`.
+  void seated(double delta, double lift, double* z) const {
+    // Chord middle on the +x axis at Rc cos(psi); the belt runs counter-clockwise (+y),
+    // the teeth point at the centre (-x).
+    const double r = Rc * std::cos(psi) + lift;
+    const double theta = M_PI / 2 + delta;  // element x axis
+    const double cx = r * std::cos(delta), cy = r * std::sin(delta);
+    // Centre of mass: centroid_offset towards the teeth (towards the pulley centre).
+    z[0] = cx - element.centroid_offset_m * std::cos(delta);
+    z[1] = cy - element.centroid_offset_m * std::sin(delta);
+    z[2] = theta;
+    for (int k = 3; k < 12; ++k) z[k] = 0.0;
+  }
+};
+
+// The flank gaps are backlash/2 -+ s cos(a) + u sin(a), s = r delta the circumferential
+// offset of the tooth root and u its lift; onset roots report them while open.
+TEST(ToothContact, FlankGapsFollowTheirDefinition) {
+  Fixture fx;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  double z[12], g[15];
+  const double ca = std::cos(0.175), sa = std::sin(0.175);
+  for (double delta : {0.0, 0.5e-3, -1.0e-3}) {
+    for (double lift : {0.0, 0.3e-3}) {
+      fx.seated(delta, lift, z);
+      contact.initialise_modes(0.0, z);
+      contact.roots(0.0, z, g);
+      const double r_root = fx.pulley.flank_radius_m + lift;
+      const double s = r_root * delta, u = lift;
+      EXPECT_NEAR(g[3 * 3], std::max(0.1e-3 - s * ca + u * sa, u - 3.5e-3), 1e-12);  // front
+      EXPECT_NEAR(g[3 * 4], std::max(0.1e-3 + s * ca + u * sa, u - 3.5e-3), 1e-12);  // rear
+      // Lands of a seated element touch the land circle; lifted radially by u, each land
+      // point (off the lift direction) opens to hypot(Rc sin psi, Rc cos psi - PLD + u).
+      const double land =
+          std::hypot(fx.Rc * std::sin(fx.psi), fx.Rc * std::cos(fx.psi) - fx.element.land_m + lift);
+      EXPECT_NEAR(g[0], land - fx.pulley.land_radius_m, 1e-10);
+    }
+  }
+}
+
+// A tooth pushed 0.2 mm ahead of its groove closes the front flank: it becomes active
+// and pushes the tooth back (the force on the pulley is opposite, torque about its axis).
+TEST(ToothContact, FlankForceOpposesTheOffset) {
+  Fixture fx;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  double z[12], f[6];
+  const double delta = 0.2e-3 / fx.pulley.flank_radius_m;
+  fx.seated(delta, 0.0, z);
+  contact.initialise_modes(0.0, z);
+  EXPECT_TRUE(contact.active(3));
+  EXPECT_FALSE(contact.active(4));
+  contact.forces(0.0, z, f);
+  const double penetration = 0.2e-3 * std::cos(0.175) - 0.1e-3;
+  // Circumferential component on the tooth: -F cos(a) along +y (the running direction).
+  const double F = 5e5 * penetration;
+  const double ct = -std::sin(delta) * f[0] + std::cos(delta) * f[1];
+  EXPECT_NEAR(ct, -F * std::cos(0.175), 1e-6 * F);
+  EXPECT_NEAR(f[3], -f[0], 1e-12);
+  EXPECT_NEAR(f[4], -f[1], 1e-12);
+  EXPECT_GT(f[5], 0.0);  // the tooth drives the pulley forward (counter-clockwise)
+}
+
+// Value and automatic derivatives agree with central finite differences.
+TEST(ToothContact, DerivativesMatchFiniteDifferences) {
+  Fixture fx;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  double z[12];
+  fx.seated(0.25e-3 / fx.pulley.flank_radius_m, -0.02e-3, z);
+  z[3] = 0.01, z[4] = 0.7, z[5] = 60.0, z[11] = 20.0;  // moving: friction in its linear range
+  contact.initialise_modes(0.0, z);
+  ElementAd zad[12], fad[6];
+  for (int j = 0; j < 12; ++j) {
+    zad[j].value() = z[j];
+    zad[j].derivatives() = Eigen::Matrix<double, 12, 1>::Unit(j);
+  }
+  contact.forces(0.0, zad, fad);
+  double f[6];
+  contact.forces(0.0, z, f);
+  for (int o = 0; o < 6; ++o) EXPECT_DOUBLE_EQ(fad[o].value(), f[o]);
+  for (int j = 0; j < 12; ++j) {
+    const double h = j == 2 || j == 8 ? 1e-7 : (j < 6 || (j >= 6 && j < 9) ? 1e-9 : 1e-6);
+    double zp[12], zm[12], fp[6], fm[6];
+    std::copy(z, z + 12, zp);
+    std::copy(z, z + 12, zm);
+    zp[j] += h;
+    zm[j] -= h;
+    contact.forces(0.0, zp, fp);
+    contact.forces(0.0, zm, fm);
+    for (int o = 0; o < 6; ++o) {
+      const double fd = (fp[o] - fm[o]) / (2 * h);
+      EXPECT_NEAR(fad[o].derivatives()[j], fd, 1e-4 * (std::abs(fd) + 1.0)) << o << "," << j;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace beltcore
