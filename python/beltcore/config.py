@@ -280,10 +280,10 @@ class ContactConfig(_Strict):
         0.49, ge=0, description="Paper's back damping, N s/mm. Paper Table 6: 0.49."
     )
     friction_coefficient: float = Field(
-        0.3, ge=0, description="Coulomb friction, nylon facing on steel (catalogue 0.2-0.4)."
-    )
-    friction_regularisation_m_per_s: float = Field(
-        1.0e-3, gt=0, description="Slip speed at which friction reaches its full value, m/s."
+        0.3,
+        ge=0,
+        description="Coulomb friction, nylon facing on steel (catalogue 0.2-0.4); sticking "
+        "contacts hold elastically with the contact's own stiffness, without creep.",
     )
     point_of_applied_force_mm: float = Field(
         1.44, ge=0, description="Height of the flank force above the land, mm. Paper: 1.44."
@@ -294,6 +294,14 @@ class ContactConfig(_Strict):
         lt=1.5707963,
         description="Inclination of the flank force from the "
         "circumferential direction, rad. Paper: 0.175.",
+    )
+    flank_angle_deg: float = Field(
+        20.0,
+        gt=0,
+        lt=90,
+        description="Inclination of the groove flanks from the radial direction, deg "
+        "(trapezoidal grooves: 40 deg included). Estimate. It sets how a seated tooth's flank "
+        "gap closes as the tooth rises; the paper's angle of applied force sets the force.",
     )
     backlash_mm: float = Field(
         0.2,
@@ -580,9 +588,9 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "back_stiffness_n_per_m": c.back_stiffness_n_per_m,
         "back_damping_n_s_per_m": c.back_damping_ns_per_mm * 1e3,
         "friction_coefficient": c.friction_coefficient,
-        "friction_regularisation_m_per_s": c.friction_regularisation_m_per_s,
         "force_height_m": c.point_of_applied_force_mm * mm,
         "force_angle_rad": c.angle_of_applied_force_rad,
+        "flank_angle_rad": math.radians(c.flank_angle_deg),
         "backlash_m": c.backlash_mm * mm,
         "tip_clearance_m": c.tip_clearance_mm * mm,
     }

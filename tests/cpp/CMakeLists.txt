@@ -19,6 +19,7 @@ beltcore_test(layout_test)
 beltcore_test(ida_integrator_test LIBS beltcore_integrator)
 beltcore_test(multibody_test LIBS beltcore_dynamics)
 beltcore_test(tooth_contact_test LIBS beltcore_dynamics)
+beltcore_test(belt_model_test LIBS beltcore_pipeline)
 
 if(BELTCORE_BUILD_APP)
   # The executable end to end: a good spec gives exit 0, a bad one exit 2.

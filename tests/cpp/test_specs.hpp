@@ -53,9 +53,9 @@ inline ContactSpec default_contact() {
   c.back_stiffness_n_per_m = 1e6;
   c.back_damping_n_s_per_m = 490.0;
   c.friction_coefficient = 0.3;
-  c.friction_regularisation_m_per_s = 1e-3;
   c.force_height_m = 1.44e-3;
   c.force_angle_rad = 0.175;
+  c.flank_angle_rad = 0.35;
   c.backlash_m = 0.2e-3;
   c.tip_clearance_m = 0.2e-3;
   return c;

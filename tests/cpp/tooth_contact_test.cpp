@@ -37,9 +37,9 @@ struct Fixture {
     law.back_stiffness_n_per_m = 1e6;
     law.back_damping_n_s_per_m = 490;
     law.friction_coefficient = 0.3;
-    law.friction_speed_m_per_s = 1e-3;
     law.force_height_m = 1.44e-3;
     law.force_angle_rad = 0.175;
+    law.flank_angle_rad = 0.35;
   }
 
   // Inputs z for the element seated on groove 0 (pulley at the origin, angle 0), then
@@ -58,13 +58,13 @@ struct Fixture {
   }
 };
 
-// The flank gaps are backlash/2 -+ s cos(a) + u sin(a), s = r delta the circumferential
+// The flank gaps are backlash/2 -+ s cos(b) + u sin(b), s = r delta the circumferential
 // offset of the tooth root and u its lift; onset roots report them while open.
 TEST(ToothContact, FlankGapsFollowTheirDefinition) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
   double z[12], g[15];
-  const double ca = std::cos(0.175), sa = std::sin(0.175);
+  const double ca = std::cos(0.35), sa = std::sin(0.35);  // the flank inclination
   for (double delta : {0.0, 0.5e-3, -1.0e-3}) {
     for (double lift : {0.0, 0.3e-3}) {
       fx.seated(delta, lift, z);
@@ -95,7 +95,7 @@ TEST(ToothContact, FlankForceOpposesTheOffset) {
   EXPECT_TRUE(contact.active(3));
   EXPECT_FALSE(contact.active(4));
   contact.forces(0.0, z, f);
-  const double penetration = 0.2e-3 * std::cos(0.175) - 0.1e-3;
+  const double penetration = 0.2e-3 * std::cos(0.35) - 0.1e-3;
   // Circumferential component on the tooth: -F cos(a) along +y (the running direction).
   const double F = 5e5 * penetration;
   const double ct = -std::sin(delta) * f[0] + std::cos(delta) * f[1];

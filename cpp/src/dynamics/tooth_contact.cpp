@@ -140,9 +140,10 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
   const S delta_rate = planar::dot(et, vrel) / r - omega;
   const S s_rate = r_rate * delta + r * delta_rate;
   const double ca = std::cos(law_.force_angle_rad), sa = std::sin(law_.force_angle_rad);
+  const double cb = std::cos(law_.flank_angle_rad), sb = std::sin(law_.flank_angle_rad);
   const double side = kind == ContactPoint::kFlankFront ? 1.0 : -1.0;
-  st.gap = 0.5 * pulley_.backlash_m - side * ca * s + sa * u;
-  st.gap_rate = -side * ca * s_rate + sa * r_rate;
+  st.gap = 0.5 * pulley_.backlash_m - side * cb * s + sb * u;
+  st.gap_rate = -side * cb * s_rate + sb * r_rate;
   st.normal = {-side * ca * et.x + sa * er.x, -side * ca * et.y + sa * er.y};
   st.gate = std::max(value_of(st.gap), value_of(u) - e.tooth_height_m);
   const double h = std::clamp(law_.force_height_m, 0.0, e.tooth_height_m);
@@ -159,16 +160,30 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
 }
 
 template <typename S>
+S ToothPulleyContact::stick_force(int i, const PointState<S>& st, const S* z) const {
+  // Tangential spring-damper between the tooth point and its anchor, a material point of
+  // the pulley fixed at the last stick onset, along the slip direction.
+  const planar::Vec<S> r = planar::rotate(z[8], anchor_[i].x(), anchor_[i].y());
+  const planar::Vec<S> anchor{z[6] + r.x, z[7] + r.y};
+  const S stretch = planar::dot(st.slip_direction, st.position - anchor);
+  return -st.stiffness * stretch - st.damping * st.slip;
+}
+
+template <typename S>
 void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
   for (int j = 0; j < 6; ++j) f[j] = S(0.0);
   if (!near(z)) return;
+  const bool friction = law_.friction_coefficient > 0.0;
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
     const PointState<S> st = point_state(i, z);
     const S normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
-    const S friction_factor =
-        friction_mode_[i] == 0 ? S(st.slip / law_.friction_speed_m_per_s) : S(friction_mode_[i]);
-    const S tangential = -law_.friction_coefficient * normal * friction_factor;
+    S tangential = S(0.0);
+    if (friction) {
+      tangential = friction_mode_[i] == 0
+                       ? stick_force(i, st, z)
+                       : S(-law_.friction_coefficient * friction_mode_[i] * normal);
+    }
     const planar::Vec<S> force{normal * st.normal.x + tangential * st.slip_direction.x,
                                normal * st.normal.y + tangential * st.slip_direction.y};
     const planar::Vec<S> center{z[6], z[7]};
@@ -188,27 +203,42 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
     for (int i = 0; i < point_count_; ++i) g[kRootsPerPoint * i] = active_[i] ? -1.0 : 1.0;
     return;
   }
+  const bool friction = law_.friction_coefficient > 0.0;
   for (int i = 0; i < point_count_; ++i) {
     const PointState<double> st = point_state(i, z);
     double* gi = g + kRootsPerPoint * i;
-    if (active_[i]) {
-      gi[0] = -st.stiffness * st.gap - st.damping * st.gap_rate;  // separation: F falls to 0
-      if (law_.friction_coefficient > 0.0) {
-        gi[1] = st.slip / law_.friction_speed_m_per_s - 1.0;
-        gi[2] = st.slip / law_.friction_speed_m_per_s + 1.0;
-      }
-    } else {
+    if (!active_[i]) {
       gi[0] = st.gate;  // onset: the gap falls through 0
+      continue;
+    }
+    const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+    gi[0] = normal;  // separation: the force falls through 0
+    if (!friction) continue;
+    if (friction_mode_[i] == 0) {
+      // Stick until the tangential force reaches the Coulomb limit.
+      gi[1] = law_.friction_coefficient * normal - std::abs(stick_force(i, st, z));
+    } else {
+      // Slip until the slip velocity stops (or reverses).
+      gi[1] = friction_mode_[i] * st.slip;
     }
   }
 }
 
 void ToothPulleyContact::root_directions(int* direction) const {
   for (int i = 0; i < kMaxPoints; ++i) {
-    direction[kRootsPerPoint * i] = -1;  // onset and separation are both falling crossings
-    direction[kRootsPerPoint * i + 1] = 0;
+    direction[kRootsPerPoint * i] = -1;      // onset and separation are both falling crossings
+    direction[kRootsPerPoint * i + 1] = -1;  // stick limit reached, slip stopped
     direction[kRootsPerPoint * i + 2] = 0;
   }
+}
+
+void ToothPulleyContact::anchor_at(int i, const double* z, double stretch,
+                                   const PointState<double>& st) {
+  // Anchor on the pulley `stretch` behind the tooth point along the slip direction.
+  const double ax = st.position.x - stretch * st.slip_direction.x - z[6];
+  const double ay = st.position.y - stretch * st.slip_direction.y - z[7];
+  const double c = std::cos(z[8]), s = std::sin(z[8]);
+  anchor_[i] = Eigen::Vector2d(c * ax + s * ay, -s * ax + c * ay);
 }
 
 void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
@@ -219,30 +249,40 @@ void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
     if (i >= point_count_ || !reach) continue;
     const PointState<double> st = point_state(i, z);
     active_[i] = st.gate < 0.0;
-    const double ratio = st.slip / law_.friction_speed_m_per_s;
-    friction_mode_[i] = ratio > 1.0 ? 1 : (ratio < -1.0 ? -1 : 0);
+    anchor_at(i, z, 0.0, st);  // stick with no tangential force
   }
 }
 
 bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const double* z) {
   // Only an onset makes the force jump (the damper's -c g' appears at g = 0): it needs a
-  // re-initialisation. Separation (F = 0) and the friction kinks are continuous in the
-  // state, so the new mode takes over without restarting the integrator.
+  // re-initialisation. Separation (F = 0) and the stick-slip changes keep the force
+  // continuous, so the new mode takes over without restarting the integrator.
   bool discontinuous = false;
+  const bool reach = near(z);
   for (int i = 0; i < point_count_; ++i) {
     const int* fi = found + kRootsPerPoint * i;
     if (fi[0] != 0) {
       active_[i] = !active_[i];
-      if (active_[i] && near(z)) {
-        const double ratio = point_state(i, z).slip / law_.friction_speed_m_per_s;
-        friction_mode_[i] = ratio > 1.0 ? 1 : (ratio < -1.0 ? -1 : 0);
+      if (active_[i] && reach) {
+        friction_mode_[i] = 0;
+        anchor_at(i, z, 0.0, point_state(i, z));
         discontinuous = true;
       }
       continue;
     }
-    if (!active_[i]) continue;
-    if (fi[1] != 0) friction_mode_[i] = fi[1] > 0 ? 1 : 0;
-    if (fi[2] != 0) friction_mode_[i] = fi[2] < 0 ? -1 : 0;
+    if (!active_[i] || fi[1] == 0 || !reach) continue;
+    const PointState<double> st = point_state(i, z);
+    const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+    if (friction_mode_[i] == 0) {
+      // Stick to slip: the slip opposes the tangential force.
+      friction_mode_[i] = stick_force(i, st, z) > 0.0 ? -1 : 1;
+    } else {
+      // Slip to stick, anchored so that the tangential force carries on continuously.
+      const int direction = friction_mode_[i];
+      friction_mode_[i] = 0;
+      const double stretch = law_.friction_coefficient * normal * direction / st.stiffness;
+      anchor_at(i, z, stretch, st);
+    }
   }
   return discontinuous;
 }
@@ -263,16 +303,20 @@ double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
     const PointState<double> st = point_state(i, z);
-    const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
-    const double factor = friction_mode_[i] == 0 ? st.slip / law_.friction_speed_m_per_s
-                                                 : static_cast<double>(friction_mode_[i]);
-    power += st.damping * st.gap_rate * st.gap_rate +
-             law_.friction_coefficient * normal * factor * st.slip;
+    power += st.damping * st.gap_rate * st.gap_rate;
+    if (law_.friction_coefficient > 0.0 && friction_mode_[i] != 0) {
+      const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+      power += law_.friction_coefficient * normal * std::abs(st.slip);
+    } else if (law_.friction_coefficient > 0.0) {
+      power += st.damping * st.slip * st.slip;
+    }
   }
   return power;
 }
 
 template void ToothPulleyContact::compute<double>(double, const double*, double*) const;
 template void ToothPulleyContact::compute<ElementAd>(double, const ElementAd*, ElementAd*) const;
+template double ToothPulleyContact::stick_force<double>(int, const PointState<double>&,
+                                                        const double*) const;
 
 }  // namespace beltcore

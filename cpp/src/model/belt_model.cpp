@@ -103,8 +103,23 @@ void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teet
   for (int i = n; i < 2 * n; ++i) y[i] = 0.0;
   std::vector<double> yp(2 * n, 0.0), force(n);
   std::vector<Eigen::Triplet<double>> triplets, stiffness;
-  for (int iteration = 0; iteration < 100; ++iteration) {
-    sys.initialise_modes(0.0, y.data());
+  // Modes once from the placement: sticking contacts anchor there, which holds the chain
+  // (and idle pulleys) tangentially with the placement's uniform tension. Afterwards only
+  // the roots that went negative switch (a contact opening or closing as the chain
+  // settles), exactly as the integrator's events do.
+  sys.initialise_modes(0.0, y.data());
+  std::vector<double> roots(sys.root_count());
+  std::vector<int> found(sys.root_count());
+  for (int iteration = 0; iteration < 400; ++iteration) {
+    if (!roots.empty()) {
+      sys.roots(0.0, y.data(), yp.data(), roots.data());
+      bool any = false;
+      for (std::size_t k = 0; k < roots.size(); ++k) {
+        found[k] = roots[k] < 0.0 ? -1 : 0;
+        any |= found[k] != 0;
+      }
+      if (any) sys.handle_event(0.0, found.data(), y.data(), yp.data());
+    }
     sys.generalized_forces(0.0, y.data(), force.data());
     double worst = 0.0;
     for (double f : force) worst = std::max(worst, std::abs(f));
@@ -120,7 +135,8 @@ void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teet
       }
     }
     // Levenberg-Marquardt: a diagonal shift lambda grows until the step stays within
-    // the trust region (no point moving more than 20 um: well inside every contact; a
+    // the trust region (no point moving more than 1 mm, the scale of the span's bending
+    // deflection near a wrap; modes are re-synchronised every iteration; a
     // rotation moves points by the angle times the body's size). The shift also fixes
     // directions without stiffness (the chain sliding round the loop, idle pulleys).
     auto largest_motion = [&](const Eigen::VectorXd& step) {
@@ -147,11 +163,11 @@ void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teet
       if (lu.info() != Eigen::Success) continue;
       step = lu.solve(Eigen::Map<Eigen::VectorXd>(force.data(), n));
       if (lu.info() != Eigen::Success || !step.allFinite()) continue;
-      solved = largest_motion(step) <= 2e-5;
+      solved = largest_motion(step) <= 1e-3;
     }
     if (step.size() != n) break;
     const double largest = largest_motion(step);
-    const double scale = largest > 2e-5 ? 2e-5 / largest : 1.0;
+    const double scale = largest > 1e-3 ? 1e-3 / largest : 1.0;
     for (int i = 0; i < n; ++i) y[i] += scale * step[i];
   }
 }
@@ -207,26 +223,26 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
     // Wrapped chord: the joint's gap vector g cos(psi) must carry the tension.
     auto wrapped = [&](double psi) { return belt.pitch_m + tension_n / (k_cord * std::cos(psi)); };
     if (p.side == PulleySide::kTeeth && p.toothed()) {
-      // Lands of a chain spanning one groove per element define the land circle; the
-      // tension sinks them by F / (2 k_radial) (two land points per element).
+      // The chain spans one groove per element: its fulcrums sit on the chain pitch
+      // circle. The land circle is placed so that there, at the installation tension,
+      // the lands carry the chain with their static compression F / (2 k_radial cos psi)
+      // (two land points per element, each radial through its point, psi off the
+      // bisector). A land circle without that allowance would let the compressed chain
+      // subtend more than a groove per element and walk out of mesh.
       g.kind = ContactKind::kToothedTeeth;
       g.teeth = p.teeth;
       const double cw = wrapped(M_PI / p.teeth);
       chords->wrap[j] = cw;
       const double Rc = chain_pitch_radius(cw, p.teeth);
-      auto land = [&](double R) {
-        const double psi = std::asin(std::min(1.0, cw / (2.0 * R)));
-        return std::hypot(R * std::sin(psi), R * std::cos(psi) - pld);
-      };
-      g.land_radius_m = land(Rc);
       const double psi = M_PI / p.teeth;
+      const double land = std::hypot(Rc * std::sin(psi), Rc * std::cos(psi) - pld);
+      const double sink =
+          2.0 * tension_n * std::sin(psi) / (2.0 * std::cos(psi) * c.radial_stiffness_n_per_m);
+      g.land_radius_m = land + sink;
       g.flank_radius_m = Rc * std::cos(psi) - pld;
       g.root_radius_m = g.flank_radius_m - h - c.tip_clearance_m;
       g.backlash_m = c.backlash_m;
-      // Each land force is radial through its land point, psi off the element's bisector.
-      const double sink =
-          2.0 * tension_n * std::sin(psi) / (2.0 * std::cos(psi) * c.radial_stiffness_n_per_m);
-      circles[j].radius = solve_radius(land, g.land_radius_m - sink, Rc - 0.01 * Rc, Rc);
+      circles[j].radius = Rc;
     } else if (p.side == PulleySide::kBack) {
       // The back at both fulcrums on the pulley surface, sunk by F / (2 k_back).
       g.kind = ContactKind::kBack;
@@ -300,9 +316,9 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   law.back_stiffness_n_per_m = c.back_stiffness_n_per_m;
   law.back_damping_n_s_per_m = c.back_damping_n_s_per_m;
   law.friction_coefficient = c.friction_coefficient;
-  law.friction_speed_m_per_s = c.friction_regularisation_m_per_s;
   law.force_height_m = c.force_height_m;
   law.force_angle_rad = c.force_angle_rad;
+  law.flank_angle_rad = c.flank_angle_rad;
 
   // Polygon placement for pulley centres and a tension; sets the pulley phases so that a
   // groove of each meshing pulley faces a tooth on it.
@@ -326,8 +342,10 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     }
   };
 
-  // The multibody system for pulley centres `at` (loads only for the dynamic one).
+  // The multibody system for pulley centres `at`: the static one (installation: no
+  // loads, the driver held) or the dynamic one.
   auto build_system = [&](const std::vector<Eigen::Vector2d>& at, bool with_loads) {
+    const ContactLaw& contact_law = law;
     std::vector<Body> bodies(N + P);
     for (int i = 0; i < N; ++i) {
       bodies[i].name = "tooth" + std::to_string(i);
@@ -368,7 +386,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     for (int i = 0; i < N; ++i) {
       for (int j = 0; j < P; ++j) {
         elements.push_back(
-            std::make_unique<ToothPulleyContact>(i, N + j, m.element, geometry[j], law));
+            std::make_unique<ToothPulleyContact>(i, N + j, m.element, geometry[j], contact_law));
       }
     }
     m.first_load = static_cast<int>(elements.size());

@@ -246,7 +246,6 @@ void validate(const ModelSpec& spec) {
   require_positive("contact.back_stiffness_n_per_m", c.back_stiffness_n_per_m);
   require_non_negative("contact.back_damping_n_s_per_m", c.back_damping_n_s_per_m);
   require_non_negative("contact.friction_coefficient", c.friction_coefficient);
-  require_positive("contact.friction_regularisation_m_per_s", c.friction_regularisation_m_per_s);
   if (!(c.force_height_m >= 0.0 && c.force_height_m <= belt.tooth_height_m)) {
     throw InputError("contact.force_height_m", "must lie on the tooth (0 to belt.tooth_height_m)",
                      format_number(c.force_height_m));
@@ -254,6 +253,10 @@ void validate(const ModelSpec& spec) {
   if (!(c.force_angle_rad >= 0.0 && c.force_angle_rad < 0.5 * M_PI)) {
     throw InputError("contact.force_angle_rad", "must be in [0, pi/2)",
                      format_number(c.force_angle_rad));
+  }
+  if (!(c.flank_angle_rad > 0.0 && c.flank_angle_rad < 0.5 * M_PI)) {
+    throw InputError("contact.flank_angle_rad", "must be in (0, pi/2)",
+                     format_number(c.flank_angle_rad));
   }
   require_non_negative("contact.backlash_m", c.backlash_m);
   require_non_negative("contact.tip_clearance_m", c.tip_clearance_m);
@@ -356,9 +359,9 @@ ModelSpec spec_from_json(const json& root) {
   c.back_stiffness_n_per_m = contact.number("back_stiffness_n_per_m");
   c.back_damping_n_s_per_m = contact.number("back_damping_n_s_per_m");
   c.friction_coefficient = contact.number("friction_coefficient");
-  c.friction_regularisation_m_per_s = contact.number("friction_regularisation_m_per_s");
   c.force_height_m = contact.number("force_height_m");
   c.force_angle_rad = contact.number("force_angle_rad");
+  c.flank_angle_rad = contact.number("flank_angle_rad");
   c.backlash_m = contact.number("backlash_m");
   c.tip_clearance_m = contact.number("tip_clearance_m");
   contact.finish();
@@ -438,9 +441,9 @@ json spec_to_json(const ModelSpec& spec) {
                   {"back_stiffness_n_per_m", c.back_stiffness_n_per_m},
                   {"back_damping_n_s_per_m", c.back_damping_n_s_per_m},
                   {"friction_coefficient", c.friction_coefficient},
-                  {"friction_regularisation_m_per_s", c.friction_regularisation_m_per_s},
                   {"force_height_m", c.force_height_m},
                   {"force_angle_rad", c.force_angle_rad},
+                  {"flank_angle_rad", c.flank_angle_rad},
                   {"backlash_m", c.backlash_m},
                   {"tip_clearance_m", c.tip_clearance_m}};
   json simulation = {{"settle_revolutions", sim.settle_revolutions},

@@ -12,17 +12,25 @@
 ///     pulley's tip circle (paper: belt bottom land vs pulley tooth tip);
 ///   * tip: the tooth tip (0, PLD + h) on the groove bottom;
 ///   * flanks (front and rear): in the frame of the nearest groove, with s the tooth
-///     root's circumferential offset from the groove centre and u its lift above the tip
-///     circle, g = backlash/2 -+ s cos(a) + u sin(a) for the paper's "angle of applied
-///     force" a; the force acts at the paper's "point of applied force" (height above the
-///     land) on the flank, along the gap's gradient (-+cos a e_t + sin a e_r). A flank
-///     exists only while the tooth is in the groove (u < tooth height).
+///     root's circumferential offset from the groove centre and u its lift above its
+///     seated position, g = backlash/2 -+ s cos(b) + u sin(b) for the groove's flank
+///     inclination b; the force acts at the paper's "point of applied force" (height above
+///     the land) along its "angle of applied force" a, (-+cos a e_t + sin a e_r). A flank
+///     exists only while the tooth is in the groove (u < tooth height). (The flank
+///     inclination must clear a tooth leaving along the tangent, whose root lags the groove
+///     by about d^3 / (3 R^2) while rising d^2 / (2 R): a flank steeper than
+///     atan(2 d / 3 R) over the engaged depth jams it.)
 /// - plain pulley wrapped by the teeth: the tooth tip on the pulley surface;
 /// - any pulley wrapped by the back: the back at the two fulcrums (y = -back).
 /// Normal law: linear spring-damper F = -k g - c g', active between onset (g falls
 /// through 0) and separation (F falls through 0), so the force never pulls. Friction:
-/// Coulomb regularised linearly, F_t = -mu F sat(v_slip / v_reg), with the two kinks as
-/// root functions. Modes are frozen between events (MultibodySystem re-initialises IDA).
+/// Coulomb with an elastic stick phase: while sticking, a tangential spring-damper (the
+/// contact's own stiffness and damping) holds the tooth point to an anchor on the pulley;
+/// it slips when the tangential force reaches mu F and sticks again when the slip stops,
+/// re-anchored so the force stays continuous. Both changes are root functions. (A speed
+/// regularisation lets a loaded tooth creep at about the regularisation speed; on a
+/// flank that creep walks the tooth out of its groove.) Modes are frozen between
+/// events; only an onset, where the damper makes the force jump, restarts IDA.
 
 #include <array>
 
@@ -64,9 +72,9 @@ struct ContactLaw {
   double back_stiffness_n_per_m = 0.0;  ///< back and plain-pulley contacts
   double back_damping_n_s_per_m = 0.0;
   double friction_coefficient = 0.0;
-  double friction_speed_m_per_s = 1e-3;  ///< regularisation speed v_reg
-  double force_height_m = 0.0;           ///< paper's point of applied force, above the land
-  double force_angle_rad = 0.0;          ///< paper's angle of applied force
+  double force_height_m = 0.0;   ///< paper's point of applied force, above the land
+  double force_angle_rad = 0.0;  ///< paper's angle of applied force
+  double flank_angle_rad = 0.0;  ///< groove flank inclination (gap geometry)
 };
 
 /// Contact point kinds, for outputs.
@@ -109,6 +117,9 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   bool near(const S* z) const;
   template <typename S>
   PointState<S> point_state(int i, const S* z) const;
+  template <typename S>
+  S stick_force(int i, const PointState<S>& st, const S* z) const;
+  void anchor_at(int i, const double* z, double stretch, const PointState<double>& st);
 
   ElementGeometry element_;
   PulleyContactGeometry pulley_;
@@ -116,7 +127,8 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   int point_count_ = 0;
   std::array<ContactPoint, kMaxPoints> kinds_{};
   std::array<bool, kMaxPoints> active_{};
-  std::array<int, kMaxPoints> friction_mode_{};  // -1, 0 (linear), +1
+  std::array<int, kMaxPoints> friction_mode_{};       // 0 stick, +1 / -1 slipping that way
+  std::array<Eigen::Vector2d, kMaxPoints> anchor_{};  // stick anchors, pulley frame (m)
 };
 
 }  // namespace beltcore

@@ -64,11 +64,11 @@ struct PulleySpec {
   Eigen::Vector2d center_m = Eigen::Vector2d::Zero();  ///< nominal centre, m
   /// Kinematic drive speed, rad/s, in the belt's running sense; empty if not driven.
   std::optional<double> drive_speed_rad_per_s;
-  double load_torque_n_m = 0.0;  ///< resisting torque absorbed from the belt, N m
+  double load_torque_n_m = 0.0;           ///< resisting torque absorbed from the belt, N m
   std::vector<Harmonic> drive_harmonics;  ///< speed drive fluctuation (up to 5), rad/s
   std::vector<Harmonic> load_harmonics;   ///< load torque fluctuation (up to 5), N m
-  double inertia_kg_m2 = 0.0;  ///< rotary inertia about the axle (free pulleys), kg m^2
-  double tip_land_m = 0.0;       ///< tooth thickness on the pitch circle (paper eq. 1), m
+  double inertia_kg_m2 = 0.0;             ///< rotary inertia about the axle (free pulleys), kg m^2
+  double tip_land_m = 0.0;                ///< tooth thickness on the pitch circle (paper eq. 1), m
   MountKind mount = MountKind::kFixed;
   /// Slide mount: unit-free direction of travel; zero means "along the hub load".
   Eigen::Vector2d slide_direction = Eigen::Vector2d::Zero();
@@ -87,28 +87,28 @@ struct PreloadSpec {
 
 /// Contact force laws and groove geometry. JSON object "contact".
 struct ContactSpec {
-  double flank_stiffness_n_per_m = 0.0;   ///< belt tooth flank vs groove flank
+  double flank_stiffness_n_per_m = 0.0;  ///< belt tooth flank vs groove flank
   double flank_damping_n_s_per_m = 0.0;
   double radial_stiffness_n_per_m = 0.0;  ///< belt land on pulley tip, tooth tip on groove bottom
   double radial_damping_n_s_per_m = 0.0;  ///< paper: "radial damping"
   double back_stiffness_n_per_m = 0.0;    ///< belt back on idlers; teeth on plain pulleys
   double back_damping_n_s_per_m = 0.0;    ///< paper: "back damping"
   double friction_coefficient = 0.0;      ///< Coulomb, all contacts
-  double friction_regularisation_m_per_s = 0.0;  ///< slip speed of full friction, m/s
-  double force_height_m = 0.0;     ///< paper: "point of applied force", above the land, m
-  double force_angle_rad = 0.0;    ///< paper: "angle of applied force", rad
-  double backlash_m = 0.0;         ///< normal flank clearance of a seated tooth, both sides, m
-  double tip_clearance_m = 0.0;    ///< groove depth minus tooth height, m
+  double force_height_m = 0.0;            ///< paper: "point of applied force", above the land, m
+  double force_angle_rad = 0.0;           ///< paper: "angle of applied force", rad
+  double flank_angle_rad = 0.0;  ///< groove flank inclination from radial, rad (gap geometry)
+  double backlash_m = 0.0;       ///< normal flank clearance of a seated tooth, both sides, m
+  double tip_clearance_m = 0.0;  ///< groove depth minus tooth height, m
 };
 
 /// Integration and output. JSON object "simulation".
 struct SimulationSpec {
-  double settle_revolutions = 0.0;  ///< of the driving pulley, discarded transient
-  double record_revolutions = 0.0;  ///< of the driving pulley, recorded
-  double sample_rate_hz = 0.0;      ///< output grid
-  double relative_tolerance = 0.0;  ///< IDA rtol
+  double settle_revolutions = 0.0;    ///< of the driving pulley, discarded transient
+  double record_revolutions = 0.0;    ///< of the driving pulley, recorded
+  double sample_rate_hz = 0.0;        ///< output grid
+  double relative_tolerance = 0.0;    ///< IDA rtol
   double absolute_tolerance_m = 0.0;  ///< IDA atol on positions; velocities scaled by 1e3/s
-  int max_order = 2;                ///< BDF order limit (2: A-stable for the stiff cord)
+  int max_order = 2;                  ///< BDF order limit (2: A-stable for the stiff cord)
 };
 
 /// The whole resolved drive.

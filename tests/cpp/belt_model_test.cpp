@@ -1,0 +1,137 @@
+// Assembled tooth-chain model: placement, static preload and torque transfer against
+// their closed forms (issue verification items 1 and 2).
+#include "beltcore/model/belt_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "beltcore/pipeline/simulate.hpp"
+#include "test_specs.hpp"
+
+namespace beltcore {
+namespace {
+
+constexpr double kPitch = 9.525e-3;
+
+// A 100-tooth belt on a 22-tooth crank and a 48-tooth cam 310 mm above it, the cam on a
+// vertical slide that sets the preload.
+ModelSpec crank_cam(double rpm, double tension, double cam_load) {
+  ModelSpec spec;
+  spec.belt = testing::paper_belt(100);
+  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
+  spec.pulleys[0].drive_speed_rad_per_s = rpm * M_PI / 30.0;
+  spec.pulleys[1].load_torque_n_m = cam_load;
+  spec.pulleys[1].mount = MountKind::kSlide;
+  spec.pulleys[1].slide_direction = {0.0, 1.0};
+  spec.pulleys[1].slide_travel_m = 0.05;
+  spec.preload = {tension, "cam"};
+  spec.contact = testing::default_contact();
+  spec.simulation = testing::default_simulation();
+  return spec;
+}
+
+// Span joints of a sample: those whose fulcrum is more than two pitches from both
+// pulleys' fulcrum circles; returns their mean and extreme tensions.
+struct SpanTension {
+  double mean = 0.0, min = 1e300, max = -1e300;
+};
+SpanTension span_tension(const BeltModel& m, const SimulationResult& r, long k,
+                         double x_sign = 0.0) {
+  SpanTension out;
+  int count = 0;
+  const int N = r.teeth;
+  for (int i = 0; i < N; ++i) {
+    const double* s = &r.tooth_state[(k * N + i) * 6];
+    const Eigen::Vector2d p(s[0], s[1]);
+    bool free = true;
+    for (int j = 0; j < m.pulleys; ++j) {
+      if ((p - m.centers_m[j]).norm() < m.placement.circles[j].radius + 2.0 * kPitch) free = false;
+    }
+    if (!free || (x_sign != 0.0 && p.x() * x_sign < 0.0)) continue;
+    const double t = r.cord_force_n[k * N + i];
+    out.mean += t;
+    out.min = std::min(out.min, t);
+    out.max = std::max(out.max, t);
+    ++count;
+  }
+  out.mean /= count;
+  return out;
+}
+
+// The placed chain closes with one groove per element on each toothed pulley.
+TEST(BeltModel, PlacementSpansOneGroovePerElement) {
+  auto m = assemble(crank_cam(1000.0, 300.0, 0.0));
+  const int N = m->teeth;
+  int wrapped = 0;
+  for (int j = 0; j < 2; ++j) {
+    const int z = j == 0 ? 22 : 48;
+    for (int i = 0; i < N; ++i) {
+      const Eigen::Vector2d a = m->placement.fulcrums[i] - m->centers_m[j];
+      const Eigen::Vector2d b = m->placement.fulcrums[(i + 1) % N] - m->centers_m[j];
+      const double R = m->placement.circles[j].radius;
+      if (std::abs(a.norm() - R) > 1e-12 || std::abs(b.norm() - R) > 1e-12) continue;
+      const double angle = std::acos(a.dot(b) / (a.norm() * b.norm()));
+      EXPECT_NEAR(angle, 2 * M_PI / z, 1e-9) << "pulley " << j << " element " << i;
+      ++wrapped;
+    }
+  }
+  // About half of each pulley is wrapped: 11 + 24 elements minus the transitions.
+  EXPECT_GE(wrapped, 30);
+  // Span chords carry the preload: (chord - pitch) EA / pitch = T.
+  EXPECT_NEAR((m->placement.chords.span - kPitch) * 4e5 / kPitch, 300.0, 1e-9);
+}
+
+// Verification 1. At rest the relaxed chain carries the preload on its spans, uniformly;
+// frictionless and without bending exactly (the relaxation's residual), and it stays
+// there when integrated. With the paper's bending stiffness and friction the adjuster
+// is re-solved on the relaxed chain: the span tension still equals the preload.
+TEST(BeltModel, StaticPreloadIsUniformAndEqualToThePreload) {
+  for (bool plain : {true, false}) {
+    ModelSpec spec = crank_cam(0.0, 300.0, 0.0);
+    if (plain) {
+      spec.contact.friction_coefficient = 0.0;
+      spec.belt.bending_stiffness_n_m_per_rad = 0.0;
+    }
+    auto m = assemble(spec);
+    EXPECT_NEAR(m->static_tension_n, 300.0, 0.3) << (plain ? "plain" : "paper");
+    const SimulationResult r = simulate_window(*m, 0.0, 0.01, 6);
+    for (long k : {0L, 5L}) {
+      const SpanTension s = span_tension(*m, r, k);
+      EXPECT_NEAR(s.mean, 300.0, 3.0) << (plain ? "plain" : "paper") << " t=" << r.time_s[k];
+      EXPECT_LT(s.max - s.min, 3.0) << (plain ? "plain" : "paper") << " t=" << r.time_s[k];
+      RecordProperty(
+          std::string(plain ? "plain" : "paper") + "_t" + std::to_string(k) + "_mean_min_max",
+          std::to_string(s.mean) + " " + std::to_string(s.min) + " " + std::to_string(s.max));
+    }
+  }
+}
+
+// Verification 2. At low speed with a constant cam load M the mean tight minus slack
+// span tension is M / R_cam within 2 %, and the belt delivers the load torque.
+TEST(BeltModel, TorqueTransferAtLowSpeed) {
+  const double load = 5.0;
+  auto m = assemble(crank_cam(200.0, 300.0, load));
+  const long samples = 101;
+  const SimulationResult r = simulate_window(*m, 0.15, 0.3 / (samples - 1), samples);
+  double tight = 0.0, slack = 0.0, torque = 0.0;
+  for (long k = 0; k < samples; ++k) {
+    tight += span_tension(*m, r, k, -1.0).mean / samples;  // cam -> crank, on the left
+    slack += span_tension(*m, r, k, +1.0).mean / samples;  // crank -> cam, on the right
+    torque += r.pulley_torque_n_m[k * r.pulleys + 1] / samples;
+  }
+  const double expected = load / (48 * kPitch / (2 * M_PI));
+  EXPECT_NEAR(tight - slack, expected, 0.02 * expected);
+  EXPECT_NEAR(torque, load, 0.02 * load);
+  RecordProperty("tight_minus_slack_n", std::to_string(tight - slack));
+  RecordProperty("cam_torque_n_m", std::to_string(torque));
+  RecordProperty(
+      "speed_ratio_error",
+      std::to_string((r.pulley_angle_rad[(samples - 1) * 2 + 1] - r.pulley_angle_rad[1]) /
+                         (r.pulley_angle_rad[(samples - 1) * 2] - r.pulley_angle_rad[0]) /
+                         (22.0 / 48.0) -
+                     1.0));
+}
+
+}  // namespace
+}  // namespace beltcore
