@@ -15,7 +15,7 @@ import textwrap
 from pathlib import Path
 
 from beltcore import __version__
-from beltcore.config import builtin_layouts, load_config, resolve_spec
+from beltcore.config import builtin_layouts, load_config, read_config_text, resolve_spec
 from beltcore.errors import ConfigError, from_core
 
 DEFAULT_LAYOUT = "paper-layout-3"
@@ -109,6 +109,84 @@ def cmd_tension(args: argparse.Namespace) -> int:
     return 0
 
 
+def _format_summary(summary: dict, title: str) -> str:
+    lines = [f"Simulation: {title}", ""]
+    lines.append(
+        f"static tension {summary['static_tension_n']:.1f} N; peak tooth load "
+        f"{summary['peak_tooth_load_n']:.1f} N"
+    )
+    lines.append("")
+    lines.append(f"{'pulley':<16}{'speed_rpm':>10}{'fluct_%':>9}{'torque_nm':>11}{'hub_n':>9}")
+    for p in summary["pulleys"]:
+        lines.append(
+            f"{p['name']:<16}{p['mean_speed_rpm']:>10.1f}{p['speed_fluctuation_pct']:>9.2f}"
+            f"{p['torque_mean_nm']:>11.3f}{p['hub_force_mean_n']:>9.1f}"
+        )
+    lines.append("")
+    lines.append(f"{'span':<28}{'tension_mean_n':>15}{'tension_p2p_n':>15}")
+    for s in summary["spans"]:
+        mean = "-" if s["tension_mean_n"] is None else f"{s['tension_mean_n']:.1f}"
+        p2p = "-" if s["tension_p2p_n"] is None else f"{s['tension_p2p_n']:.1f}"
+        lines.append(f"{s['from'] + '->' + s['to']:<28}{mean:>15}{p2p:>15}")
+    sol = summary["solver"]
+    lines.append("")
+    lines.append(
+        f"solver: {sol['steps']} steps, {sol['events']} events ({sol['reinitialisations']} "
+        f"restarts), {sol['jacobian_evaluations']} Jacobians, {sol['simulated_s']:.4f} s "
+        f"simulated in {sol['wall_s']:.1f} s"
+    )
+    return "\n".join(lines)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from beltcore.layout import check_layout
+    from beltcore.simulation import simulate, summarize
+
+    out_dir = Path(args.output)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(args.output, "-o", "is a file, not a folder")
+    config = load_config(args.config)
+    layout = check_layout(config, str(args.config))
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=1.0,
+            unit="run",
+            desc="simulating",
+            file=sys.stderr,
+            bar_format="{desc} {percentage:3.0f}%|{bar}| {postfix}",
+        )
+
+    def progress(t: float, t_end: float) -> None:
+        if bar is not None:
+            bar.n = min(1.0, t / t_end)
+            bar.set_postfix_str(f"t = {t * 1e3:.1f} of {t_end * 1e3:.1f} ms")
+            bar.refresh()
+
+    try:
+        result = simulate(config, progress=progress)
+    except KeyboardInterrupt:
+        raise ConfigError(str(args.config), "", "interrupted: no results written") from None
+    except RuntimeError as exc:
+        raise ConfigError(str(args.config), "simulation", f"the integrator failed: {exc}") from None
+    finally:
+        if bar is not None:
+            bar.close()
+    result.config_toml = read_config_text(args.config)[1]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "results.h5"
+    result.save(path)
+    summary = summarize(result, layout)
+    if args.summary_json:
+        _write_atomically(_output_path(args.summary_json), json.dumps(summary, indent=2) + "\n")
+    if not args.quiet:
+        print(_format_summary(summary, str(args.config)))
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
 def cmd_layouts(args: argparse.Namespace) -> int:
     for name in builtin_layouts():
         config = load_config(name)
@@ -136,6 +214,11 @@ EXAMPLES = {
         examples:
           beltcore tension --span-length-mm 200 --frequency-hz 125
           beltcore tension --span-length-mm 350 --frequency-hz 160 --mass-per-length-kg-per-m 0.14
+    """,
+    "run": """
+        examples:
+          beltcore run                        # paper-layout-3: 2 + 2 crank revolutions
+          beltcore run my-drive.toml -o out --summary-json out/summary.json
     """,
     "layouts": """
         examples:
@@ -205,6 +288,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", type=int, default=1, help="mode number of the frequency (default 1)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_tension)
+
+    p = add("run", "Simulate a drive and write results.h5 with a summary of the run.")
+    p.add_argument(
+        "config",
+        nargs="?",
+        default=DEFAULT_LAYOUT,
+        help=f"TOML file or built-in layout name (default: {DEFAULT_LAYOUT})",
+    )
+    p.add_argument("-o", "--output", default=".", help="output folder (default: .)")
+    p.add_argument("--summary-json", help="also write the summary as JSON to this file")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary table")
+    p.set_defaults(func=cmd_run)
 
     p = add("layouts", "List the built-in layouts.")
     p.set_defaults(func=cmd_layouts)

@@ -1,0 +1,201 @@
+"""Dynamics from Python: run the C++ engine on a configuration, keep and save its results.
+
+The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
+
+- ``time_s`` (samples): sample times, an exact uniform grid after the settling revolutions;
+- ``tooth_state`` (samples, teeth, 6): centre of mass x, y (m), rotation (rad),
+  vx, vy (m/s), omega (rad/s) of every belt element;
+- ``contact_force_n`` (samples, teeth, 4): normal contact force on each tooth by kind,
+  flank, tip, land, back (N); ``contact_pulley`` (same shape): the pulley each acts with,
+  -1 for none;
+- ``cord_force_n`` (samples, teeth): cord tension at the joint after each tooth (N);
+- ``pulley_angle_rad``, ``pulley_speed_rad_per_s``, ``pulley_torque_n_m`` (samples,
+  pulleys): rotation, speed and the belt's torque on each pulley (N m);
+- ``hub_force_n`` (samples, pulleys, 2): the belt's force on each hub, x and y (N).
+
+Attributes: ``config_toml`` (the configuration as given), ``model_spec_json`` (the
+resolved SI spec), ``solver_json`` (solver statistics), ``settle_s``,
+``static_tension_n``, ``beltcore_version``, ``contact_kinds``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from beltcore import _core
+from beltcore.config import DriveFile, parse_config, read_config_text, resolve_spec
+from beltcore.errors import from_core
+
+ARRAYS = (
+    "time_s",
+    "tooth_state",
+    "contact_force_n",
+    "contact_pulley",
+    "cord_force_n",
+    "pulley_angle_rad",
+    "pulley_speed_rad_per_s",
+    "pulley_torque_n_m",
+    "hub_force_n",
+)
+CONTACT_KINDS = ("flank", "tip", "land", "back")
+
+
+@dataclass
+class Result:
+    """A simulation's sampled results (SI; shapes in the module docstring)."""
+
+    arrays: dict[str, np.ndarray]
+    spec: dict[str, Any]
+    config_toml: str
+    solver: dict[str, Any]
+    settle_s: float
+    static_tension_n: float
+    pulley_names: list[str] = field(default_factory=list)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        arrays = self.__dict__.get("arrays", {})
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    def save(self, path: str | Path) -> None:
+        """Writes the HDF5 results file (through a temporary name, then renamed)."""
+        import h5py
+
+        path = Path(path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        try:
+            with h5py.File(tmp, "w") as f:
+                for name in ARRAYS:
+                    f.create_dataset(name, data=self.arrays[name], compression="gzip")
+                f.attrs["config_toml"] = self.config_toml
+                f.attrs["model_spec_json"] = json.dumps(self.spec)
+                f.attrs["solver_json"] = json.dumps(self.solver)
+                f.attrs["settle_s"] = self.settle_s
+                f.attrs["static_tension_n"] = self.static_tension_n
+                f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
+                f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+
+def load_result(path: str | Path) -> Result:
+    """Reads a results file written by ``Result.save``."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        arrays = {name: f[name][()] for name in ARRAYS}
+        spec = json.loads(f.attrs["model_spec_json"])
+        return Result(
+            arrays=arrays,
+            spec=spec,
+            config_toml=str(f.attrs["config_toml"]),
+            solver=json.loads(f.attrs["solver_json"]),
+            settle_s=float(f.attrs["settle_s"]),
+            static_tension_n=float(f.attrs["static_tension_n"]),
+            pulley_names=[p["name"] for p in spec["pulley"]],
+        )
+
+
+def simulate(
+    drive: DriveFile | str | Path,
+    *,
+    progress: Callable[[float, float], None] | None = None,
+) -> Result:
+    """Simulates a drive (a configuration, a TOML path or a built-in layout name).
+
+    The GIL is released while the engine runs; Ctrl-C stops it with KeyboardInterrupt.
+    Raises ConfigError for bad input and RuntimeError if the integrator fails.
+    """
+    if isinstance(drive, DriveFile):
+        config, source, text = drive, "<config>", ""
+    else:
+        source, text = read_config_text(drive)
+        config = parse_config(text, source)
+    spec = resolve_spec(config)
+    try:
+        raw = _core.simulate(json.dumps(spec), progress)
+    except _core.InputError as exc:
+        raise from_core(exc, source) from None
+    return Result(
+        arrays={name: raw[name] for name in ARRAYS},
+        spec=spec,
+        config_toml=text,
+        solver=dict(raw["stats"]),
+        settle_s=float(raw["settle_s"]),
+        static_tension_n=float(raw["static_tension_n"]),
+        pulley_names=[p["name"] for p in spec["pulley"]],
+    )
+
+
+def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
+    """The run summary: span tensions, pulley speeds and loads, peak tooth load, solver.
+
+    ``layout`` is the layout report of the same drive (``check_layout``): its static
+    spans classify the joints. A joint belongs to a span while its tooth lies within
+    5 mm of the span's static line, between its ends.
+    """
+    state = result.tooth_state
+    xy = state[:, :, :2] * 1e3  # mm
+    cord = result.cord_force_n
+    spans = []
+    for s in layout["spans"]:
+        a, b = np.array(s["start_mm"]), np.array(s["end_mm"])
+        d = b - a
+        length = float(np.hypot(*d))
+        t = d / length
+        rel = xy - a
+        along = rel @ t
+        across = rel[..., 0] * t[1] - rel[..., 1] * t[0]
+        mask = (np.abs(across) < 5.0) & (along > 0.1 * length) & (along < 0.9 * length)
+        count = mask.sum(axis=1)
+        mean_per_sample = np.where(
+            count > 0, (cord * mask).sum(axis=1) / np.maximum(count, 1), np.nan
+        )
+        valid = mean_per_sample[~np.isnan(mean_per_sample)]
+        spans.append(
+            {
+                "from": s["from"],
+                "to": s["to"],
+                "tension_mean_n": float(valid.mean()) if valid.size else None,
+                "tension_p2p_n": float(valid.max() - valid.min()) if valid.size else None,
+            }
+        )
+    speed = result.pulley_speed_rad_per_s
+    pulleys = []
+    for j, name in enumerate(result.pulley_names):
+        w = np.abs(speed[:, j])
+        mean = float(w.mean())
+        hub = np.hypot(result.hub_force_n[:, j, 0], result.hub_force_n[:, j, 1])
+        pulleys.append(
+            {
+                "name": name,
+                "mean_speed_rpm": mean * 30.0 / np.pi,
+                "speed_fluctuation_pct": float((w.max() - w.min()) / mean * 100.0)
+                if mean > 0
+                else 0.0,
+                "torque_mean_nm": float(result.pulley_torque_n_m[:, j].mean()),
+                "hub_force_mean_n": float(hub.mean()),
+            }
+        )
+    duration = float(result.time_s[-1] - result.time_s[0]) if result.time_s.size > 1 else 0.0
+    solver = dict(result.solver)
+    solver["simulated_s"] = float(result.settle_s + duration)
+    return {
+        "pulleys": pulleys,
+        "spans": spans,
+        "peak_tooth_load_n": float(result.contact_force_n.sum(axis=2).max()),
+        "static_tension_n": result.static_tension_n,
+        "solver": solver,
+    }

@@ -1,0 +1,126 @@
+"""Dynamics from Python: results arrays, HDF5 round trip, run summary and `beltcore run`."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import beltcore
+from beltcore.simulation import load_result, simulate, summarize
+
+# A 100-tooth belt on a 22-tooth crank at 200 r/min and a 48-tooth cam on a slide that
+# sets the preload, loaded with 5 N m: a short window keeps the test quick.
+SMALL = """
+[belt]
+teeth = 100
+pitch_mm = 9.525
+
+[[pulley]]
+name = "crank"
+teeth = 22
+center_mm = [0.0, 0.0]
+drive = { speed_rpm = 200.0 }
+
+[[pulley]]
+name = "cam"
+teeth = 48
+center_mm = [0.0, 310.0]
+slide_direction = [0.0, 1.0]
+slide_travel_mm = 50.0
+load = { torque_nm = 5.0 }
+
+[preload]
+tension_n = 300.0
+adjust = "cam"
+
+[simulation]
+settle_revolutions = 0.25
+record_revolutions = 0.25
+sample_rate_hz = 2000.0
+"""
+
+
+@pytest.fixture(scope="module")
+def small_run():
+    result = simulate(beltcore.parse_config(SMALL, "small.toml"))
+    layout = beltcore.check_layout(beltcore.parse_config(SMALL, "small.toml"))
+    return result, layout
+
+
+def test_result_arrays_on_the_exact_grid(small_run):
+    result, _ = small_run
+    revolution = 60.0 / 200.0
+    samples = math.floor(0.25 * revolution * 2000.0) + 1
+    assert result.time_s.shape == (samples,)
+    k = np.arange(samples)
+    np.testing.assert_array_equal(result.time_s, 0.25 * revolution + k * (1 / 2000.0))
+    assert result.tooth_state.shape == (samples, 100, 6)
+    assert result.contact_force_n.shape == (samples, 100, 4)
+    assert result.hub_force_n.shape == (samples, 2, 2)
+    # The crank is speed-driven: exactly 200 r/min; the static preload is the preload.
+    np.testing.assert_allclose(result.pulley_speed_rad_per_s[:, 0], 200 * math.pi / 30, rtol=1e-12)
+    assert result.static_tension_n == pytest.approx(300.0, rel=1e-3)
+
+
+def test_results_file_round_trip_is_exact(small_run, tmp_path):
+    result, _ = small_run
+    path = tmp_path / "results.h5"
+    result.save(path)
+    back = load_result(path)
+    for name, array in result.arrays.items():
+        np.testing.assert_array_equal(back.arrays[name], array, err_msg=name)
+        assert back.arrays[name].dtype == array.dtype
+    assert back.spec == result.spec
+    assert back.pulley_names == ["crank", "cam"]
+    assert [p.name for p in tmp_path.iterdir()] == ["results.h5"]  # no temporary left
+
+
+def test_summary_span_tensions_carry_the_load(small_run):
+    result, layout = small_run
+    summary = summarize(result, layout)
+    spans = {(s["from"], s["to"]): s for s in summary["spans"]}
+    tight = spans[("cam", "crank")]["tension_mean_n"]
+    slack = spans[("crank", "cam")]["tension_mean_n"]
+    # Frictionless statics: tight - slack = M / R_cam; the belt's friction losses and the
+    # span vibration in a quarter revolution stay within 3 %.
+    expected = 5.0 / (48 * 9.525e-3 / (2 * math.pi))
+    assert tight - slack == pytest.approx(expected, rel=0.03)
+    cam = next(p for p in summary["pulleys"] if p["name"] == "cam")
+    assert cam["mean_speed_rpm"] == pytest.approx(200 * 22 / 48, rel=0.01)
+    assert cam["torque_mean_nm"] == pytest.approx(5.0, rel=0.03)
+    assert summary["solver"]["steps"] > 0
+
+
+def test_cli_run_writes_results_and_summary(cli, write_toml, tmp_path):
+    out = tmp_path / "out"
+    result = cli(
+        "run",
+        write_toml(SMALL),
+        "-o",
+        str(out),
+        "--summary-json",
+        str(tmp_path / "summary.json"),
+        "--quiet",
+    )
+    assert result.code == 0, result.err
+    assert (out / "results.h5").is_file()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("name", "mean_speed_rpm", "speed_fluctuation_pct", "hub_force_mean_n"):
+        assert key in summary["pulleys"][0]
+    for key in ("from", "to", "tension_mean_n", "tension_p2p_n"):
+        assert key in summary["spans"][0]
+    for key in ("steps", "events", "simulated_s", "wall_s"):
+        assert key in summary["solver"]
+    assert summary["peak_tooth_load_n"] > 0.0
+    assert summary["solver"]["simulated_s"] == pytest.approx(0.5 * 60 / 200, rel=1e-9)
+
+
+def test_cli_run_bad_input_writes_nothing(cli, write_toml, tmp_path):
+    out = tmp_path / "out"
+    result = cli("run", write_toml(SMALL.replace("teeth = 100", "teeth = 140")), "-o", str(out))
+    assert result.code == 2
+    assert "preload.tension_n: cannot be reached by moving 'cam' on its slide" in result.err
+    assert not out.exists()
