@@ -2,7 +2,7 @@
 # dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
 #   common <- spec <- geometry <- (bindings, app)
 #   common <- integrator <- dynamics
-#   (geometry, dynamics) <- model <- pipeline
+#   (geometry, dynamics) <- model <- pipeline <- io (HDF5, executable only)
 
 function(beltcore_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
@@ -44,6 +44,13 @@ beltcore_module(pipeline
   DEPS beltcore_model)
 
 if(BELTCORE_BUILD_APP)
+  # HDF5 results file: only the executable writes it from C++ (Python uses h5py).
+  find_package(HDF5 REQUIRED COMPONENTS C)
+  beltcore_module(io
+    SOURCES src/io/results_h5.cpp
+    DEPS beltcore_pipeline)
+  target_include_directories(beltcore_io PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(beltcore_io PRIVATE ${HDF5_C_LIBRARIES})
   add_executable(beltcore-sim app/beltcore_sim.cpp)
-  target_link_libraries(beltcore-sim PRIVATE beltcore_geometry)
+  target_link_libraries(beltcore-sim PRIVATE beltcore_io)
 endif()

@@ -1,8 +1,8 @@
 // beltcore-sim: the standalone executable. Reads a resolved model spec (JSON, as
-// written by `beltcore spec CONFIG`), runs the pipeline stages built so far and writes
-// their results. Today that is the layout stage; the output is the layout report JSON.
+// written by `beltcore spec CONFIG`), runs the pipeline and writes its results.
 //
-//   beltcore-sim SPEC.json [-o REPORT.json]
+//   beltcore-sim SPEC.json -o RESULTS.h5          simulate; the HDF5 results file
+//   beltcore-sim --layout SPEC.json [-o OUT.json]  the layout report (JSON)
 //
 // Exit status: 0 on success, 2 on bad input or usage (one line "error: ..."), 1 on an
 // internal error.
@@ -17,15 +17,19 @@
 #include "beltcore/common/build_info.hpp"
 #include "beltcore/common/error.hpp"
 #include "beltcore/geometry/layout_json.hpp"
+#include "beltcore/io/results_h5.hpp"
+#include "beltcore/pipeline/simulate.hpp"
 #include "beltcore/spec/model_spec.hpp"
 
 namespace {
 
 constexpr const char* kUsage =
-    "usage: beltcore-sim SPEC.json [-o REPORT.json]\n"
+    "usage: beltcore-sim SPEC.json -o RESULTS.h5\n"
+    "       beltcore-sim --layout SPEC.json [-o REPORT.json]\n"
     "       beltcore-sim --version\n"
     "Reads a beltcore model spec (JSON, SI units; write one with `beltcore spec CONFIG`),\n"
-    "runs the layout stage and writes the layout report as JSON to REPORT.json or stdout.\n";
+    "simulates it and writes the HDF5 results file, or with --layout writes the layout\n"
+    "report as JSON (to REPORT.json or stdout).\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -53,6 +57,7 @@ void write_atomically(const std::filesystem::path& path, const std::string& text
 int main(int argc, char** argv) {
   std::string spec_path;
   std::string output_path;
+  bool layout_only = false;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string arg = argv[i];
@@ -64,6 +69,8 @@ int main(int argc, char** argv) {
         std::cout << "beltcore-sim " << info.beltcore_version << " (Eigen " << info.eigen_version
                   << ", SUNDIALS " << info.sundials_version << ")\n";
         return 0;
+      } else if (arg == "--layout") {
+        layout_only = true;
       } else if (arg == "-o" || arg == "--output") {
         if (i + 1 >= argc) throw UsageError("-o needs a file name");
         output_path = argv[++i];
@@ -76,6 +83,7 @@ int main(int argc, char** argv) {
       }
     }
     if (spec_path.empty()) throw UsageError("missing SPEC.json");
+    if (!layout_only && output_path.empty()) throw UsageError("a simulation needs -o RESULTS.h5");
   } catch (const UsageError& e) {
     std::cerr << "error: " << e.what() << "\n" << kUsage;
     return 2;
@@ -87,13 +95,24 @@ int main(int argc, char** argv) {
     std::ostringstream text;
     text << in.rdbuf();
     const beltcore::ModelSpec spec = beltcore::spec_from_json_text(text.str());
-    const beltcore::LayoutReport report = beltcore::analyze_layout(spec);
-    const std::string out = beltcore::layout_report_to_json(spec, report).dump(2) + "\n";
-    if (output_path.empty()) {
-      std::cout << out;
-    } else {
-      write_atomically(output_path, out);
+    if (layout_only) {
+      const beltcore::LayoutReport report = beltcore::analyze_layout(spec);
+      const std::string out = beltcore::layout_report_to_json(spec, report).dump(2) + "\n";
+      if (output_path.empty()) {
+        std::cout << out;
+      } else {
+        write_atomically(output_path, out);
+      }
+      return 0;
     }
+    // The same spec text the Python path stores: the resolved spec, re-serialised.
+    const std::string spec_json = beltcore::spec_to_json(spec).dump();
+    auto model = beltcore::assemble(spec);
+    const beltcore::SimulationResult result = beltcore::simulate(*model);
+    beltcore::write_results_h5(output_path, result, spec_json, "", model->static_tension_n);
+    std::cerr << "wrote " << output_path << " (" << result.time_s.size() << " samples, "
+              << result.stats.steps << " steps, " << beltcore::format_number(result.stats.wall_s)
+              << " s)\n";
     return 0;
   } catch (const beltcore::InputError& e) {
     std::cerr << "error: " << spec_path << ": " << e.what() << "\n";

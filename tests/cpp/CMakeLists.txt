@@ -25,7 +25,7 @@ if(BELTCORE_BUILD_APP)
   # The executable end to end: a good spec gives exit 0, a bad one exit 2.
   add_test(NAME beltcore_sim_version COMMAND beltcore-sim --version)
   set_tests_properties(beltcore_sim_version PROPERTIES PASS_REGULAR_EXPRESSION "SUNDIALS 6|SUNDIALS 7")
-  add_test(NAME beltcore_sim_missing_file COMMAND beltcore-sim /nonexistent/spec.json)
+  add_test(NAME beltcore_sim_missing_file COMMAND beltcore-sim --layout /nonexistent/spec.json)
   set_tests_properties(beltcore_sim_missing_file PROPERTIES
     PASS_REGULAR_EXPRESSION "error: /nonexistent/spec.json: cannot read the file")
 endif()

@@ -244,7 +244,9 @@ def test_spec_feeds_beltcore_sim_with_the_same_report(cli, tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["drive.json"]  # no temporary left behind
     spec = json.loads(spec_path.read_text())
     assert spec["belt"]["teeth"] == 162
-    sim = subprocess.run([sim_executable(), str(spec_path)], capture_output=True, text=True)
+    sim = subprocess.run(
+        [sim_executable(), "--layout", str(spec_path)], capture_output=True, text=True
+    )
     assert sim.returncode == 0, sim.stderr
     assert json.loads(sim.stdout) == json.loads(cli("check", "paper-layout-2", "--json").out)
 
@@ -252,9 +254,13 @@ def test_spec_feeds_beltcore_sim_with_the_same_report(cli, tmp_path):
 def test_beltcore_sim_rejects_a_bad_spec(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"belt": {}}))
-    sim = subprocess.run([sim_executable(), str(bad)], capture_output=True, text=True)
+    out = tmp_path / "out.h5"
+    sim = subprocess.run(
+        [sim_executable(), str(bad), "-o", str(out)], capture_output=True, text=True
+    )
     assert sim.returncode == 2
     assert sim.stderr == f"error: {bad}: belt.teeth: is required\n"
+    assert not out.exists()
 
 
 def test_spec_to_missing_folder_writes_nothing(cli, tmp_path):

@@ -124,3 +124,24 @@ def test_cli_run_bad_input_writes_nothing(cli, write_toml, tmp_path):
     assert result.code == 2
     assert "preload.tension_n: cannot be reached by moving 'cam' on its slide" in result.err
     assert not out.exists()
+
+
+def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
+    import subprocess
+
+    from test_cli import sim_executable
+
+    result, _ = small_run
+    spec_path = tmp_path / "small.json"
+    spec_path.write_text(json.dumps(result.spec))
+    out = tmp_path / "sim.h5"
+    proc = subprocess.run(
+        [sim_executable(), str(spec_path), "-o", str(out)], capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stderr
+    back = load_result(out)
+    # The same engine on the same spec: bit-identical arrays (the run is deterministic).
+    for name, array in result.arrays.items():
+        np.testing.assert_array_equal(back.arrays[name], array, err_msg=name)
+    assert back.spec == result.spec
+    assert back.solver["steps"] == result.solver["steps"]

@@ -1,0 +1,121 @@
+#include "beltcore/io/results_h5.hpp"
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <vector>
+
+#include "beltcore/common/build_info.hpp"
+
+namespace beltcore {
+
+namespace {
+
+void check(herr_t status, const char* what) {
+  if (status < 0) throw std::runtime_error(std::string("HDF5: ") + what + " failed");
+}
+hid_t check_id(hid_t id, const char* what) {
+  if (id < 0) throw std::runtime_error(std::string("HDF5: ") + what + " failed");
+  return id;
+}
+
+// One dataset, gzip-compressed and chunked whole (the Python writer does the same).
+template <typename T>
+void dataset(hid_t file, const char* name, hid_t type, const std::vector<T>& data,
+             std::vector<hsize_t> shape) {
+  hsize_t count = 1;
+  for (hsize_t d : shape) count *= d;
+  if (count != data.size()) throw std::runtime_error(std::string("HDF5: bad shape of ") + name);
+  const hid_t space = check_id(
+      H5Screate_simple(static_cast<int>(shape.size()), shape.data(), nullptr), "H5Screate_simple");
+  const hid_t plist = check_id(H5Pcreate(H5P_DATASET_CREATE), "H5Pcreate");
+  bool empty = count == 0;
+  if (!empty) {
+    check(H5Pset_chunk(plist, static_cast<int>(shape.size()), shape.data()), "H5Pset_chunk");
+    check(H5Pset_deflate(plist, 4), "H5Pset_deflate");
+  }
+  const hid_t set =
+      check_id(H5Dcreate2(file, name, type, space, H5P_DEFAULT, plist, H5P_DEFAULT), name);
+  if (!empty) check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), name);
+  H5Dclose(set);
+  H5Pclose(plist);
+  H5Sclose(space);
+}
+
+void string_attribute(hid_t file, const char* name, const std::string& value) {
+  const hid_t type = check_id(H5Tcopy(H5T_C_S1), "H5Tcopy");
+  check(H5Tset_size(type, H5T_VARIABLE), "H5Tset_size");
+  check(H5Tset_cset(type, H5T_CSET_UTF8), "H5Tset_cset");
+  const hid_t space = check_id(H5Screate(H5S_SCALAR), "H5Screate");
+  const hid_t attr = check_id(H5Acreate2(file, name, type, space, H5P_DEFAULT, H5P_DEFAULT), name);
+  const char* text = value.c_str();
+  check(H5Awrite(attr, type, &text), name);
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+void double_attribute(hid_t file, const char* name, double value) {
+  const hid_t space = check_id(H5Screate(H5S_SCALAR), "H5Screate");
+  const hid_t attr =
+      check_id(H5Acreate2(file, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), name);
+  H5Aclose(attr);
+  H5Sclose(space);
+}
+
+}  // namespace
+
+void write_results_h5(const std::string& path, const SimulationResult& r,
+                      const std::string& spec_json, const std::string& config_toml,
+                      double static_tension_n) {
+  const std::string tmp = path + ".tmp";
+  const hsize_t S = r.time_s.size(), N = r.teeth, P = r.pulleys;
+  const IntegratorStats& s = r.stats;
+  const nlohmann::json solver = {
+      {"steps", s.steps},
+      {"residual_evaluations", s.residual_evaluations},
+      {"jacobian_evaluations", s.jacobian_evaluations},
+      {"error_test_failures", s.error_test_failures},
+      {"nonlinear_convergence_failures", s.nonlinear_convergence_failures},
+      {"nonlinear_iterations", s.nonlinear_iterations},
+      {"events", s.events},
+      {"reinitialisations", s.reinitialisations},
+      {"last_step_s", s.last_step_s},
+      {"wall_s", s.wall_s}};
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not prints
+  const hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot create " + tmp);
+  try {
+    dataset(file, "time_s", H5T_NATIVE_DOUBLE, r.time_s, {S});
+    dataset(file, "tooth_state", H5T_NATIVE_DOUBLE, r.tooth_state, {S, N, 6});
+    dataset(file, "contact_force_n", H5T_NATIVE_DOUBLE, r.contact_force_n, {S, N, 4});
+    dataset(file, "contact_pulley", H5T_NATIVE_INT8, r.contact_pulley, {S, N, 4});
+    dataset(file, "cord_force_n", H5T_NATIVE_DOUBLE, r.cord_force_n, {S, N});
+    dataset(file, "pulley_angle_rad", H5T_NATIVE_DOUBLE, r.pulley_angle_rad, {S, P});
+    dataset(file, "pulley_speed_rad_per_s", H5T_NATIVE_DOUBLE, r.pulley_speed_rad_per_s, {S, P});
+    dataset(file, "pulley_torque_n_m", H5T_NATIVE_DOUBLE, r.pulley_torque_n_m, {S, P});
+    dataset(file, "hub_force_n", H5T_NATIVE_DOUBLE, r.hub_force_n, {S, P, 2});
+    string_attribute(file, "config_toml", config_toml);
+    string_attribute(file, "model_spec_json", spec_json);
+    string_attribute(file, "solver_json", solver.dump());
+    double_attribute(file, "settle_s", r.settle_s);
+    double_attribute(file, "static_tension_n", static_tension_n);
+    string_attribute(file, "beltcore_version", build_info().beltcore_version);
+    string_attribute(file, "contact_kinds", "flank,tip,land,back");
+  } catch (...) {
+    H5Fclose(file);
+    std::remove(tmp.c_str());
+    throw;
+  }
+  if (H5Fclose(file) < 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("HDF5: closing " + tmp + " failed");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace beltcore
