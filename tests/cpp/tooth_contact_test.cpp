@@ -63,7 +63,7 @@ struct Fixture {
 TEST(ToothContact, FlankGapsFollowTheirDefinition) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  double z[12], g[15];
+  double z[12], g[10];
   const double ca = std::cos(0.35), sa = std::sin(0.35);  // the flank inclination
   for (double delta : {0.0, 0.5e-3, -1.0e-3}) {
     for (double lift : {0.0, 0.3e-3}) {
@@ -72,8 +72,8 @@ TEST(ToothContact, FlankGapsFollowTheirDefinition) {
       contact.roots(0.0, z, g);
       const double r_root = fx.pulley.flank_radius_m + lift;
       const double s = r_root * delta, u = lift;
-      EXPECT_NEAR(g[3 * 3], std::max(0.1e-3 - s * ca + u * sa, u - 3.5e-3), 1e-12);  // front
-      EXPECT_NEAR(g[3 * 4], std::max(0.1e-3 + s * ca + u * sa, u - 3.5e-3), 1e-12);  // rear
+      EXPECT_NEAR(g[2 * 3], std::max(0.1e-3 - s * ca + u * sa, u - 3.5e-3), 1e-12);  // front
+      EXPECT_NEAR(g[2 * 4], std::max(0.1e-3 + s * ca + u * sa, u - 3.5e-3), 1e-12);  // rear
       // Lands of a seated element touch the land circle; lifted radially by u, each land
       // point (off the lift direction) opens to hypot(Rc sin psi, Rc cos psi - PLD + u).
       const double land =

@@ -37,6 +37,21 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
 }
 
 void MultibodySystem::body_state(int body, double t, const double* y, double* q, double* u) const {
+  // Prescribed coordinates are evaluated once per time for all bodies (every element
+  // reads them; the motion laws are std::functions with trigonometry inside).
+  if (!prescribed_valid_ || t != prescribed_time_) {
+    prescribed_value_.assign(3 * bodies_.size(), 0.0);
+    prescribed_rate_.assign(3 * bodies_.size(), 0.0);
+    for (std::size_t b = 0; b < bodies_.size(); ++b) {
+      for (int k = 0; k < 3; ++k) {
+        if (index_[3 * b + k] >= 0) continue;
+        prescribed_value_[3 * b + k] = bodies_[b].prescribed[k].value(t);
+        prescribed_rate_[3 * b + k] = bodies_[b].prescribed[k].rate(t);
+      }
+    }
+    prescribed_time_ = t;
+    prescribed_valid_ = true;
+  }
   const int n = free_count_;
   for (int k = 0; k < 3; ++k) {
     const int i = index_[3 * body + k];
@@ -44,8 +59,8 @@ void MultibodySystem::body_state(int body, double t, const double* y, double* q,
       q[k] = y[i];
       u[k] = y[n + i];
     } else {
-      q[k] = bodies_[body].prescribed[k].value(t);
-      u[k] = bodies_[body].prescribed[k].rate(t);
+      q[k] = prescribed_value_[3 * body + k];
+      u[k] = prescribed_rate_[3 * body + k];
     }
   }
 }

@@ -225,10 +225,9 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
 }
 
 void ToothPulleyContact::root_directions(int* direction) const {
-  for (int i = 0; i < kMaxPoints; ++i) {
+  for (int i = 0; i < point_count_; ++i) {
     direction[kRootsPerPoint * i] = -1;      // onset and separation are both falling crossings
     direction[kRootsPerPoint * i + 1] = -1;  // stick limit reached, slip stopped
-    direction[kRootsPerPoint * i + 2] = 0;
   }
 }
 

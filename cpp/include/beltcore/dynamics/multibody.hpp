@@ -149,6 +149,10 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> index_;        // (3 x bodies) free index or -1
   std::vector<double> mass_;      // (n) mass or inertia of each free coordinate
   std::vector<int> root_offset_;  // (elements) first root of each element
+  // Cache of the prescribed coordinates at the last time asked (3 x bodies).
+  mutable std::vector<double> prescribed_value_, prescribed_rate_;
+  mutable double prescribed_time_ = 0.0;
+  mutable bool prescribed_valid_ = false;
   int free_count_ = 0;
   int root_total_ = 0;
 };

@@ -84,7 +84,7 @@ enum class ContactPoint { kLandRear, kLandFront, kTip, kFlankFront, kFlankRear, 
 class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
  public:
   static constexpr int kMaxPoints = 5;
-  static constexpr int kRootsPerPoint = 3;
+  static constexpr int kRootsPerPoint = 2;
 
   ToothPulleyContact(int tooth_body, int pulley_body, const ElementGeometry& element,
                      const PulleyContactGeometry& pulley, const ContactLaw& law);
@@ -92,7 +92,7 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   template <typename S>
   void compute(double t, const S* z, S* f) const;
 
-  int root_count() const override { return kMaxPoints * kRootsPerPoint; }
+  int root_count() const override { return point_count_ * kRootsPerPoint; }
   void roots(double t, const double* z, double* g) const override;
   void root_directions(int* direction) const override;
   void initialise_modes(double t, const double* z) override;
