@@ -97,14 +97,13 @@ PYBIND11_MODULE(_core, m) {
         try {
           py::gil_scoped_release release;
           model = beltcore::assemble(beltcore::spec_from_json_text(spec_json));
-          long calls = 0;
+          // Called now and then from the integrator: report, and stop on Ctrl-C.
           auto report = [&](double t, double t_end) {
-            if (++calls % 50 != 0) return;
             py::gil_scoped_acquire acquire;
             if (progress) progress(t, t_end);
             if (PyErr_CheckSignals() != 0) stop = true;
           };
-          r = beltcore::simulate(*model, report, [&] { return stop; });
+          r = beltcore::simulate(*model, report, [&](double) { return stop; });
         } catch (const beltcore::IntegrationError&) {
           if (stop) throw py::error_already_set();  // the pending KeyboardInterrupt
           throw;

@@ -247,12 +247,27 @@ TEST(IdaIntegrator, InterruptionStopsTheRun) {
   try {
     integrate(
         sys, 0.0, y, yp, 0.0, 0.1, 10, IntegratorOptions{},
-        [&](long, double, auto, auto) { ++seen; }, [&] { return seen >= 3; });
+        [&](long, double, auto, auto) { ++seen; }, [&](double) { return seen >= 3; });
     FAIL() << "no exception";
   } catch (const IntegrationError& e) {
     EXPECT_NE(std::string(e.what()).find("interrupted"), std::string::npos);
   }
   EXPECT_EQ(seen, 3);
+  // Between two samples far apart the integrator still polls (every 200 residuals).
+  double polled_at = -1.0;
+  try {
+    integrate(
+        sys, 0.0, y, yp, 0.0, 100.0, 2, IntegratorOptions{}, [](long, double, auto, auto) {},
+        [&](double t) {
+          polled_at = t;
+          return t > 1.0;
+        });
+    FAIL() << "no exception";
+  } catch (const IntegrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("interrupted"), std::string::npos);
+  }
+  EXPECT_GT(polled_at, 1.0);
+  EXPECT_LT(polled_at, 50.0);
 }
 
 }  // namespace

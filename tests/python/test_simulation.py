@@ -145,3 +145,31 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
         np.testing.assert_array_equal(back.arrays[name], array, err_msg=name)
     assert back.spec == result.spec
     assert back.solver["steps"] == result.solver["steps"]
+
+
+def test_ctrl_c_stops_a_run_promptly(write_toml, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    # Interrupted while still settling: no sample yet, the integrator polls on its own.
+    long_run = SMALL.replace("settle_revolutions = 0.25", "settle_revolutions = 20.0")
+    exe = Path(sys.executable).with_name("beltcore")
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [str(exe), "run", write_toml(long_run), "-o", str(out), "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(2.0)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - sent < 5.0  # stops within a few samples, not at the end
+    assert proc.returncode == 2
+    assert err.strip().endswith("interrupted: no results written")
+    assert "Traceback" not in err
+    assert not (out / "results.h5").exists()

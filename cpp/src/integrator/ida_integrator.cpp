@@ -97,6 +97,10 @@ T* check_created(T* object, const char* what) {
 struct CallbackData {
   DaeSystem* system = nullptr;
   std::exception_ptr error;
+  const std::function<bool(double)>* interrupted = nullptr;
+  long residual_calls = 0;
+  bool stop = false;
+  double stop_time = 0.0;
   std::vector<Eigen::Triplet<double>> triplets;
   Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> matrix;
   std::vector<sunindextype> pattern_pointers;  // pattern of the last factorised matrix
@@ -108,6 +112,13 @@ struct CallbackData {
 int residual_callback(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
   auto* data = static_cast<CallbackData*>(user);
   try {
+    // Poll for interruption now and then: an unrecoverable return stops IDASolve.
+    if (data->interrupted != nullptr && *data->interrupted && ++data->residual_calls % 200 == 0 &&
+        (*data->interrupted)(t)) {
+      data->stop = true;
+      data->stop_time = t;
+      return -1;
+    }
     return static_cast<int>(data->system->residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                                    N_VGetArrayPointer(r)));
   } catch (...) {
@@ -211,7 +222,7 @@ void accumulate(IntegratorStats& stats, const Counters& now, const Counters& sin
 IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
                           std::vector<double>& yp0, double t_first, double dt, long samples,
                           const IntegratorOptions& options, const SampleObserver& observer,
-                          const std::function<bool()>& interrupted) {
+                          const std::function<bool(double)>& interrupted) {
   const auto wall_start = std::chrono::steady_clock::now();
   const int n = system.size();
   BELTCORE_DEMAND(n > 0 && static_cast<int>(y0.size()) == n && static_cast<int>(yp0.size()) == n,
@@ -250,6 +261,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
 
   CallbackData data;
   data.system = &system;
+  data.interrupted = &interrupted;
   IdaPtr mem(check_created(IDACreate(ctx.get()), "IDA memory"));
   check(IDAInit(mem.get(), residual_callback, t0, y.get(), yp.get()), "IDAInit", t0);
   check(IDASetUserData(mem.get(), &data), "IDASetUserData", t0);
@@ -294,6 +306,10 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   IntegratorStats stats;
   Counters since;  // counters at the start of the current IDA life
   auto rethrow_callback_error = [&] {
+    if (data.stop) {
+      throw IntegrationError("interrupted at t = " + format_number(data.stop_time) + " s",
+                             data.stop_time, 0);
+    }
     if (data.error) {
       std::exception_ptr error = data.error;
       data.error = nullptr;
@@ -353,7 +369,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
       t_now = tk;
     }
     observer(k, tk, N_VGetArrayPointer(y.get()), N_VGetArrayPointer(yp.get()));
-    if (interrupted && interrupted()) {
+    if (interrupted && interrupted(tk)) {
       throw IntegrationError("interrupted at t = " + format_number(tk) + " s", tk, 0);
     }
   }

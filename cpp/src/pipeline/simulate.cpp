@@ -29,7 +29,7 @@ int output_kind(ContactPoint p) {
 
 SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s, long samples,
                                  const Progress& progress,
-                                 const std::function<bool()>& interrupted) {
+                                 const std::function<bool(double)>& interrupted) {
   MultibodySystem& sys = *model.system;
   const SimulationSpec& sim = model.spec.simulation;
   const int N = model.teeth, P = model.pulleys, n = sys.free_count();
@@ -109,15 +109,19 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
       r.hub_force_n.push_back(hub[2 * j]);
       r.hub_force_n.push_back(hub[2 * j + 1]);
     }
-    if (progress) progress(t, t_end);
   };
-  r.stats = integrate(sys, 0.0, y, yp, t_first_s, dt_s, samples, options, observe, interrupted);
+  // Progress and interruption share the integrator's polling (also during settling).
+  auto poll = [&](double t) {
+    if (progress) progress(t, t_end);
+    return interrupted ? interrupted(t) : false;
+  };
+  r.stats = integrate(sys, 0.0, y, yp, t_first_s, dt_s, samples, options, observe, poll);
   r.final_state = y;
   return r;
 }
 
 SimulationResult simulate(BeltModel& model, const Progress& progress,
-                          const std::function<bool()>& interrupted) {
+                          const std::function<bool(double)>& interrupted) {
   const SimulationSpec& sim = model.spec.simulation;
   if (!(model.driver_speed_rad_per_s > 0.0)) {
     throw InputError("pulley", "a simulation by revolutions needs a driving speed above 0");

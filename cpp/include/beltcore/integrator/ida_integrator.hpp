@@ -54,12 +54,13 @@ using SampleObserver = std::function<void(long k, double t, const double* y, con
 
 /// Integrates `system` from t0 with initial y0, y'0 (length n; updated to the final state)
 /// and calls `observer` at t_k = t_first + k dt, k = 0 .. samples - 1 (t_first >= t0,
-/// dt > 0). `interrupted`, if given, is polled after every sample; when it returns true
-/// the run stops and IntegrationError("interrupted", ...) is thrown.
+/// dt > 0). `interrupted(t)`, if given, is polled after every sample and every 200
+/// residual evaluations in between (so also through long stretches without samples);
+/// when it returns true the run stops and IntegrationError("interrupted ...") is thrown.
 /// Exceptions from the system's callbacks are rethrown unchanged.
 IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
                           std::vector<double>& yp0, double t_first, double dt, long samples,
                           const IntegratorOptions& options, const SampleObserver& observer,
-                          const std::function<bool()>& interrupted = {});
+                          const std::function<bool(double)>& interrupted = {});
 
 }  // namespace beltcore

@@ -41,14 +41,15 @@ struct SimulationResult {
 using Progress = std::function<void(double t, double t_end)>;
 
 /// Integrates from the model's initial state (t = 0) over settle + record revolutions of
-/// the driving pulley and samples the record. `interrupted` is polled at every sample.
+/// the driving pulley and samples the record. `interrupted(t)` is polled at every sample
+/// and every 200 residual evaluations (see integrate()); progress(t, t_end) likewise.
 SimulationResult simulate(BeltModel& model, const Progress& progress = {},
-                          const std::function<bool()>& interrupted = {});
+                          const std::function<bool(double)>& interrupted = {});
 
 /// Integrates over [0, t_end_s] and samples every dt_s from t_first_s (for verification
 /// runs that need other windows than the spec's).
 SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s, long samples,
                                  const Progress& progress = {},
-                                 const std::function<bool()>& interrupted = {});
+                                 const std::function<bool(double)>& interrupted = {});
 
 }  // namespace beltcore
