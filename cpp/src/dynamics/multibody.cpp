@@ -77,25 +77,12 @@ void MultibodySystem::gather(int element, double t, const double* y, double* z) 
 
 ResidualStatus MultibodySystem::residual(double t, const double* y, const double* yp, double* r) {
   const int n = free_count_;
-  // Kinematics and inertia.
+  // Element forces first (into the velocity rows), then kinematics and inertia:
+  // r = [q' - u ; M u' - f].
+  generalized_forces(t, y, r + n);
   for (int i = 0; i < n; ++i) {
     r[i] = yp[i] - y[n + i];
-    r[n + i] = mass_[i] * yp[n + i];
-  }
-  // Element forces move to the right-hand side.
-  double z[12];
-  double f[6];
-  for (std::size_t e = 0; e < elements_.size(); ++e) {
-    gather(static_cast<int>(e), t, y, z);
-    elements_[e]->forces(t, z, f);
-    const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
-    for (int side = 0; side < 2; ++side) {
-      if (bodies[side] < 0) continue;
-      for (int k = 0; k < 3; ++k) {
-        const int i = index_[3 * bodies[side] + k];
-        if (i >= 0) r[n + i] -= f[3 * side + k];
-      }
-    }
+    r[n + i] = mass_[i] * yp[n + i] - r[n + i];
   }
   return ResidualStatus::kOk;
 }
