@@ -155,3 +155,76 @@ TEST(BeltModel, SynchronousKinematics) {
 
 }  // namespace
 }  // namespace beltcore
+
+namespace beltcore {
+namespace {
+
+// Verification 6. Quasi-static tooth loads along the cam wrap (crank held, cam loaded
+// with 5 N m, frictionless, no bending, no backlash) against the closed form of
+// physics.md: S_i = S + [(T1 - S) sinh((N - i) l) + (T2 - S) sinh(i l)] / sinh(N l),
+// cosh l = 1 + k_t / (2 k_c), with k_c = EA / p, k_t = k_flank cos(a) cos(b) (the flank
+// force's circumferential part per circumferential offset) and S the installation
+// tension, at which the chain spans one groove per element. The closed form seats the
+// teeth rigidly: stiff lands (1e7 N/m) keep the radial sink's share of the compliance
+// at about 4 %. Measured: tension profile within 0.65 % of T1 - T2, interior tooth loads
+// within 3.6 %; the first and last teeth in mesh are only partly in their grooves and
+// are left out of the tooth-load comparison.
+TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
+  ModelSpec spec = crank_cam(0.0, 300.0, 5.0);
+  spec.contact.friction_coefficient = 0.0;
+  spec.contact.backlash_m = 0.0;
+  spec.contact.radial_stiffness_n_per_m = 1e7;
+  spec.belt.bending_stiffness_n_m_per_rad = 0.0;
+  auto m = assemble(spec);
+  MultibodySystem& sys = *m->system;
+  std::vector<double> y = m->y0;
+  relax_to_equilibrium(sys, y, m->teeth, kPitch);
+  const int N = m->teeth;
+  // Joint tensions and the teeth in flank contact with the cam (pulley 1).
+  std::vector<double> tension(N);
+  std::vector<bool> engaged(N, false);
+  double z[12], f[6], normal[ToothPulleyContact::kMaxPoints];
+  for (int i = 0; i < N; ++i) {
+    sys.element_inputs(m->first_joint + i, 0.0, y.data(), z);
+    sys.elements()[m->first_joint + i]->forces(0.0, z, f);
+    tension[i] = std::hypot(f[0], f[1]);
+    const int e = m->first_contact + i * m->pulleys + 1;
+    sys.element_inputs(e, 0.0, y.data(), z);
+    m->contact(i, 1).normal_forces(z, normal);
+    engaged[i] = normal[3] > 0.0 || normal[4] > 0.0;
+  }
+  int first = -1, last = -1;
+  for (int i = 0; i < N; ++i) {
+    if (!engaged[i]) continue;
+    if (first < 0) first = i;
+    last = i;
+  }
+  ASSERT_GT(first, 0);
+  const int in_mesh = last - first + 1;
+  ASSERT_GE(in_mesh, 20);  // about half of 48 teeth
+  const double T2 = tension[first - 1], T1 = tension[last], S = 300.0;
+  EXPECT_NEAR(T1 - T2, 5.0 / (48 * kPitch / (2 * M_PI)), 0.01 * (T1 - T2));
+  const double kt = 5e5 * std::cos(0.175) * std::cos(0.35), kc = 4e5 / kPitch;
+  const double l = std::acosh(1.0 + kt / (2.0 * kc));
+  // i = 0 at the tight end (the joint after the last tooth), i = N at the slack end.
+  auto closed = [&](int i) {
+    return S + ((T1 - S) * std::sinh((in_mesh - i) * l) + (T2 - S) * std::sinh(i * l)) /
+                   std::sinh(in_mesh * l);
+  };
+  double worst_profile = 0.0, worst_load = 0.0;
+  for (int k = first - 1; k <= last; ++k) {
+    worst_profile = std::max(worst_profile, std::abs(tension[k] - closed(last - k)) / (T1 - T2));
+  }
+  for (int k = first + 1; k < last; ++k) {
+    const double expected = closed(last - k) - closed(last - k + 1);
+    const double load = tension[k] - tension[k - 1];
+    worst_load = std::max(worst_load, std::abs(load - expected) / expected);
+  }
+  EXPECT_LT(worst_profile, 0.01);
+  EXPECT_LT(worst_load, 0.05);
+  RecordProperty("profile_error", std::to_string(worst_profile));
+  RecordProperty("tooth_load_error", std::to_string(worst_load));
+}
+
+}  // namespace
+}  // namespace beltcore
