@@ -39,7 +39,7 @@ adjust = "cam"
 [simulation]
 settle_revolutions = 0.25
 record_revolutions = 0.25
-sample_rate_hz = 2000.0
+sample_rate_hz = 20000.0
 """
 
 
@@ -53,10 +53,10 @@ def small_run():
 def test_result_arrays_on_the_exact_grid(small_run):
     result, _ = small_run
     revolution = 60.0 / 200.0
-    samples = math.floor(0.25 * revolution * 2000.0) + 1
+    samples = math.floor(0.25 * revolution * 20000.0) + 1
     assert result.time_s.shape == (samples,)
     k = np.arange(samples)
-    np.testing.assert_array_equal(result.time_s, 0.25 * revolution + k * (1 / 2000.0))
+    np.testing.assert_array_equal(result.time_s, 0.25 * revolution + k * (1 / 20000.0))
     assert result.tooth_state.shape == (samples, 100, 6)
     assert result.contact_force_n.shape == (samples, 100, 4)
     assert result.hub_force_n.shape == (samples, 2, 2)
@@ -92,6 +92,33 @@ def test_summary_span_tensions_carry_the_load(small_run):
     assert cam["mean_speed_rpm"] == pytest.approx(200 * 22 / 48, rel=0.01)
     assert cam["torque_mean_nm"] == pytest.approx(5.0, rel=0.03)
     assert summary["solver"]["steps"] > 0
+
+
+def test_one_engagement_per_passage(small_run):
+    # Verification 7 (contact history): within the window (shorter than a tooth's return
+    # to a pulley, 100/22 crank revolutions) every tooth touches each toothed pulley over
+    # at most one unbroken interval (no chatter), and every tooth seen seated on it (its
+    # centre of mass inside the pitch circle + 0.2 mm) does touch it.
+    result, layout = small_run
+    force, pulley = result.contact_force_n, result.contact_pulley
+    xy = result.tooth_state[:, :, :2]
+
+    def starts(on: np.ndarray) -> int:
+        return int(np.sum(on[1:] & ~on[:-1]) + on[0])
+
+    seated_teeth = 0
+    for j, p in enumerate(layout["pulleys"]):
+        center = np.array(p["center_mm"]) * 1e-3
+        radius = np.hypot(*(xy - center).transpose(2, 0, 1))  # (samples, teeth), m
+        seated = radius < p["pitch_diameter_mm"] * 1e-3 / 2 + 0.2e-3
+        touching = ((pulley == j) & (force > 0)).any(axis=2)
+        for i in range(result.tooth_state.shape[1]):
+            contacts = starts(touching[:, i])
+            assert contacts <= 1, f"tooth {i} on {p['name']}: {contacts} contact intervals"
+            if seated[:, i].any():
+                assert contacts == 1, f"tooth {i} seated on {p['name']} without contact"
+                seated_teeth += 1
+    assert seated_teeth > 30  # both wraps and the teeth that entered them
 
 
 def test_cli_run_writes_results_and_summary(cli, write_toml, tmp_path):
