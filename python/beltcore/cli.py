@@ -8,30 +8,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import textwrap
 from pathlib import Path
 
 from beltcore import __version__
 from beltcore.config import builtin_layouts, load_config, read_config_text, resolve_spec
 from beltcore.errors import ConfigError, from_core
+from beltcore.files import write_text_atomically
 
 DEFAULT_LAYOUT = "paper-layout-3"
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    """Writes through a temporary file in the same folder, then renames: never a partial file."""
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _output_path(value: str) -> Path:
@@ -65,7 +51,7 @@ def cmd_spec(args: argparse.Namespace) -> int:
     except _core.InputError as exc:
         raise from_core(exc, str(args.config)) from None
     if args.output:
-        _write_atomically(_output_path(args.output), text)
+        write_text_atomically(_output_path(args.output), text)
         print(f"wrote {args.output}", file=sys.stderr)
     else:
         sys.stdout.write(text)
@@ -110,24 +96,39 @@ def cmd_tension(args: argparse.Namespace) -> int:
 
 
 def _format_summary(summary: dict, title: str) -> str:
-    lines = [f"Simulation: {title}", ""]
-    lines.append(
+    from beltcore.layout import format_table
+
+    def num(value: float | None, digits: int) -> str:
+        return "-" if value is None else f"{value:.{digits}f}"
+
+    lines = [
+        f"Simulation: {title}",
+        "",
         f"static tension {summary['static_tension_n']:.1f} N; peak tooth load "
-        f"{summary['peak_tooth_load_n']:.1f} N"
+        f"{summary['peak_tooth_load_n']:.1f} N",
+        "",
+    ]
+    lines += format_table(
+        ["pulley", "speed_rpm", "fluct_%", "torque_nm", "hub_n"],
+        [
+            [
+                p["name"],
+                num(p["mean_speed_rpm"], 1),
+                num(p["speed_fluctuation_pct"], 2),
+                num(p["torque_mean_nm"], 3),
+                num(p["hub_force_mean_n"], 1),
+            ]
+            for p in summary["pulleys"]
+        ],
     )
     lines.append("")
-    lines.append(f"{'pulley':<16}{'speed_rpm':>10}{'fluct_%':>9}{'torque_nm':>11}{'hub_n':>9}")
-    for p in summary["pulleys"]:
-        lines.append(
-            f"{p['name']:<16}{p['mean_speed_rpm']:>10.1f}{p['speed_fluctuation_pct']:>9.2f}"
-            f"{p['torque_mean_nm']:>11.3f}{p['hub_force_mean_n']:>9.1f}"
-        )
-    lines.append("")
-    lines.append(f"{'span':<28}{'tension_mean_n':>15}{'tension_p2p_n':>15}")
-    for s in summary["spans"]:
-        mean = "-" if s["tension_mean_n"] is None else f"{s['tension_mean_n']:.1f}"
-        p2p = "-" if s["tension_p2p_n"] is None else f"{s['tension_p2p_n']:.1f}"
-        lines.append(f"{s['from'] + '->' + s['to']:<28}{mean:>15}{p2p:>15}")
+    lines += format_table(
+        ["span", "tension_mean_n", "tension_p2p_n"],
+        [
+            [f"{s['from']}->{s['to']}", num(s["tension_mean_n"], 1), num(s["tension_p2p_n"], 1)]
+            for s in summary["spans"]
+        ],
+    )
     sol = summary["solver"]
     lines.append("")
     lines.append(
@@ -180,7 +181,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     result.save(path)
     summary = summarize(result, layout)
     if args.summary_json:
-        _write_atomically(_output_path(args.summary_json), json.dumps(summary, indent=2) + "\n")
+        write_text_atomically(_output_path(args.summary_json), json.dumps(summary, indent=2) + "\n")
     if not args.quiet:
         print(_format_summary(summary, str(args.config)))
     print(f"wrote {path}", file=sys.stderr)

@@ -22,7 +22,7 @@ def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
         raise from_core(exc, source) from None
 
 
-def _table(headers: list[str], rows: list[list[str]]) -> list[str]:
+def format_table(headers: list[str], rows: list[list[str]]) -> list[str]:
     """Plain-text table: first column left-aligned, the others right-aligned."""
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(headers)]
 
@@ -84,7 +84,7 @@ def format_report(report: dict[str, Any], title: str = "") -> str:
                 _num(p["hub_load_n"], 0),
             ]
         )
-    out += _table(
+    out += format_table(
         [
             "pulley",
             "teeth",
@@ -118,7 +118,7 @@ def format_report(report: dict[str, Any], title: str = "") -> str:
                 f"{r['separation_percent']:+.1f}" if r else "-",
             ]
         )
-    out += _table(
+    out += format_table(
         [
             "span",
             "length_mm",

@@ -21,8 +21,6 @@ resolved SI spec), ``solver_json`` (solver statistics), ``settle_s``,
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +31,7 @@ import numpy as np
 from beltcore import _core
 from beltcore.config import DriveFile, parse_config, read_config_text, resolve_spec
 from beltcore.errors import from_core
+from beltcore.files import atomic_path
 
 ARRAYS = (
     "time_s",
@@ -70,24 +69,16 @@ class Result:
         """Writes the HDF5 results file (through a temporary name, then renamed)."""
         import h5py
 
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        os.close(fd)
-        try:
-            with h5py.File(tmp, "w") as f:
-                for name in ARRAYS:
-                    f.create_dataset(name, data=self.arrays[name], compression="gzip")
-                f.attrs["config_toml"] = self.config_toml
-                f.attrs["model_spec_json"] = json.dumps(self.spec)
-                f.attrs["solver_json"] = json.dumps(self.solver)
-                f.attrs["settle_s"] = self.settle_s
-                f.attrs["static_tension_n"] = self.static_tension_n
-                f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
-                f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+            for name in ARRAYS:
+                f.create_dataset(name, data=self.arrays[name], compression="gzip")
+            f.attrs["config_toml"] = self.config_toml
+            f.attrs["model_spec_json"] = json.dumps(self.spec)
+            f.attrs["solver_json"] = json.dumps(self.solver)
+            f.attrs["settle_s"] = self.settle_s
+            f.attrs["static_tension_n"] = self.static_tension_n
+            f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
+            f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
 
 
 def load_result(path: str | Path) -> Result:

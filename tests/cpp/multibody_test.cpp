@@ -118,17 +118,11 @@ TEST_P(PinnedChainModes, RingAtClosedFormFrequency) {
   const int mode = GetParam();
   PinnedChain chain;
   MultibodySystem sys = chain.build();
-  std::vector<double> y, yp(sys.size(), 0.0);
+  std::vector<double> y;
   chain.initial_state(sys, mode, 1e-3, y);
   const double f = chain.mode_frequency_hz(mode);
-  // y' = [u; M^-1 f(q)]: consistent initial derivatives.
-  std::vector<double> force(sys.free_count());
-  sys.generalized_forces(0.0, y.data(), force.data());
+  std::vector<double> yp = sys.consistent_derivatives(0.0, y.data());
   const int dof = sys.free_count();
-  for (int i = 0; i < dof; ++i) {
-    yp[i] = y[dof + i];
-    yp[dof + i] = force[i] / (i % 3 < 2 ? chain.m : chain.inertia);
-  }
   IntegratorOptions options;
   // BDF of order <= 2 is A-stable: the undamped ~30 kHz joint modes need not be resolved.
   options.relative_tolerance = 1e-5;

@@ -200,6 +200,17 @@ double MultibodySystem::potential_energy(double t, const double* y) const {
   return energy;
 }
 
+std::vector<double> MultibodySystem::consistent_derivatives(double t, const double* y) const {
+  const int n = free_count_;
+  std::vector<double> yp(2 * n);
+  generalized_forces(t, y, yp.data() + n);
+  for (int i = 0; i < n; ++i) {
+    yp[i] = y[n + i];
+    yp[n + i] /= mass_[i];
+  }
+  return yp;
+}
+
 void MultibodySystem::generalized_forces(double t, const double* y, double* f_total) const {
   for (int i = 0; i < free_count_; ++i) f_total[i] = 0.0;
   double z[12];

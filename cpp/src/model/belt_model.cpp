@@ -435,11 +435,12 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
       const int idx = sys.free_index(N + j, 2);
       if (idx < 0) continue;
       const PulleySpec& p = spec.pulleys[j];
-      const double rate = mesh_teeth[j] > 0 && mesh_teeth[m.driver] > 0
-                              ? m.driver_speed_rad_per_s * mesh_teeth[m.driver] / p.teeth
+      // A meshing pulley turns one groove per chord passing; a plain one rolls.
+      const double rate = mesh_teeth[j] > 0
+                              ? chain_speed * 2.0 * M_PI / (p.teeth * m.placement.chords.span)
                               : chain_speed / m.placement.circles[j].radius;
       y[idx] = m.pulley_phase_rad[j];
-      y[n + idx] = m.pulley_sense[j] * rate * (chain_speed != 0.0 ? 1.0 : 0.0);
+      y[n + idx] = m.pulley_sense[j] * rate;
     }
     return y;
   };
@@ -510,19 +511,8 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   const int n = sys.free_count();
   m.y0 = placed_state(sys, m.chain_speed_m_per_s);
   for (int i = 0; i < n; ++i) m.y0[i] = static_y[i];
-  m.yp0.assign(2 * n, 0.0);
   sys.initialise_modes(0.0, m.y0.data());
-  std::vector<double> force(n);
-  sys.generalized_forces(0.0, m.y0.data(), force.data());
-  for (int i = 0; i < n; ++i) m.yp0[i] = m.y0[n + i];
-  for (int b = 0; b < N + P; ++b) {
-    for (int k = 0; k < 3; ++k) {
-      const int idx = sys.free_index(b, k);
-      if (idx < 0) continue;
-      const double mass = k < 2 ? sys.bodies()[b].mass_kg : sys.bodies()[b].inertia_kg_m2;
-      m.yp0[n + idx] = force[idx] / mass;
-    }
-  }
+  m.yp0 = sys.consistent_derivatives(0.0, m.y0.data());
   return model;
 }
 

@@ -138,6 +138,9 @@ class MultibodySystem : public DaeSystem {
   double kinetic_energy(double t, const double* y) const;
   /// Potential energy in the elements, J.
   double potential_energy(double t, const double* y) const;
+  /// Derivatives consistent with state y at time t: y' = [u ; M^-1 f(t, q, u)] (2 n),
+  /// with the elements' current modes.
+  std::vector<double> consistent_derivatives(double t, const double* y) const;
   /// Total generalized force on every free coordinate (length n), for diagnostics.
   void generalized_forces(double t, const double* y, double* f) const;
 
