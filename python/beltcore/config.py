@@ -285,6 +285,20 @@ class ContactConfig(_Strict):
         description="Coulomb friction, nylon facing on steel (catalogue 0.2-0.4); sticking "
         "contacts hold elastically with the contact's own stiffness, without creep.",
     )
+    stick_damping_ns_per_mm: float = Field(
+        0.1,
+        ge=0,
+        description="Tangential damping of a sticking contact, N s/mm. Estimate: about critical "
+        "for one tooth on the stick spring (2 sqrt(k m) = 0.09 N s/mm at 1e6 N/m, 2 g). Higher "
+        "values make sticking teeth chatter between stick and slip under small vibrations.",
+    )
+    damping_ramp_mm: float = Field(
+        0.0,
+        ge=0,
+        description="Penetration over which the contact damping ramps in from zero, mm. 0 is "
+        "the paper's linear spring-damper, whose force jumps at onset and restarts the "
+        "integrator; a small ramp (0.001) makes the force continuous and the run faster.",
+    )
     point_of_applied_force_mm: float = Field(
         1.44, ge=0, description="Height of the flank force above the land, mm. Paper: 1.44."
     )
@@ -326,6 +340,12 @@ class SimulationConfig(_Strict):
     relative_tolerance: float = Field(1.0e-5, gt=0, lt=0.1, description="IDA relative tolerance.")
     absolute_tolerance_mm: float = Field(
         1.0e-5, gt=0, description="IDA absolute tolerance on positions, mm."
+    )
+    velocity_tolerance_mm_per_s: float = Field(
+        1.0,
+        gt=0,
+        description="IDA absolute tolerance on velocities, mm/s. Tighter values make the "
+        "integrator follow the belt's 10-30 kHz cord oscillations step by step.",
     )
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."
@@ -588,6 +608,8 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "back_stiffness_n_per_m": c.back_stiffness_n_per_m,
         "back_damping_n_s_per_m": c.back_damping_ns_per_mm * 1e3,
         "friction_coefficient": c.friction_coefficient,
+        "stick_damping_n_s_per_m": c.stick_damping_ns_per_mm * 1e3,
+        "damping_ramp_m": c.damping_ramp_mm * mm,
         "force_height_m": c.point_of_applied_force_mm * mm,
         "force_angle_rad": c.angle_of_applied_force_rad,
         "flank_angle_rad": math.radians(c.flank_angle_deg),
@@ -601,6 +623,7 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "sample_rate_hz": sim.sample_rate_hz,
         "relative_tolerance": sim.relative_tolerance,
         "absolute_tolerance_m": sim.absolute_tolerance_mm * mm,
+        "velocity_tolerance_m_per_s": sim.velocity_tolerance_mm_per_s * mm,
         "max_order": sim.max_order,
     }
     return {

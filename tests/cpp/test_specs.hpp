@@ -53,6 +53,7 @@ inline ContactSpec default_contact() {
   c.back_stiffness_n_per_m = 1e6;
   c.back_damping_n_s_per_m = 490.0;
   c.friction_coefficient = 0.3;
+  c.stick_damping_n_s_per_m = 100.0;
   c.force_height_m = 1.44e-3;
   c.force_angle_rad = 0.175;
   c.flank_angle_rad = 0.35;
@@ -68,6 +69,7 @@ inline SimulationSpec default_simulation() {
   s.sample_rate_hz = 20000.0;
   s.relative_tolerance = 1e-5;
   s.absolute_tolerance_m = 1e-8;
+  s.velocity_tolerance_m_per_s = 1e-3;
   s.max_order = 2;
   return s;
 }

@@ -160,13 +160,27 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
 }
 
 template <typename S>
+S ToothPulleyContact::normal_force(const PointState<S>& st) const {
+  // Linear spring-damper on the penetration -gap. With a ramp, the damper comes in linearly
+  // over the first damping_ramp_m of penetration, so the force is continuous at onset (as
+  // in the IMPACT law of general multibody codes) and needs no integrator restart.
+  const double ramp = law_.damping_ramp_m;
+  const double depth = -value_of(st.gap);
+  if (ramp > 0.0 && depth < ramp) {
+    if (depth <= 0.0) return -st.stiffness * st.gap;
+    return -st.stiffness * st.gap + st.gap / ramp * st.damping * st.gap_rate;
+  }
+  return -st.stiffness * st.gap - st.damping * st.gap_rate;
+}
+
+template <typename S>
 S ToothPulleyContact::stick_force(int i, const PointState<S>& st, const S* z) const {
   // Tangential spring-damper between the tooth point and its anchor, a material point of
   // the pulley fixed at the last stick onset, along the slip direction.
   const planar::Vec<S> r = planar::rotate(z[8], anchor_[i].x(), anchor_[i].y());
   const planar::Vec<S> anchor{z[6] + r.x, z[7] + r.y};
   const S stretch = planar::dot(st.slip_direction, st.position - anchor);
-  return -st.stiffness * stretch - st.damping * st.slip;
+  return -st.stiffness * stretch - law_.stick_damping_n_s_per_m * st.slip;
 }
 
 template <typename S>
@@ -177,7 +191,7 @@ void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
     const PointState<S> st = point_state(i, z);
-    const S normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+    const S normal = normal_force(st);
     S tangential = S(0.0);
     if (friction) {
       tangential = friction_mode_[i] == 0
@@ -211,7 +225,7 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
       gi[0] = st.gate;  // onset: the gap falls through 0
       continue;
     }
-    const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+    const double normal = normal_force(st);
     gi[0] = normal;  // separation: the force falls through 0
     if (!friction) continue;
     if (friction_mode_[i] == 0) {
@@ -253,9 +267,9 @@ void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
 }
 
 bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const double* z) {
-  // Only an onset makes the force jump (the damper's -c g' appears at g = 0): it needs a
-  // re-initialisation. Separation (F = 0) and the stick-slip changes keep the force
-  // continuous, so the new mode takes over without restarting the integrator.
+  // Only an onset makes the force jump (the damper's -c g' appears at g = 0, unless it
+  // ramps in): it needs a re-initialisation. Separation (F = 0) and the stick-slip changes
+  // keep the force continuous, so the new mode takes over without restarting the integrator.
   bool discontinuous = false;
   const bool reach = near(z);
   for (int i = 0; i < point_count_; ++i) {
@@ -265,13 +279,13 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
       if (active_[i] && reach) {
         friction_mode_[i] = 0;
         anchor_at(i, z, 0.0, point_state(i, z));
-        discontinuous = true;
+        discontinuous = !(law_.damping_ramp_m > 0.0);
       }
       continue;
     }
     if (!active_[i] || fi[1] == 0 || !reach) continue;
     const PointState<double> st = point_state(i, z);
-    const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+    const double normal = normal_force(st);
     if (friction_mode_[i] == 0) {
       // Stick to slip: the slip opposes the tangential force.
       friction_mode_[i] = stick_force(i, st, z) > 0.0 ? -1 : 1;
@@ -292,7 +306,7 @@ void ToothPulleyContact::normal_forces(const double* z, double* out) const {
     out[i] = 0.0;
     if (!active_[i] || !reach) continue;
     const PointState<double> st = point_state(i, z);
-    out[i] = std::max(0.0, -st.stiffness * st.gap - st.damping * st.gap_rate);
+    out[i] = std::max(0.0, normal_force(st));
   }
 }
 
@@ -302,12 +316,14 @@ double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
     const PointState<double> st = point_state(i, z);
-    power += st.damping * st.gap_rate * st.gap_rate;
+    const double depth = -st.gap, ramp = law_.damping_ramp_m;
+    const double share = ramp > 0.0 ? std::clamp(depth / ramp, 0.0, 1.0) : 1.0;
+    power += share * st.damping * st.gap_rate * st.gap_rate;
     if (law_.friction_coefficient > 0.0 && friction_mode_[i] != 0) {
-      const double normal = -st.stiffness * st.gap - st.damping * st.gap_rate;
+      const double normal = normal_force(st);
       power += law_.friction_coefficient * normal * std::abs(st.slip);
     } else if (law_.friction_coefficient > 0.0) {
-      power += st.damping * st.slip * st.slip;
+      power += law_.stick_damping_n_s_per_m * st.slip * st.slip;
     }
   }
   return power;

@@ -316,6 +316,8 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   law.back_stiffness_n_per_m = c.back_stiffness_n_per_m;
   law.back_damping_n_s_per_m = c.back_damping_n_s_per_m;
   law.friction_coefficient = c.friction_coefficient;
+  law.stick_damping_n_s_per_m = c.stick_damping_n_s_per_m;
+  law.damping_ramp_m = c.damping_ramp_m;
   law.force_height_m = c.force_height_m;
   law.force_angle_rad = c.force_angle_rad;
   law.flank_angle_rad = c.flank_angle_rad;

@@ -43,7 +43,8 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   r.contact_pulley.reserve(static_cast<std::size_t>(samples) * N * kContactKinds);
   r.cord_force_n.reserve(static_cast<std::size_t>(samples) * N);
 
-  // Tolerances: positions atol, rotations atol / pitch, velocities 1e3 times those per s.
+  // Tolerances: positions atol, rotations atol / pitch, velocities their own atol (the
+  // teeth's rotation rates per pitch).
   IntegratorOptions options;
   options.relative_tolerance = sim.relative_tolerance;
   options.max_order = sim.max_order;
@@ -52,8 +53,11 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     const int k = sys.free_index(b, 2);
     if (k >= 0) options.absolute_tolerances[k] = sim.absolute_tolerance_m / model.spec.belt.pitch_m;
   }
-  for (int i = 0; i < n; ++i)
-    options.absolute_tolerances[n + i] = 1e3 * options.absolute_tolerances[i];
+  for (int i = 0; i < n; ++i) options.absolute_tolerances[n + i] = sim.velocity_tolerance_m_per_s;
+  for (int b = 0; b < N + P; ++b) {
+    const int k = sys.free_index(b, 2);
+    if (k >= 0) options.absolute_tolerances[n + k] /= model.spec.belt.pitch_m;
+  }
 
   std::vector<double> y = model.y0, yp = model.yp0;
   sys.initialise_modes(0.0, y.data());

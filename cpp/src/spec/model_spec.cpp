@@ -246,6 +246,8 @@ void validate(const ModelSpec& spec) {
   require_positive("contact.back_stiffness_n_per_m", c.back_stiffness_n_per_m);
   require_non_negative("contact.back_damping_n_s_per_m", c.back_damping_n_s_per_m);
   require_non_negative("contact.friction_coefficient", c.friction_coefficient);
+  require_non_negative("contact.stick_damping_n_s_per_m", c.stick_damping_n_s_per_m);
+  require_non_negative("contact.damping_ramp_m", c.damping_ramp_m);
   if (!(c.force_height_m >= 0.0 && c.force_height_m <= belt.tooth_height_m)) {
     throw InputError("contact.force_height_m", "must lie on the tooth (0 to belt.tooth_height_m)",
                      format_number(c.force_height_m));
@@ -269,6 +271,7 @@ void validate(const ModelSpec& spec) {
                      format_number(sim.relative_tolerance));
   }
   require_positive("simulation.absolute_tolerance_m", sim.absolute_tolerance_m);
+  require_positive("simulation.velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s);
   if (sim.max_order < 1 || sim.max_order > 5) {
     throw InputError("simulation.max_order", "must be in 1..5", std::to_string(sim.max_order));
   }
@@ -359,6 +362,8 @@ ModelSpec spec_from_json(const json& root) {
   c.back_stiffness_n_per_m = contact.number("back_stiffness_n_per_m");
   c.back_damping_n_s_per_m = contact.number("back_damping_n_s_per_m");
   c.friction_coefficient = contact.number("friction_coefficient");
+  c.stick_damping_n_s_per_m = contact.number("stick_damping_n_s_per_m");
+  c.damping_ramp_m = contact.number("damping_ramp_m");
   c.force_height_m = contact.number("force_height_m");
   c.force_angle_rad = contact.number("force_angle_rad");
   c.flank_angle_rad = contact.number("flank_angle_rad");
@@ -373,6 +378,7 @@ ModelSpec spec_from_json(const json& root) {
   sim.sample_rate_hz = simulation.number("sample_rate_hz");
   sim.relative_tolerance = simulation.number("relative_tolerance");
   sim.absolute_tolerance_m = simulation.number("absolute_tolerance_m");
+  sim.velocity_tolerance_m_per_s = simulation.number("velocity_tolerance_m_per_s");
   sim.max_order = simulation.integer("max_order");
   simulation.finish();
 
@@ -441,6 +447,8 @@ json spec_to_json(const ModelSpec& spec) {
                   {"back_stiffness_n_per_m", c.back_stiffness_n_per_m},
                   {"back_damping_n_s_per_m", c.back_damping_n_s_per_m},
                   {"friction_coefficient", c.friction_coefficient},
+                  {"stick_damping_n_s_per_m", c.stick_damping_n_s_per_m},
+                  {"damping_ramp_m", c.damping_ramp_m},
                   {"force_height_m", c.force_height_m},
                   {"force_angle_rad", c.force_angle_rad},
                   {"flank_angle_rad", c.flank_angle_rad},
@@ -451,6 +459,7 @@ json spec_to_json(const ModelSpec& spec) {
                      {"sample_rate_hz", sim.sample_rate_hz},
                      {"relative_tolerance", sim.relative_tolerance},
                      {"absolute_tolerance_m", sim.absolute_tolerance_m},
+                     {"velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s},
                      {"max_order", sim.max_order}};
   return {{"belt", belt},
           {"pulley", pulleys},

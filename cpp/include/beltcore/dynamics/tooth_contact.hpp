@@ -72,9 +72,11 @@ struct ContactLaw {
   double back_stiffness_n_per_m = 0.0;  ///< back and plain-pulley contacts
   double back_damping_n_s_per_m = 0.0;
   double friction_coefficient = 0.0;
-  double force_height_m = 0.0;   ///< paper's point of applied force, above the land
-  double force_angle_rad = 0.0;  ///< paper's angle of applied force
-  double flank_angle_rad = 0.0;  ///< groove flank inclination (gap geometry)
+  double stick_damping_n_s_per_m = 0.0;  ///< tangential damping while sticking
+  double damping_ramp_m = 0.0;           ///< penetration over which the damping ramps in (0: none)
+  double force_height_m = 0.0;           ///< paper's point of applied force, above the land
+  double force_angle_rad = 0.0;          ///< paper's angle of applied force
+  double flank_angle_rad = 0.0;          ///< groove flank inclination (gap geometry)
 };
 
 /// Contact point kinds, for outputs.
@@ -117,6 +119,8 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   bool near(const S* z) const;
   template <typename S>
   PointState<S> point_state(int i, const S* z) const;
+  template <typename S>
+  S normal_force(const PointState<S>& st) const;
   template <typename S>
   S stick_force(int i, const PointState<S>& st, const S* z) const;
   void anchor_at(int i, const double* z, double stretch, const PointState<double>& st);

@@ -94,8 +94,13 @@ struct ContactSpec {
   double back_stiffness_n_per_m = 0.0;    ///< belt back on idlers; teeth on plain pulleys
   double back_damping_n_s_per_m = 0.0;    ///< paper: "back damping"
   double friction_coefficient = 0.0;      ///< Coulomb, all contacts
-  double force_height_m = 0.0;            ///< paper: "point of applied force", above the land, m
-  double force_angle_rad = 0.0;           ///< paper: "angle of applied force", rad
+  /// Tangential damping of a sticking contact (its spring has the normal stiffness), N s/m
+  double stick_damping_n_s_per_m = 0.0;
+  /// Penetration over which the normal damping ramps in from 0, m (0: the paper's linear
+  /// spring-damper, whose force jumps by -c g' at onset and restarts the integrator)
+  double damping_ramp_m = 0.0;
+  double force_height_m = 0.0;   ///< paper: "point of applied force", above the land, m
+  double force_angle_rad = 0.0;  ///< paper: "angle of applied force", rad
   double flank_angle_rad = 0.0;  ///< groove flank inclination from radial, rad (gap geometry)
   double backlash_m = 0.0;       ///< normal flank clearance of a seated tooth, both sides, m
   double tip_clearance_m = 0.0;  ///< groove depth minus tooth height, m
@@ -103,12 +108,13 @@ struct ContactSpec {
 
 /// Integration and output. JSON object "simulation".
 struct SimulationSpec {
-  double settle_revolutions = 0.0;    ///< of the driving pulley, discarded transient
-  double record_revolutions = 0.0;    ///< of the driving pulley, recorded
-  double sample_rate_hz = 0.0;        ///< output grid
-  double relative_tolerance = 0.0;    ///< IDA rtol
-  double absolute_tolerance_m = 0.0;  ///< IDA atol on positions; velocities scaled by 1e3/s
-  int max_order = 2;                  ///< BDF order limit (2: A-stable for the stiff cord)
+  double settle_revolutions = 0.0;          ///< of the driving pulley, discarded transient
+  double record_revolutions = 0.0;          ///< of the driving pulley, recorded
+  double sample_rate_hz = 0.0;              ///< output grid
+  double relative_tolerance = 0.0;          ///< IDA rtol
+  double absolute_tolerance_m = 0.0;        ///< IDA atol on positions (rotations: per pitch), m
+  double velocity_tolerance_m_per_s = 0.0;  ///< IDA atol on velocities, m/s
+  int max_order = 2;                        ///< BDF order limit (2: A-stable for the stiff cord)
 };
 
 /// The whole resolved drive.
