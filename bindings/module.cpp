@@ -14,6 +14,7 @@
 #include "beltcore/geometry/layout_json.hpp"
 #include "beltcore/geometry/string_modes.hpp"
 #include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/sampling/span_probes.hpp"
 #include "beltcore/spec/model_spec.hpp"
 
 namespace py = pybind11;
@@ -92,11 +93,13 @@ PYBIND11_MODULE(_core, m) {
         // Runs with the GIL released; every sample briefly takes it back to report
         // progress and to let Ctrl-C (a pending KeyboardInterrupt) stop the run.
         beltcore::SimulationResult r;
+        std::vector<beltcore::SpanProbes> spans;
         std::unique_ptr<beltcore::BeltModel> model;
         bool stop = false;
         try {
           py::gil_scoped_release release;
           model = beltcore::assemble(beltcore::spec_from_json_text(spec_json));
+          beltcore::check_sampling(*model);
           // Called now and then from the integrator: report, and stop on Ctrl-C.
           auto report = [&](double t, double t_end) {
             py::gil_scoped_acquire acquire;
@@ -104,6 +107,7 @@ PYBIND11_MODULE(_core, m) {
             if (PyErr_CheckSignals() != 0) stop = true;
           };
           r = beltcore::simulate(*model, report, [&](double) { return stop; });
+          spans = beltcore::sample_spans(*model, r);
         } catch (const beltcore::IntegrationError&) {
           if (stop) throw py::error_already_set();  // the pending KeyboardInterrupt
           throw;
@@ -123,6 +127,28 @@ PYBIND11_MODULE(_core, m) {
         d["stats"] = stats_dict(r.stats);
         d["settle_s"] = r.settle_s;
         d["static_tension_n"] = model->static_tension_n;
+        const py::ssize_t F =
+            static_cast<py::ssize_t>(model->spec.acoustics.analysis_frequencies_hz.size());
+        py::list span_list;
+        for (beltcore::SpanProbes& s : spans) {
+          const py::ssize_t Q = s.probes();
+          py::dict sd;
+          sd["from_pulley"] = s.from;
+          sd["to_pulley"] = s.to;
+          sd["start_m"] = to_array(std::vector<double>{s.start_m.x(), s.start_m.y()}, {2});
+          sd["end_m"] = to_array(std::vector<double>{s.end_m.x(), s.end_m.y()}, {2});
+          sd["normal"] = to_array(std::vector<double>{s.normal.x(), s.normal.y()}, {2});
+          sd["length_m"] = s.length_m;
+          sd["position_m"] = to_array(std::move(s.position_m), {Q});
+          sd["point_m"] = to_array(std::move(s.point_m), {Q, 2});
+          sd["displacement_m"] = to_array(std::move(s.displacement_m), {S, Q});
+          sd["velocity_m_per_s"] = to_array(std::move(s.velocity_m_per_s), {S, Q});
+          sd["displacement_amplitude_m"] = to_array(std::move(s.displacement_amplitude_m), {F, Q});
+          sd["velocity_amplitude_m_per_s"] =
+              to_array(std::move(s.velocity_amplitude_m_per_s), {F, Q});
+          span_list.append(sd);
+        }
+        d["spans"] = span_list;
         return d;
       },
       py::arg("spec_json"), py::arg("progress") = std::function<void(double, double)>(),

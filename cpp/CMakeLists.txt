@@ -2,7 +2,7 @@
 # dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
 #   common <- spec <- geometry <- (bindings, app)
 #   common <- integrator <- dynamics
-#   (geometry, dynamics) <- model <- pipeline <- io (HDF5, executable only)
+#   (geometry, dynamics) <- model <- pipeline <- sampling <- io (HDF5, executable only)
 
 function(beltcore_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
@@ -43,12 +43,16 @@ beltcore_module(pipeline
   SOURCES src/pipeline/simulate.cpp
   DEPS beltcore_model)
 
+beltcore_module(sampling
+  SOURCES src/sampling/harmonics.cpp src/sampling/span_probes.cpp
+  DEPS beltcore_pipeline)
+
 if(BELTCORE_BUILD_APP)
   # HDF5 results file: only the executable writes it from C++ (Python uses h5py).
   find_package(HDF5 REQUIRED COMPONENTS C)
   beltcore_module(io
     SOURCES src/io/results_h5.cpp
-    DEPS beltcore_pipeline)
+    DEPS beltcore_sampling)
   target_include_directories(beltcore_io PRIVATE ${HDF5_INCLUDE_DIRS})
   target_link_libraries(beltcore_io PRIVATE ${HDF5_C_LIBRARIES})
   add_executable(beltcore-sim app/beltcore_sim.cpp)

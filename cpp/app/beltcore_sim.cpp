@@ -19,6 +19,7 @@
 #include "beltcore/geometry/layout_json.hpp"
 #include "beltcore/io/results_h5.hpp"
 #include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/sampling/span_probes.hpp"
 #include "beltcore/spec/model_spec.hpp"
 
 namespace {
@@ -108,8 +109,13 @@ int main(int argc, char** argv) {
     // The same spec text the Python path stores: the resolved spec, re-serialised.
     const std::string spec_json = beltcore::spec_to_json(spec).dump();
     auto model = beltcore::assemble(spec);
+    beltcore::check_sampling(*model);
     const beltcore::SimulationResult result = beltcore::simulate(*model);
-    beltcore::write_results_h5(output_path, result, spec_json, "", model->static_tension_n);
+    const std::vector<beltcore::SpanProbes> spans = beltcore::sample_spans(*model, result);
+    std::vector<std::string> names;
+    for (const auto& p : spec.pulleys) names.push_back(p.name);
+    beltcore::write_results_h5(output_path, result, spans, spec.acoustics.analysis_frequencies_hz,
+                               names, spec_json, "", model->static_tension_n);
     std::cerr << "wrote " << output_path << " (" << result.time_s.size() << " samples, "
               << result.stats.steps << " steps, " << beltcore::format_number(result.stats.wall_s)
               << " s)\n";

@@ -10,6 +10,7 @@ measured values.
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import re
 from collections.abc import Iterator
@@ -352,6 +353,37 @@ class SimulationConfig(_Strict):
     )
 
 
+class AcousticsConfig(_Strict):
+    """``[acoustics]``: span probes and the frequencies analysed at them."""
+
+    probe_spacing_mm: float = Field(
+        4.0,
+        gt=0,
+        description="Probes on each free span's static line, every this many mm (the "
+        "paper's vibrometer grid: 4 mm).",
+    )
+    meshing_harmonics: int = Field(
+        1,
+        ge=0,
+        description="Analyse the meshing frequency (belt speed / pitch) and its harmonics up "
+        "to this order (0: none).",
+    )
+    rotation_orders: list[float] = Field(
+        default_factory=list,
+        description="Also analyse these orders of the driving pulley's rotation (1 = once per "
+        "revolution).",
+    )
+    span_modes: int = Field(
+        0,
+        ge=0,
+        description="Also analyse each span's first this many natural frequencies (axially "
+        "moving string at its quasi-static tension).",
+    )
+    frequencies_hz: list[Annotated[float, Field(gt=0)]] = Field(
+        default_factory=list, description="Also analyse these frequencies, Hz."
+    )
+
+
 class DriveFile(_Strict):
     """A whole drive configuration file."""
 
@@ -367,6 +399,9 @@ class DriveFile(_Strict):
     )
     simulation: SimulationConfig = Field(
         default_factory=SimulationConfig, description="Integration; defaults as below."
+    )
+    acoustics: AcousticsConfig = Field(
+        default_factory=AcousticsConfig, description="Span probes; defaults as below."
     )
 
     @model_validator(mode="after")
@@ -395,6 +430,7 @@ class DriveFile(_Strict):
                 "must name a pulley (" + ", ".join(repr(n) for n in seen) + ")",
                 adjust,
             )
+        _frequency_list(self, None, check=True)
         return self
 
 
@@ -626,13 +662,78 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "velocity_tolerance_m_per_s": sim.velocity_tolerance_mm_per_s * mm,
         "max_order": sim.max_order,
     }
-    return {
+    spec = {
         "belt": spec_belt,
         "pulley": pulleys,
         "preload": preload,
         "contact": contact,
         "simulation": simulation,
+        "acoustics": {
+            "probe_spacing_m": config.acoustics.probe_spacing_mm * mm,
+            "analysis_frequencies_hz": [],
+        },
     }
+    spec["acoustics"]["analysis_frequencies_hz"] = _analysis_frequencies(config, spec)
+    return spec
+
+
+def _analysis_frequencies(config: DriveFile, spec: dict[str, Any]) -> list[float]:
+    """The ``[acoustics]`` selection as a sorted list of distinct frequencies, Hz."""
+    driver = next(p for p in config.pulley if p.drive)
+    report = None
+    if config.acoustics.span_modes > 0 or driver.teeth is None:
+        from beltcore import _core
+
+        report = json.loads(_core.analyze_layout(json.dumps(spec)))
+    return _frequency_list(config, report, check=False)
+
+
+def _frequency_list(config: DriveFile, report: dict | None, *, check: bool) -> list[float]:
+    """Frequencies of the ``[acoustics]`` selection, Hz. Without the layout report only
+    those that need none (a toothed driver's meshing frequency, rotation orders, the list).
+    With ``check``, each must fit one whole period in the record and lie below Nyquist."""
+    a = config.acoustics
+    driver = next(p for p in config.pulley if p.drive)
+    rotation_hz = driver.drive.speed_rpm / 60.0
+    if driver.teeth is not None:
+        meshing_hz = driver.teeth * rotation_hz
+    else:
+        meshing_hz = report["meshing_frequency_hz"] if report else None
+    chosen: list[tuple[float, str]] = []
+    if meshing_hz is not None:
+        orders = range(1, a.meshing_harmonics + 1)
+        chosen += [(n * meshing_hz, "acoustics.meshing_harmonics") for n in orders]
+    chosen += [(o * rotation_hz, "acoustics.rotation_orders") for o in a.rotation_orders]
+    if a.span_modes > 0 and report:
+        for span in report["spans"]:
+            modes = span["frequencies_moving_hz"][: a.span_modes]
+            chosen += [(f, "acoustics.span_modes") for f in modes]
+    chosen += [(f, "acoustics.frequencies_hz") for f in a.frequencies_hz]
+    sim = config.simulation
+    samples = math.floor(sim.record_revolutions / rotation_hz * sim.sample_rate_hz) + 1
+    record_s = samples / sim.sample_rate_hz
+    nyquist = 0.5 * sim.sample_rate_hz
+    out: list[float] = []
+    for f, key in sorted(chosen):
+        if check and not f > 0:
+            raise _KeyError(key, "must give frequencies above 0 Hz", f)
+        if check and f >= nyquist:
+            raise _KeyError(
+                key,
+                f"gives {f:.6g} Hz, at or above the Nyquist frequency {nyquist:.6g} Hz "
+                "(raise simulation.sample_rate_hz)",
+                has_value=False,
+            )
+        if check and f * record_s < 1.0:
+            raise _KeyError(
+                key,
+                f"gives {f:.6g} Hz, less than one period in the {record_s:.6g} s record "
+                "(raise simulation.record_revolutions)",
+                has_value=False,
+            )
+        if not out or f > out[-1] * (1.0 + 1e-9):
+            out.append(f)
+    return out
 
 
 def _resolve_pulley(p: PulleyConfig, config: DriveFile) -> dict[str, Any]:

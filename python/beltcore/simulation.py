@@ -11,7 +11,16 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
 - ``cord_force_n`` (samples, teeth): cord tension at the joint after each tooth (N);
 - ``pulley_angle_rad``, ``pulley_speed_rad_per_s``, ``pulley_torque_n_m`` (samples,
   pulleys): rotation, speed and the belt's torque on each pulley (N m);
-- ``hub_force_n`` (samples, pulleys, 2): the belt's force on each hub, x and y (N).
+- ``hub_force_n`` (samples, pulleys, 2): the belt's force on each hub, x and y (N);
+- ``analysis_frequencies_hz`` (frequencies): the ``[acoustics]`` frequencies;
+- ``spans/<i>`` (one group per free span, in belt order; attributes ``from``, ``to``
+  (pulley names), ``length_m``): the span's static line ``start_m``, ``end_m`` (2) and
+  ``normal`` (2, unit, toward the belt's tooth side); probe ``position_m`` (probes, from
+  the start) and ``point_m`` (probes, 2); ``displacement_m`` and ``velocity_m_per_s``
+  (samples, probes): the pitch line's transverse displacement from the static line and
+  the normal velocity of the belt material at each probe; ``displacement_amplitude_m``
+  and ``velocity_amplitude_m_per_s`` (frequencies, probes, 2): complex amplitudes X
+  (real, imaginary) with x(t) ~ mean + Re(X exp(i 2 pi f t)), fitted over whole periods.
 
 Attributes: ``config_toml`` (the configuration as given), ``model_spec_json`` (the
 resolved SI spec), ``solver_json`` (solver statistics), ``settle_s``,
@@ -45,6 +54,38 @@ ARRAYS = (
     "hub_force_n",
 )
 CONTACT_KINDS = ("flank", "tip", "land", "back")
+SPAN_ARRAYS = (
+    "start_m",
+    "end_m",
+    "normal",
+    "position_m",
+    "point_m",
+    "displacement_m",
+    "velocity_m_per_s",
+    "displacement_amplitude_m",
+    "velocity_amplitude_m_per_s",
+)
+COMPLEX_SPAN_ARRAYS = ("displacement_amplitude_m", "velocity_amplitude_m_per_s")
+
+
+@dataclass
+class SpanProbes:
+    """One free span's probes (SI; shapes in the module docstring, amplitudes complex)."""
+
+    from_pulley: str
+    to_pulley: str
+    length_m: float
+    arrays: dict[str, np.ndarray]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        arrays = self.__dict__.get("arrays", {})
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    @property
+    def name(self) -> str:
+        return f"{self.from_pulley}->{self.to_pulley}"
 
 
 @dataclass
@@ -58,6 +99,8 @@ class Result:
     settle_s: float
     static_tension_n: float
     pulley_names: list[str] = field(default_factory=list)
+    spans: list[SpanProbes] = field(default_factory=list)
+    analysis_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __getattr__(self, name: str) -> np.ndarray:
         arrays = self.__dict__.get("arrays", {})
@@ -79,6 +122,18 @@ class Result:
             f.attrs["static_tension_n"] = self.static_tension_n
             f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
             f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
+            f.create_dataset("analysis_frequencies_hz", data=self.analysis_frequencies_hz)
+            group = f.create_group("spans")
+            for i, span in enumerate(self.spans):
+                g = group.create_group(str(i))
+                g.attrs["from"] = span.from_pulley
+                g.attrs["to"] = span.to_pulley
+                g.attrs["length_m"] = span.length_m
+                for name in SPAN_ARRAYS:
+                    data = span.arrays[name]
+                    if name in COMPLEX_SPAN_ARRAYS:
+                        data = np.stack([data.real, data.imag], axis=-1)
+                    g.create_dataset(name, data=data, compression="gzip")
 
 
 def load_result(path: str | Path) -> Result:
@@ -88,6 +143,21 @@ def load_result(path: str | Path) -> Result:
     with h5py.File(path, "r") as f:
         arrays = {name: f[name][()] for name in ARRAYS}
         spec = json.loads(f.attrs["model_spec_json"])
+        spans = []
+        for i in range(len(f["spans"])):
+            g = f["spans"][str(i)]
+            span_arrays = {name: g[name][()] for name in SPAN_ARRAYS}
+            for name in COMPLEX_SPAN_ARRAYS:
+                pair = span_arrays[name]
+                span_arrays[name] = pair[..., 0] + 1j * pair[..., 1]
+            spans.append(
+                SpanProbes(
+                    str(g.attrs["from"]),
+                    str(g.attrs["to"]),
+                    float(g.attrs["length_m"]),
+                    span_arrays,
+                )
+            )
         return Result(
             arrays=arrays,
             spec=spec,
@@ -96,6 +166,8 @@ def load_result(path: str | Path) -> Result:
             settle_s=float(f.attrs["settle_s"]),
             static_tension_n=float(f.attrs["static_tension_n"]),
             pulley_names=[p["name"] for p in spec["pulley"]],
+            spans=spans,
+            analysis_frequencies_hz=f["analysis_frequencies_hz"][()],
         )
 
 
@@ -119,6 +191,16 @@ def simulate(
         raw = _core.simulate(json.dumps(spec), progress)
     except _core.InputError as exc:
         raise from_core(exc, source) from None
+    names = [p["name"] for p in spec["pulley"]]
+    spans = [
+        SpanProbes(
+            names[s["from_pulley"]],
+            names[s["to_pulley"]],
+            float(s["length_m"]),
+            {name: s[name] for name in SPAN_ARRAYS},
+        )
+        for s in raw["spans"]
+    ]
     return Result(
         arrays={name: raw[name] for name in ARRAYS},
         spec=spec,
@@ -126,7 +208,9 @@ def simulate(
         solver=dict(raw["stats"]),
         settle_s=float(raw["settle_s"]),
         static_tension_n=float(raw["static_tension_n"]),
-        pulley_names=[p["name"] for p in spec["pulley"]],
+        pulley_names=names,
+        spans=spans,
+        analysis_frequencies_hz=np.asarray(spec["acoustics"]["analysis_frequencies_hz"]),
     )
 
 

@@ -19,7 +19,8 @@ beltcore_test(layout_test)
 beltcore_test(ida_integrator_test LIBS beltcore_integrator)
 beltcore_test(multibody_test LIBS beltcore_dynamics)
 beltcore_test(tooth_contact_test LIBS beltcore_dynamics)
-beltcore_test(belt_model_test LIBS beltcore_pipeline)
+beltcore_test(belt_model_test LIBS beltcore_sampling)
+beltcore_test(span_probes_test LIBS beltcore_sampling)
 
 if(BELTCORE_BUILD_APP)
   # The executable end to end: a good spec gives exit 0, a bad one exit 2.

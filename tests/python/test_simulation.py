@@ -75,7 +75,37 @@ def test_results_file_round_trip_is_exact(small_run, tmp_path):
         assert back.arrays[name].dtype == array.dtype
     assert back.spec == result.spec
     assert back.pulley_names == ["crank", "cam"]
+    assert_same_spans(back, result)
     assert [p.name for p in tmp_path.iterdir()] == ["results.h5"]  # no temporary left
+
+
+def assert_same_spans(back, result):
+    np.testing.assert_array_equal(back.analysis_frequencies_hz, result.analysis_frequencies_hz)
+    assert [s.name for s in back.spans] == [s.name for s in result.spans]
+    for a, b in zip(back.spans, result.spans, strict=True):
+        assert a.length_m == b.length_m
+        for name, array in b.arrays.items():
+            np.testing.assert_array_equal(a.arrays[name], array, err_msg=f"{b.name} {name}")
+            assert a.arrays[name].dtype == array.dtype
+
+
+def test_span_probes_see_the_material_velocity(small_run):
+    # The probes record the Eulerian displacement w(s, t) of the pitch line and the normal
+    # velocity of the material passing them, which is w_t + V w_x for a belt running at V
+    # along the span: both sides from the run's own arrays must agree.
+    result, _ = small_run
+    speed = 200 * math.pi / 30 * 22 * 9.525e-3 / (2 * math.pi)  # m/s
+    assert [s.name for s in result.spans] == ["crank->cam", "cam->crank"]
+    for span in result.spans:
+        w, v = span.displacement_m, span.velocity_m_per_s
+        assert w.shape == v.shape == (result.time_s.size, span.position_m.size)
+        dt = result.time_s[1] - result.time_s[0]
+        w_t = np.gradient(w, dt, axis=0)
+        w_x = np.gradient(w, span.position_m, axis=1)
+        inner = (slice(2, -2), slice(2, -2))
+        expected = (w_t + speed * w_x)[inner]
+        error = np.sqrt(np.mean((v[inner] - expected) ** 2) / np.mean(expected**2))
+        assert error < 0.05, f"{span.name}: {error:.3f}"
 
 
 def test_summary_span_tensions_carry_the_load(small_run):
@@ -172,6 +202,7 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
         np.testing.assert_array_equal(back.arrays[name], array, err_msg=name)
     assert back.spec == result.spec
     assert back.solver["steps"] == result.solver["steps"]
+    assert_same_spans(back, result)
 
 
 def test_ctrl_c_stops_a_run_promptly(write_toml, tmp_path):

@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <complex>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -67,11 +68,54 @@ void double_attribute(hid_t file, const char* name, double value) {
   H5Sclose(space);
 }
 
+// Complex values as a trailing axis of two (real, imaginary), as the Python writer does.
+std::vector<double> split_complex(const std::vector<std::complex<double>>& values) {
+  std::vector<double> out;
+  out.reserve(2 * values.size());
+  for (const auto& v : values) out.insert(out.end(), {v.real(), v.imag()});
+  return out;
+}
+
+void write_spans(hid_t file, const std::vector<SpanProbes>& spans, const SimulationResult& r,
+                 const std::vector<double>& frequencies,
+                 const std::vector<std::string>& pulley_names) {
+  const hsize_t S = r.time_s.size(), F = frequencies.size();
+  dataset(file, "analysis_frequencies_hz", H5T_NATIVE_DOUBLE, frequencies, {F});
+  const hid_t group =
+      check_id(H5Gcreate2(file, "spans", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "spans");
+  for (std::size_t i = 0; i < spans.size(); ++i) {
+    const SpanProbes& s = spans[i];
+    const std::string name = std::to_string(i);
+    const hid_t g = check_id(H5Gcreate2(group, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                             "span group");
+    const hsize_t Q = static_cast<hsize_t>(s.probes());
+    string_attribute(g, "from", pulley_names.at(s.from));
+    string_attribute(g, "to", pulley_names.at(s.to));
+    double_attribute(g, "length_m", s.length_m);
+    dataset(g, "start_m", H5T_NATIVE_DOUBLE, std::vector<double>{s.start_m.x(), s.start_m.y()},
+            {2});
+    dataset(g, "end_m", H5T_NATIVE_DOUBLE, std::vector<double>{s.end_m.x(), s.end_m.y()}, {2});
+    dataset(g, "normal", H5T_NATIVE_DOUBLE, std::vector<double>{s.normal.x(), s.normal.y()}, {2});
+    dataset(g, "position_m", H5T_NATIVE_DOUBLE, s.position_m, {Q});
+    dataset(g, "point_m", H5T_NATIVE_DOUBLE, s.point_m, {Q, 2});
+    dataset(g, "displacement_m", H5T_NATIVE_DOUBLE, s.displacement_m, {S, Q});
+    dataset(g, "velocity_m_per_s", H5T_NATIVE_DOUBLE, s.velocity_m_per_s, {S, Q});
+    dataset(g, "displacement_amplitude_m", H5T_NATIVE_DOUBLE,
+            split_complex(s.displacement_amplitude_m), {F, Q, 2});
+    dataset(g, "velocity_amplitude_m_per_s", H5T_NATIVE_DOUBLE,
+            split_complex(s.velocity_amplitude_m_per_s), {F, Q, 2});
+    H5Gclose(g);
+  }
+  H5Gclose(group);
+}
+
 }  // namespace
 
 void write_results_h5(const std::string& path, const SimulationResult& r,
-                      const std::string& spec_json, const std::string& config_toml,
-                      double static_tension_n) {
+                      const std::vector<SpanProbes>& spans,
+                      const std::vector<double>& analysis_frequencies_hz,
+                      const std::vector<std::string>& pulley_names, const std::string& spec_json,
+                      const std::string& config_toml, double static_tension_n) {
   const std::string tmp = path + ".tmp";
   const hsize_t S = r.time_s.size(), N = r.teeth, P = r.pulleys;
   const IntegratorStats& s = r.stats;
@@ -106,6 +150,7 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     double_attribute(file, "static_tension_n", static_tension_n);
     string_attribute(file, "beltcore_version", build_info().beltcore_version);
     string_attribute(file, "contact_kinds", "flank,tip,land,back");
+    write_spans(file, spans, r, analysis_frequencies_hz, pulley_names);
   } catch (...) {
     H5Fclose(file);
     std::remove(tmp.c_str());

@@ -60,6 +60,19 @@ class ObjectReader {
     if (!v.allFinite()) throw InputError(key_path(key), "must be finite", value.dump());
     return v;
   }
+  std::vector<double> numbers(const std::string& key) {
+    const json& value = at(key);
+    if (!value.is_array())
+      throw InputError(key_path(key), "must be an array of numbers", value.dump());
+    std::vector<double> out;
+    for (const json& x : value) {
+      if (!x.is_number() || !std::isfinite(x.get<double>())) {
+        throw InputError(key_path(key), "must be an array of finite numbers", value.dump());
+      }
+      out.push_back(x.get<double>());
+    }
+    return out;
+  }
   std::string key_path(const std::string& key) const {
     return path_.empty() ? key : path_ + "." + key;
   }
@@ -263,6 +276,12 @@ void validate(const ModelSpec& spec) {
   require_non_negative("contact.backlash_m", c.backlash_m);
   require_non_negative("contact.tip_clearance_m", c.tip_clearance_m);
   const SimulationSpec& sim = spec.simulation;
+  require_positive("acoustics.probe_spacing_m", spec.acoustics.probe_spacing_m);
+  const auto& frequencies = spec.acoustics.analysis_frequencies_hz;
+  for (std::size_t i = 0; i < frequencies.size(); ++i) {
+    require_positive("acoustics.analysis_frequencies_hz[" + std::to_string(i) + "]",
+                     frequencies[i]);
+  }
   require_non_negative("simulation.settle_revolutions", sim.settle_revolutions);
   require_positive("simulation.record_revolutions", sim.record_revolutions);
   require_positive("simulation.sample_rate_hz", sim.sample_rate_hz);
@@ -382,6 +401,11 @@ ModelSpec spec_from_json(const json& root) {
   sim.max_order = simulation.integer("max_order");
   simulation.finish();
 
+  ObjectReader acoustics(top.at("acoustics"), "acoustics");
+  spec.acoustics.probe_spacing_m = acoustics.number("probe_spacing_m");
+  spec.acoustics.analysis_frequencies_hz = acoustics.numbers("analysis_frequencies_hz");
+  acoustics.finish();
+
   ObjectReader preload(top.at("preload"), "preload");
   spec.preload.tension_n = preload.number("tension_n");
   spec.preload.adjust = preload.text("adjust");
@@ -465,6 +489,9 @@ json spec_to_json(const ModelSpec& spec) {
           {"pulley", pulleys},
           {"contact", contact},
           {"simulation", simulation},
+          {"acoustics",
+           {{"probe_spacing_m", spec.acoustics.probe_spacing_m},
+            {"analysis_frequencies_hz", spec.acoustics.analysis_frequencies_hz}}},
           {"preload", {{"tension_n", spec.preload.tension_n}, {"adjust", spec.preload.adjust}}}};
 }
 

@@ -3,16 +3,19 @@
 /// package with the same layout (python/beltcore/simulation.py documents it).
 
 #include <string>
+#include <vector>
 
-#include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/sampling/span_probes.hpp"
 
 namespace beltcore {
 
-/// Writes `result` to `path` through a temporary file renamed at the end (no partial
-/// file on failure). `spec_json` and `config_toml` are stored as attributes.
-/// Throws std::runtime_error if HDF5 fails.
+/// Writes `result` and the span probes to `path` through a temporary file renamed at the
+/// end (no partial file on failure). `spec_json` and `config_toml` are stored as
+/// attributes; pulley_names name the spans' ends. Throws std::runtime_error if HDF5 fails.
 void write_results_h5(const std::string& path, const SimulationResult& result,
-                      const std::string& spec_json, const std::string& config_toml,
-                      double static_tension_n);
+                      const std::vector<SpanProbes>& spans,
+                      const std::vector<double>& analysis_frequencies_hz,
+                      const std::vector<std::string>& pulley_names, const std::string& spec_json,
+                      const std::string& config_toml, double static_tension_n);
 
 }  // namespace beltcore

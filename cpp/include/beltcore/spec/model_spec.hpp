@@ -117,12 +117,21 @@ struct SimulationSpec {
   int max_order = 2;                        ///< BDF order limit (2: A-stable for the stiff cord)
 };
 
+/// Span sampling and acoustic analysis. JSON object "acoustics".
+struct AcousticsSpec {
+  double probe_spacing_m = 4e-3;  ///< probes along each free span's static line, m
+  /// Frequencies at which probe amplitudes are computed (resolved by the configuration:
+  /// the meshing frequency, harmonics, span modes or a list), Hz.
+  std::vector<double> analysis_frequencies_hz;
+};
+
 /// The whole resolved drive.
 struct ModelSpec {
   BeltSpec belt;
   std::vector<PulleySpec> pulleys;
   PreloadSpec preload;
   ContactSpec contact;
+  AcousticsSpec acoustics;
   SimulationSpec simulation;
 };
 
