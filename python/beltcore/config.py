@@ -343,10 +343,11 @@ class SimulationConfig(_Strict):
         1.0e-5, gt=0, description="IDA absolute tolerance on positions, mm."
     )
     velocity_tolerance_mm_per_s: float = Field(
-        1.0,
+        0.1,
         gt=0,
         description="IDA absolute tolerance on velocities, mm/s. Tighter values make the "
-        "integrator follow the belt's 10-30 kHz cord oscillations step by step.",
+        "integrator follow the belt's 10-30 kHz cord oscillations step by step; 1 mm/s lets "
+        "the cam's torsional oscillation grow over revolutions (a numerical instability).",
     )
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."

@@ -69,7 +69,7 @@ inline SimulationSpec default_simulation() {
   s.sample_rate_hz = 20000.0;
   s.relative_tolerance = 1e-5;
   s.absolute_tolerance_m = 1e-8;
-  s.velocity_tolerance_m_per_s = 1e-3;
+  s.velocity_tolerance_m_per_s = 1e-4;
   s.max_order = 2;
   return s;
 }

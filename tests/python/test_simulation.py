@@ -151,6 +151,43 @@ def test_one_engagement_per_passage(small_run):
     assert seated_teeth > 30  # both wraps and the teeth that entered them
 
 
+@pytest.fixture(scope="module")
+def fast_run():
+    # The same drive at 2000 r/min, after 8 revolutions: the spans' first-mode ringing
+    # from the start decays with a time constant of about 4 revolutions.
+    text = (
+        SMALL.replace("speed_rpm = 200.0", "speed_rpm = 2000.0")
+        .replace("settle_revolutions = 0.25", "settle_revolutions = 8.0")
+        .replace("record_revolutions = 0.25", "record_revolutions = 2.0")
+    )
+    return simulate(beltcore.parse_config(text, "fast.toml"))
+
+
+def test_span_vibration_peaks_at_the_meshing_frequency(fast_run):
+    # Verification 7 (meshing excitation): the span-averaged transverse velocity spectrum
+    # of each span, and the tight span's mid-span probe, peak at z n / 60 = 733.3 Hz,
+    # within one bin of the 60 ms record. (The slack span's middle still rings at its
+    # first mode, 83 Hz, after 8 revolutions.)
+    from beltcore.spectra import span_spectrum
+
+    result = fast_run
+    meshing = 22 * 2000.0 / 60.0
+    for span in result.spans:
+        f, per_probe, mean = span_spectrum(span.velocity_m_per_s, 20000.0)
+        spectra = [mean]
+        if span.name == "cam->crank":
+            spectra.append(per_probe[:, span.position_m.size // 2])
+        above = f > 20.0
+        for spectrum in spectra:
+            peak = f[above][np.argmax(spectrum[above])]
+            assert abs(peak - meshing) <= f[1], f"{span.name}: peak at {peak:.1f} Hz"
+        # The engine's whole-period amplitude at the meshing frequency agrees with the
+        # spectrum's at its bin, to the leakage of a frequency between bins (Hann: < 16 %).
+        k = np.argmin(np.abs(f - meshing))
+        engine = np.abs(span.velocity_amplitude_m_per_s[0])
+        assert np.sqrt(np.mean(engine**2)) == pytest.approx(mean[k], rel=0.16)
+
+
 def test_cli_run_writes_results_and_summary(cli, write_toml, tmp_path):
     out = tmp_path / "out"
     result = cli(
