@@ -3,6 +3,7 @@
 #   common <- spec <- geometry <- (bindings, app)
 #   common <- integrator <- dynamics
 #   (geometry, dynamics) <- model <- pipeline <- io (HDF5, executable only)
+#   common <- acoustics (BEM; OpenMP, and OpenBLAS for the dense LU when found)
 
 function(beltcore_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
@@ -42,6 +43,26 @@ beltcore_module(model
 beltcore_module(pipeline
   SOURCES src/pipeline/simulate.cpp
   DEPS beltcore_model)
+
+# Boundary element acoustics: math only (no belt model). OpenMP for the assembly; the
+# dense LU goes through BLAS when OpenBLAS is found (src/acoustics/dense_lu.hpp says why).
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+set(BLA_VENDOR OpenBLAS)
+find_package(BLAS)
+beltcore_module(acoustics
+  SOURCES src/acoustics/surface_mesh.cpp src/acoustics/mesh_shapes.cpp
+          src/acoustics/helmholtz_integrals.cpp
+          src/acoustics/dense_lu.cpp src/acoustics/radiation_solver.cpp
+  DEPS beltcore_common)
+target_link_libraries(beltcore_acoustics PRIVATE OpenMP::OpenMP_CXX)
+if(BLAS_FOUND)
+  set_source_files_properties(src/acoustics/dense_lu.cpp PROPERTIES
+    COMPILE_DEFINITIONS EIGEN_USE_BLAS)
+  target_link_libraries(beltcore_acoustics PRIVATE BLAS::BLAS)
+  message(STATUS "beltcore: acoustics LU through BLAS (${BLAS_LIBRARIES})")
+else()
+  message(STATUS "beltcore: acoustics LU by Eigen alone (no OpenBLAS found; slower)")
+endif()
 
 if(BELTCORE_BUILD_APP)
   # HDF5 results file: only the executable writes it from C++ (Python uses h5py).

@@ -20,6 +20,7 @@ beltcore_test(ida_integrator_test LIBS beltcore_integrator)
 beltcore_test(multibody_test LIBS beltcore_dynamics)
 beltcore_test(tooth_contact_test LIBS beltcore_dynamics)
 beltcore_test(belt_model_test LIBS beltcore_pipeline)
+beltcore_test(bem_test LIBS beltcore_acoustics OpenMP::OpenMP_CXX)
 
 if(BELTCORE_BUILD_APP)
   # The executable end to end: a good spec gives exit 0, a bad one exit 2.
