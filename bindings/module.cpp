@@ -3,12 +3,16 @@
 // arrays out). InputError becomes beltcore._core.InputError (a ValueError),
 // IntegrationError beltcore._core.IntegrationError (a RuntimeError).
 
+#include <pybind11/eigen.h>
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include <nlohmann/json.hpp>
 
+#include "beltcore/acoustics/mesh_shapes.hpp"
+#include "beltcore/acoustics/radiation_solver.hpp"
 #include "beltcore/common/build_info.hpp"
 #include "beltcore/common/error.hpp"
 #include "beltcore/geometry/layout_json.hpp"
@@ -26,6 +30,22 @@ py::array_t<T> to_array(std::vector<T>&& data, std::vector<py::ssize_t> shape) {
   auto* owner = new std::vector<T>(std::move(data));
   py::capsule free_when_done(owner, [](void* p) { delete static_cast<std::vector<T>*>(p); });
   return py::array_t<T>(shape, owner->data(), free_when_done);
+}
+
+// A numpy array owning a moved Eigen array (no copy of the data); column-major strides.
+template <typename M>
+py::array_t<typename M::Scalar> to_array(M&& data) {
+  using Scalar = typename M::Scalar;
+  auto* owner = new M(std::move(data));
+  py::capsule free_when_done(owner, [](void* p) { delete static_cast<M*>(p); });
+  const auto s = static_cast<py::ssize_t>(sizeof(Scalar));
+  if (M::ColsAtCompileTime == 1) {
+    return py::array_t<Scalar>({static_cast<py::ssize_t>(owner->size())}, owner->data(),
+                               free_when_done);
+  }
+  const auto rows = static_cast<py::ssize_t>(owner->rows());
+  const auto cols = static_cast<py::ssize_t>(owner->cols());
+  return py::array_t<Scalar>({rows, cols}, {s, s * rows}, owner->data(), free_when_done);
 }
 
 py::dict stats_dict(const beltcore::IntegratorStats& s) {
@@ -142,4 +162,118 @@ PYBIND11_MODULE(_core, m) {
   m.def("impact_velocity_m_per_s", &beltcore::impact_velocity_m_per_s, py::arg("teeth"),
         py::arg("pitch_m"), py::arg("tip_land_m"), py::arg("speed_rad_per_s"),
         "Paper eq. 1 impact velocity (closed form), m/s.");
+
+  // Boundary element acoustics (beltcore/acoustics/*.hpp).
+  m.def(
+      "bem_sphere_mesh",
+      [](double radius_m, int subdivisions) {
+        beltcore::SurfaceMesh mesh = beltcore::sphere_mesh(radius_m, subdivisions);
+        return py::make_tuple(to_array(std::move(mesh.vertices_m)),
+                              to_array(std::move(mesh.faces)));
+      },
+      py::arg("radius_m"), py::arg("subdivisions"),
+      "Geodesic sphere: (vertices (n, 3) m, triangles (20 s^2, 3)), outward counter-clockwise.");
+  m.def(
+      "bem_box_mesh",
+      [](double length_m, double width_m, double thickness_m, int n_length, int n_width,
+         int n_thickness) {
+        beltcore::BoxMesh box =
+            beltcore::box_mesh(length_m, width_m, thickness_m, n_length, n_width, n_thickness);
+        return py::make_tuple(to_array(std::move(box.mesh.vertices_m)),
+                              to_array(std::move(box.mesh.faces)), to_array(std::move(box.group)));
+      },
+      py::arg("length_m"), py::arg("width_m"), py::arg("thickness_m"), py::arg("n_length"),
+      py::arg("n_width"), py::arg("n_thickness"),
+      "Closed box of quadrilaterals: (vertices (n, 3) m, faces (m, 4), group per face: 0 top, "
+      "1 bottom, 2 edges).");
+  m.def("sound_power_level_db", &beltcore::sound_power_level_db, py::arg("power_w"),
+        "L_W = 10 log10(W / 1e-12 W), dB.");
+
+  py::class_<beltcore::RadiationSolver>(
+      m, "BemSolver",
+      "Boundary element system of one mesh at one frequency, assembled and factorised once "
+      "(time convention e^{-i omega t}).")
+      .def(py::init([](const Eigen::MatrixXd& vertices_m, const Eigen::MatrixXi& faces,
+                       double frequency_hz, double density_kg_per_m3, double sound_speed_m_per_s,
+                       const std::string& formulation, std::optional<double> rigid_plane_z_m) {
+             beltcore::RadiationOptions options;
+             options.density_kg_per_m3 = density_kg_per_m3;
+             options.sound_speed_m_per_s = sound_speed_m_per_s;
+             options.formulation = beltcore::parse_bem_formulation(formulation);
+             options.rigid_plane_z_m = rigid_plane_z_m;
+             return beltcore::RadiationSolver(beltcore::SurfaceMesh{vertices_m, faces},
+                                              frequency_hz, options);
+           }),
+           py::arg("vertices_m"), py::arg("faces"), py::arg("frequency_hz"),
+           py::arg("density_kg_per_m3") = 1.21, py::arg("sound_speed_m_per_s") = 343.0,
+           py::arg("formulation") = "burton-miller", py::arg("rigid_plane_z_m") = py::none(),
+           py::call_guard<py::gil_scoped_release>())
+      .def_property_readonly("face_count", &beltcore::RadiationSolver::face_count)
+      .def_property_readonly("frequency_hz", &beltcore::RadiationSolver::frequency_hz)
+      .def_property_readonly("wavenumber_per_m", &beltcore::RadiationSolver::wavenumber_per_m)
+      .def_property_readonly(
+          "assembly_s", [](const beltcore::RadiationSolver& s) { return s.timings().assembly_s; })
+      .def_property_readonly(
+          "factorisation_s",
+          [](const beltcore::RadiationSolver& s) { return s.timings().factorisation_s; })
+      .def_property_readonly("face_areas_m2",
+                             [](const beltcore::RadiationSolver& s) {
+                               Eigen::VectorXd a(s.face_count());
+                               for (int j = 0; j < s.face_count(); ++j)
+                                 a[j] = s.panels()[j].area_m2;
+                               return to_array(std::move(a));
+                             })
+      .def_property_readonly("face_centroids_m",
+                             [](const beltcore::RadiationSolver& s) {
+                               Eigen::MatrixXd c(s.face_count(), 3);
+                               for (int j = 0; j < s.face_count(); ++j) {
+                                 c.row(j) = s.panels()[j].centroid_m.transpose();
+                               }
+                               return to_array(std::move(c));
+                             })
+      .def_property_readonly("face_normals",
+                             [](const beltcore::RadiationSolver& s) {
+                               Eigen::MatrixXd n(s.face_count(), 3);
+                               for (int j = 0; j < s.face_count(); ++j) {
+                                 n.row(j) = s.panels()[j].normal.transpose();
+                               }
+                               return to_array(std::move(n));
+                             })
+      .def(
+          "surface_pressure",
+          [](const beltcore::RadiationSolver& s, const Eigen::VectorXcd& normal_velocity_m_per_s) {
+            Eigen::VectorXcd p;
+            {
+              py::gil_scoped_release release;
+              p = s.surface_pressure(normal_velocity_m_per_s);
+            }
+            return to_array(std::move(p));
+          },
+          py::arg("normal_velocity_m_per_s"),
+          "Surface pressure per face (Pa) for a velocity field.")
+      .def("power_w", &beltcore::RadiationSolver::power_w, py::arg("normal_velocity_m_per_s"),
+           py::arg("surface_pressure_pa"), "Radiated power, W.")
+      .def(
+          "group_power_w",
+          [](const beltcore::RadiationSolver& s, const Eigen::VectorXcd& normal_velocity_m_per_s,
+             const Eigen::VectorXcd& surface_pressure_pa, const Eigen::VectorXi& group_of_face) {
+            return to_array(
+                s.group_power_w(normal_velocity_m_per_s, surface_pressure_pa, group_of_face));
+          },
+          py::arg("normal_velocity_m_per_s"), py::arg("surface_pressure_pa"),
+          py::arg("group_of_face"), "Power through each group of faces, W.")
+      .def(
+          "field_pressure",
+          [](const beltcore::RadiationSolver& s, const Eigen::MatrixXd& points_m,
+             const Eigen::VectorXcd& normal_velocity_m_per_s,
+             const Eigen::VectorXcd& surface_pressure_pa) {
+            Eigen::VectorXcd p;
+            {
+              py::gil_scoped_release release;
+              p = s.field_pressure(points_m, normal_velocity_m_per_s, surface_pressure_pa);
+            }
+            return to_array(std::move(p));
+          },
+          py::arg("points_m"), py::arg("normal_velocity_m_per_s"), py::arg("surface_pressure_pa"),
+          "Pressure (Pa) at field points (k, 3) m.");
 }

@@ -9,6 +9,7 @@ cd "$(dirname "$0")/.."
 DEBIAN_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libsundials-dev libsuitesparse-dev nlohmann-json3-dev libgtest-dev libhdf5-dev
+  libopenblas-dev
   clang-format python3-venv python3-dev
 )
 

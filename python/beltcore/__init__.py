@@ -9,6 +9,7 @@ engine grows, simulate it and predict the sound power its spans radiate.
     print(report["meshing_frequency_hz"], [s["tension_n"] for s in report["spans"]])
 """
 
+from beltcore import acoustics
 from beltcore._core import build_info
 from beltcore.config import builtin_layouts, load_config, parse_config, resolve_spec
 from beltcore.errors import ConfigError
@@ -19,6 +20,7 @@ __version__ = "0.1.0"
 __all__ = [
     "ConfigError",
     "__version__",
+    "acoustics",
     "build_info",
     "builtin_layouts",
     "check_layout",

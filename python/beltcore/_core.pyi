@@ -3,6 +3,8 @@
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 class InputError(ValueError): ...
 class IntegrationError(RuntimeError): ...
 
@@ -28,3 +30,57 @@ def string_tension_from_frequency(
 def impact_velocity_m_per_s(
     teeth: int, pitch_m: float, tip_land_m: float, speed_rad_per_s: float
 ) -> float: ...
+def bem_sphere_mesh(radius_m: float, subdivisions: int) -> tuple[np.ndarray, np.ndarray]: ...
+def bem_box_mesh(
+    length_m: float,
+    width_m: float,
+    thickness_m: float,
+    n_length: int,
+    n_width: int,
+    n_thickness: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+def sound_power_level_db(power_w: float) -> float: ...
+
+class BemSolver:
+    def __init__(
+        self,
+        vertices_m: np.ndarray,
+        faces: np.ndarray,
+        frequency_hz: float,
+        density_kg_per_m3: float = 1.21,
+        sound_speed_m_per_s: float = 343.0,
+        formulation: str = "burton-miller",
+        rigid_plane_z_m: float | None = None,
+    ) -> None: ...
+    @property
+    def face_count(self) -> int: ...
+    @property
+    def frequency_hz(self) -> float: ...
+    @property
+    def wavenumber_per_m(self) -> float: ...
+    @property
+    def assembly_s(self) -> float: ...
+    @property
+    def factorisation_s(self) -> float: ...
+    @property
+    def face_areas_m2(self) -> np.ndarray: ...
+    @property
+    def face_centroids_m(self) -> np.ndarray: ...
+    @property
+    def face_normals(self) -> np.ndarray: ...
+    def surface_pressure(self, normal_velocity_m_per_s: np.ndarray) -> np.ndarray: ...
+    def power_w(
+        self, normal_velocity_m_per_s: np.ndarray, surface_pressure_pa: np.ndarray
+    ) -> float: ...
+    def group_power_w(
+        self,
+        normal_velocity_m_per_s: np.ndarray,
+        surface_pressure_pa: np.ndarray,
+        group_of_face: np.ndarray,
+    ) -> np.ndarray: ...
+    def field_pressure(
+        self,
+        points_m: np.ndarray,
+        normal_velocity_m_per_s: np.ndarray,
+        surface_pressure_pa: np.ndarray,
+    ) -> np.ndarray: ...
