@@ -57,23 +57,30 @@ void apply_rule(const std::array<Eigen::Vector3d, 3>& t, const TriangleRule (&ru
 template <KernelSet kSet>
 inline void add_point(const Eigen::Vector3d& x, const Eigen::Vector3d& nx, const Eigen::Vector3d& y,
                       const Eigen::Vector3d& ny, double w, double k, KernelIntegrals& sum) {
+  // Real arithmetic throughout: std::complex products go through the NaN-aware __muldc3.
   const Eigen::Vector3d r = y - x;
   const double r2 = r.squaredNorm();
   const double inv_r2 = 1.0 / r2;
   const double rn = std::sqrt(r2);
   const double kr = k * rn;
   const double f = w * kInvFourPi / rn;
-  const Complex g(f * std::cos(kr), f * std::sin(kr));
-  sum.single += g;
-  const Complex t = g * Complex(-inv_r2, kr * inv_r2);  // G (ikr - 1) / r^2
+  const double gr = f * std::cos(kr);
+  const double gi = f * std::sin(kr);
+  sum.single += Complex(gr, gi);
+  // t = G (ikr - 1) / r^2
+  const double tr = -inv_r2 * (gr + gi * kr);
+  const double ti = inv_r2 * (gr * kr - gi);
   const double rny = r.dot(ny);
-  sum.dlp += t * rny;
+  sum.dlp += Complex(tr * rny, ti * rny);
   if constexpr (kSet == KernelSet::kAll) {
     const double rnx = r.dot(nx);
-    sum.adlp -= t * rnx;
-    const Complex a(3.0 - kr * kr, -3.0 * kr);
-    const Complex b(1.0, -kr);
-    sum.hyper += g * inv_r2 * (b * nx.dot(ny) - a * (rnx * rny * inv_r2));
+    sum.adlp -= Complex(tr * rnx, ti * rnx);
+    // G / r^2 [(1 - ikr) nn - (3 - 3ikr - k^2 r^2) q], q = (r.nx)(r.ny) / r^2
+    const double nn = nx.dot(ny);
+    const double q = rnx * rny * inv_r2;
+    const double br = nn - (3.0 - kr * kr) * q;
+    const double bi = kr * (3.0 * q - nn);
+    sum.hyper += Complex(inv_r2 * (gr * br - gi * bi), inv_r2 * (gr * bi + gi * br));
   }
 }
 
@@ -87,31 +94,41 @@ double triangle_diameter(const std::array<Eigen::Vector3d, 3>& t) {
   return std::max({(t[1] - t[0]).norm(), (t[2] - t[1]).norm(), (t[0] - t[2]).norm()});
 }
 
+// A Gauss rule on one triangle, its points computed on the fly.
+template <KernelSet kSet, std::size_t N>
+void add_triangle_rule(const std::array<Eigen::Vector3d, 3>& t, const TriangleRule (&rule)[N],
+                       const Eigen::Vector3d& ny, const Eigen::Vector3d& x,
+                       const Eigen::Vector3d& nx, double k, KernelIntegrals& sum) {
+  const double area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
+  for (const TriangleRule& q : rule) {
+    const double l3 = 1.0 - q.l1 - q.l2;
+    add_point<kSet>(x, nx, q.l1 * t[0] + q.l2 * t[1] + l3 * t[2], ny, q.w * area, k, sum);
+  }
+}
+
 // One triangle, split recursively while x is within kNearRatio of its size.
 template <KernelSet kSet>
 void add_triangle(const std::array<Eigen::Vector3d, 3>& t, const Eigen::Vector3d& ny,
                   const Eigen::Vector3d& x, const Eigen::Vector3d& nx, double k, int depth,
-                  KernelIntegrals& sum, std::vector<SurfacePoint>& scratch) {
+                  KernelIntegrals& sum) {
   const Eigen::Vector3d centre = (t[0] + t[1] + t[2]) / 3.0;
   const double h = triangle_diameter(t);
   const double d = (centre - x).norm();
   if (d > kNearRatio * h || depth >= kMaxDepth) {
-    scratch.clear();
     if (d > kFarRatio * h && k * h < 1.0) {
-      apply_rule(t, kRule3, scratch);
+      add_triangle_rule<kSet>(t, kRule3, ny, x, nx, k, sum);
     } else {
-      apply_rule(t, kRule7, scratch);
+      add_triangle_rule<kSet>(t, kRule7, ny, x, nx, k, sum);
     }
-    add_rule<kSet>(scratch, ny, x, nx, k, sum);
     return;
   }
   const Eigen::Vector3d m01 = 0.5 * (t[0] + t[1]);
   const Eigen::Vector3d m12 = 0.5 * (t[1] + t[2]);
   const Eigen::Vector3d m20 = 0.5 * (t[2] + t[0]);
-  add_triangle<kSet>({t[0], m01, m20}, ny, x, nx, k, depth + 1, sum, scratch);
-  add_triangle<kSet>({m01, t[1], m12}, ny, x, nx, k, depth + 1, sum, scratch);
-  add_triangle<kSet>({m20, m12, t[2]}, ny, x, nx, k, depth + 1, sum, scratch);
-  add_triangle<kSet>({m01, m12, m20}, ny, x, nx, k, depth + 1, sum, scratch);
+  add_triangle<kSet>({t[0], m01, m20}, ny, x, nx, k, depth + 1, sum);
+  add_triangle<kSet>({m01, t[1], m12}, ny, x, nx, k, depth + 1, sum);
+  add_triangle<kSet>({m20, m12, t[2]}, ny, x, nx, k, depth + 1, sum);
+  add_triangle<kSet>({m01, m12, m20}, ny, x, nx, k, depth + 1, sum);
 }
 
 template <KernelSet kSet>
@@ -126,26 +143,53 @@ KernelIntegrals regular_impl(const PreparedPanel& source, const Eigen::Vector3d&
   } else if (d > kNearRatio * h) {
     add_rule<kSet>(source.mid_rule, p.normal, x, nx, k, sum);
   } else {
-    std::vector<SurfacePoint> scratch;
-    scratch.reserve(7);
-    for (const auto& t : source.triangles) {
-      add_triangle<kSet>(t, p.normal, x, nx, k, 0, sum, scratch);
-    }
+    for (const auto& t : source.triangles) add_triangle<kSet>(t, p.normal, x, nx, k, 0, sum);
   }
   return sum;
 }
 
+// Gauss-Legendre product rule on a planar convex quadrilateral through its bilinear map
+// x(u, v), u, v in [-1, 1], weights |x_u x x_v| (exact for the bilinear Jacobian).
+template <std::size_t N>
+void apply_quad_rule(const Panel& q, const double (&nodes)[N], const double (&weights)[N],
+                     std::vector<SurfacePoint>& out) {
+  const Eigen::Vector3d& c0 = q.corners_m[0];
+  const Eigen::Vector3d& c1 = q.corners_m[1];
+  const Eigen::Vector3d& c2 = q.corners_m[2];
+  const Eigen::Vector3d& c3 = q.corners_m[3];
+  for (std::size_t a = 0; a < N; ++a) {
+    for (std::size_t b = 0; b < N; ++b) {
+      const double u = nodes[a], v = nodes[b];
+      const Eigen::Vector3d x = 0.25 * ((1 - u) * (1 - v) * c0 + (1 + u) * (1 - v) * c1 +
+                                        (1 + u) * (1 + v) * c2 + (1 - u) * (1 + v) * c3);
+      const Eigen::Vector3d xu = 0.25 * ((1 - v) * (c1 - c0) + (1 + v) * (c2 - c3));
+      const Eigen::Vector3d xv = 0.25 * ((1 - u) * (c3 - c0) + (1 + u) * (c2 - c1));
+      out.push_back({x, weights[a] * weights[b] * xu.cross(xv).norm()});
+    }
+  }
+}
+
+constexpr double kGl2x[2] = {-0.57735026918962576, 0.57735026918962576};
+constexpr double kGl2w[2] = {1.0, 1.0};
+constexpr double kGl3x[3] = {-0.77459666924148338, 0.0, 0.77459666924148338};
+constexpr double kGl3w[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+
 }  // namespace
 
 PreparedPanel prepare_panel(const Panel& panel) {
+  // Triangles: 3 and 7 points. Quadrilaterals: 2 x 2 and 3 x 3 Gauss points (degree 3 and
+  // 5), fewer than on its two triangles; the near rule splits it into the two triangles.
   PreparedPanel out;
   out.panel = panel;
   for (int c = 1; c + 1 < panel.corner_count; ++c) {
     out.triangles.push_back({panel.corners_m[0], panel.corners_m[c], panel.corners_m[c + 1]});
   }
-  for (const auto& t : out.triangles) {
-    apply_rule(t, kRule3, out.far_rule);
-    apply_rule(t, kRule7, out.mid_rule);
+  if (panel.corner_count == 4) {
+    apply_quad_rule(panel, kGl2x, kGl2w, out.far_rule);
+    apply_quad_rule(panel, kGl3x, kGl3w, out.mid_rule);
+  } else {
+    apply_rule(out.triangles[0], kRule3, out.far_rule);
+    apply_rule(out.triangles[0], kRule7, out.mid_rule);
   }
   return out;
 }

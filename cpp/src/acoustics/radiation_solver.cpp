@@ -1,5 +1,6 @@
 #include "beltcore/acoustics/radiation_solver.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <complex>
@@ -150,22 +151,37 @@ RadiationSolver::RadiationSolver(const SurfaceMesh& mesh, double frequency_hz,
   s.rhs_operator.resize(m, m);
   Eigen::MatrixXcd double_layer;  // K (m x m), kept for the adjoint (Burton-Miller only)
   if (burton_miller) double_layer.resize(m, m);
-#pragma omp parallel for schedule(dynamic, 4)
-  for (int i = 0; i < m; ++i) {
+  // Rows in blocks of kBlock, source faces outer within a block: the writes to the
+  // column-major matrices stay contiguous and each source face stays in cache.
+  constexpr int kBlock = 16;
+  const int blocks = (m + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int b = 0; b < blocks; ++b) {
+    const int i_end = std::min(m, (b + 1) * kBlock);
     for (int j = 0; j < m; ++j) {
-      const KernelIntegrals e = s.row_entry(i, j, set);
-      const double half = (i == j) ? 0.5 : 0.0;
-      system(i, j) = half - e.dlp + s.beta * e.hyper;
-      s.rhs_operator(i, j) = -e.single + s.beta * half;
-      if (burton_miller) double_layer(i, j) = e.dlp;
+      for (int i = b * kBlock; i < i_end; ++i) {
+        const KernelIntegrals e = s.row_entry(i, j, set);
+        const double half = (i == j) ? 0.5 : 0.0;
+        system(i, j) = half - e.dlp + s.beta * e.hyper;
+        s.rhs_operator(i, j) = -e.single + s.beta * half;
+        if (burton_miller) double_layer(i, j) = e.dlp;
+      }
     }
   }
   if (burton_miller) {
-#pragma omp parallel for schedule(static)
-    for (int j = 0; j < m; ++j) {
-      for (int i = 0; i < m; ++i) {
-        s.rhs_operator(i, j) +=
-            s.beta * double_layer(j, i) * (s.panels[j].area_m2 / s.panels[i].area_m2);
+    // B += beta A^{-1} K^T A, tile by tile (kBlock x kBlock) to keep the transposed reads
+    // in cache.
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int bj = 0; bj < blocks; ++bj) {
+      const int j_end = std::min(m, (bj + 1) * kBlock);
+      for (int bi = 0; bi < blocks; ++bi) {
+        const int i_end = std::min(m, (bi + 1) * kBlock);
+        for (int j = bj * kBlock; j < j_end; ++j) {
+          for (int i = bi * kBlock; i < i_end; ++i) {
+            s.rhs_operator(i, j) +=
+                s.beta * double_layer(j, i) * (s.panels[j].area_m2 / s.panels[i].area_m2);
+          }
+        }
       }
     }
   }

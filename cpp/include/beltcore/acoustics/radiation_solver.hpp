@@ -66,7 +66,13 @@ struct RadiationTimings {
 /// adaptive subdivision when a face is closer than twice its size (thin bodies, faces
 /// near their image in the rigid plane). Assembly runs in parallel over rows (OpenMP);
 /// each entry is computed by one thread, so the result does not depend on the number of
-/// threads. The factorisation is a dense LU with partial pivoting.
+/// threads. The factorisation is a dense LU with partial pivoting. K' is taken as the
+/// area-weighted adjoint of the collocated K (K'_ij = K_ji A_j / A_i, as a Galerkin scheme
+/// has it), which keeps Burton-Miller accurate at low ka on faceted curved surfaces.
+///
+/// Accuracy: O(h^2) in the face size h on smooth surfaces (pulsating sphere, ka = 1: 0.92 %
+/// at 980 faces, 0.45 % at 2,000). At low frequency Burton-Miller is sensitive to faces of
+/// different sizes meeting across a sharp fold (a thin strip's long edges): keep them alike.
 class RadiationSolver {
  public:
   /// Checks the input, assembles and factorises.
