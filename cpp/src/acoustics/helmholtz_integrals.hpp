@@ -43,8 +43,8 @@ struct SurfacePoint {
 };
 
 // A panel prepared for integration: its triangles (one, or two for a quadrilateral) and
-// two precomputed Gauss rules on them, for far (3 points per triangle, degree 2) and
-// intermediate distances (7 points per triangle, degree 5).
+// two precomputed Gauss rules, for far distances (3 points on a triangle, degree 2; 2 x 2
+// on a quadrilateral, degree 3) and intermediate ones (7 points, degree 5; 3 x 3).
 struct PreparedPanel {
   Panel panel;
   std::vector<std::array<Eigen::Vector3d, 3>> triangles;
@@ -56,8 +56,8 @@ PreparedPanel prepare_panel(const Panel& panel);
 
 // Integrals over `source` seen from x (normal nx), x not on the panel. The rule follows
 // the distance d from x to the panel centroid and the panel size h: d > 4h (and kh < 1):
-// the 3-point rule; d > 2h: the 7-point rule; closer: the triangles are split in four,
-// recursively, each child by the same test.
+// the far rule; d > 2h: the intermediate rule; closer: the panel's triangles are split in
+// four, recursively, each child by the same test (3 or 7 points on each leaf).
 KernelIntegrals regular_integrals(const PreparedPanel& source, const Eigen::Vector3d& x,
                                   const Eigen::Vector3d& nx, double k, KernelSet set);
 
