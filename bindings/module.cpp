@@ -144,6 +144,7 @@ PYBIND11_MODULE(_core, m) {
         d["pulley_speed_rad_per_s"] = to_array(std::move(r.pulley_speed_rad_per_s), {S, P});
         d["pulley_torque_n_m"] = to_array(std::move(r.pulley_torque_n_m), {S, P});
         d["hub_force_n"] = to_array(std::move(r.hub_force_n), {S, P, 2});
+        d["energy_j"] = to_array(std::move(r.energy_j), {S});
         d["stats"] = stats_dict(r.stats);
         d["settle_s"] = r.settle_s;
         d["static_tension_n"] = model->static_tension_n;

@@ -12,6 +12,8 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
 - ``pulley_angle_rad``, ``pulley_speed_rad_per_s``, ``pulley_torque_n_m`` (samples,
   pulleys): rotation, speed and the belt's torque on each pulley (N m);
 - ``hub_force_n`` (samples, pulleys, 2): the belt's force on each hub, x and y (N);
+- ``energy_j`` (samples): kinetic energy of the bodies plus elastic energy of the cord,
+  bending and contact springs (J);
 - ``analysis_frequencies_hz`` (frequencies): the ``[acoustics]`` frequencies;
 - ``spans/<i>`` (one group per free span, in belt order; attributes ``from``, ``to``
   (pulley names), ``length_m``): the span's static line ``start_m``, ``end_m`` (2) and
@@ -52,6 +54,7 @@ ARRAYS = (
     "pulley_speed_rad_per_s",
     "pulley_torque_n_m",
     "hub_force_n",
+    "energy_j",
 )
 CONTACT_KINDS = ("flank", "tip", "land", "back")
 SPAN_ARRAYS = (

@@ -226,5 +226,69 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
   RecordProperty("tooth_load_error", std::to_string(worst_load));
 }
 
+// Verification 5 (energy). Undamped and frictionless, a belt running at 7 m/s over two
+// plain pulleys (the crank held, the idle one free): no force does work on the system
+// (the radial contact forces derive from their elastic energy), so kinetic plus elastic
+// energy stays constant while the teeth run onto and off both pulleys, hundreds of
+// contact onsets and separations. Over one revolution of a 22-tooth crank at 2000 r/min
+// (30 ms) the drift stays below 0.1 % (5e-4 measured); it is integration error: 10x
+// tighter absolute tolerances and rtol 1e-8 give 3e-5.
+TEST(BeltModel, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
+  ModelSpec spec;
+  spec.belt = testing::paper_belt(100);
+  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  spec.belt.cord_damping_n_s_per_m = 0.0;
+  PulleySpec crank;
+  crank.name = "crank";
+  crank.diameter_m = 0.0667;
+  crank.inertia_kg_m2 = 1e-3;
+  crank.drive_speed_rad_per_s = 0.0;
+  PulleySpec idler = crank;
+  idler.name = "idler";
+  idler.diameter_m = 0.1455;
+  idler.center_m = {0.0, 0.31};
+  idler.drive_speed_rad_per_s.reset();
+  idler.mount = MountKind::kSlide;
+  idler.slide_direction = {0.0, 1.0};
+  idler.slide_travel_m = 0.05;
+  spec.pulleys = {crank, idler};
+  spec.preload = {300.0, "idler"};
+  spec.contact = testing::default_contact();
+  spec.contact.friction_coefficient = 0.0;
+  spec.contact.radial_damping_n_s_per_m = 0.0;
+  spec.contact.back_damping_n_s_per_m = 0.0;
+  spec.contact.flank_damping_n_s_per_m = 0.0;
+  spec.simulation = testing::default_simulation();
+  auto m = assemble(spec);
+  MultibodySystem& sys = *m->system;
+  const int n = sys.free_count(), N = m->teeth;
+  const double speed = 7.0;
+  std::vector<double> y = m->y0;
+  for (int i = 0; i < N; ++i) {
+    // Along the path: the element's chord direction, turning as its fulcrums' tangents do.
+    const Eigen::Vector2d a = m->placement.tangents[i], b = m->placement.tangents[(i + 1) % N];
+    const Eigen::Vector2d along = (a + b).normalized();
+    const double turn = std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+    y[n + sys.free_index(i, 0)] = speed * along.x();
+    y[n + sys.free_index(i, 1)] = speed * along.y();
+    y[n + sys.free_index(i, 2)] = speed * turn / kPitch;
+  }
+  std::vector<double> yp = sys.consistent_derivatives(0.0, y.data());
+  m->y0 = y;
+  m->yp0 = yp;
+  double first = 0.0, worst = 0.0;
+  // The same integrator settings as a run: simulate_window's, through its sample hook.
+  const SimulationResult r = simulate_window(*m, 0.0, 1e-4, 301);
+  for (long k = 0; k < static_cast<long>(r.time_s.size()); ++k) {
+    const double energy = r.energy_j[k];
+    if (k == 0) first = energy;
+    worst = std::max(worst, std::abs(energy - first) / first);
+  }
+  EXPECT_GT(r.stats.events, 200);  // the teeth really run on and off the pulleys
+  EXPECT_LT(worst, 1e-3);
+  RecordProperty("energy_drift", std::to_string(worst));
+  RecordProperty("events", std::to_string(r.stats.events));
+}
+
 }  // namespace
 }  // namespace beltcore

@@ -59,7 +59,8 @@ struct Fixture {
 };
 
 // The flank gaps are backlash/2 -+ s cos(b) + u sin(b), s = r delta the circumferential
-// offset of the tooth root and u its lift; onset roots report them while open.
+// offset of the tooth root and u its lift; onset roots report them (plus the onset depth,
+// 1 pm) while open.
 TEST(ToothContact, FlankGapsFollowTheirDefinition) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
@@ -72,13 +73,14 @@ TEST(ToothContact, FlankGapsFollowTheirDefinition) {
       contact.roots(0.0, z, g);
       const double r_root = fx.pulley.flank_radius_m + lift;
       const double s = r_root * delta, u = lift;
-      EXPECT_NEAR(g[2 * 3], std::max(0.1e-3 - s * ca + u * sa, u - 3.5e-3), 1e-12);  // front
-      EXPECT_NEAR(g[2 * 4], std::max(0.1e-3 + s * ca + u * sa, u - 3.5e-3), 1e-12);  // rear
+      const double depth = ToothPulleyContact::kOnsetDepth;
+      EXPECT_NEAR(g[2 * 3], std::max(0.1e-3 - s * ca + u * sa, u - 3.5e-3) + depth, 1e-12);
+      EXPECT_NEAR(g[2 * 4], std::max(0.1e-3 + s * ca + u * sa, u - 3.5e-3) + depth, 1e-12);
       // Lands of a seated element touch the land circle; lifted radially by u, each land
       // point (off the lift direction) opens to hypot(Rc sin psi, Rc cos psi - PLD + u).
       const double land =
           std::hypot(fx.Rc * std::sin(fx.psi), fx.Rc * std::cos(fx.psi) - fx.element.land_m + lift);
-      EXPECT_NEAR(g[0], land - fx.pulley.land_radius_m, 1e-10);
+      EXPECT_NEAR(g[0], land - fx.pulley.land_radius_m + depth, 1e-10);
     }
   }
 }

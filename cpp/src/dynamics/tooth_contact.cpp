@@ -174,13 +174,18 @@ S ToothPulleyContact::normal_force(const PointState<S>& st) const {
 }
 
 template <typename S>
-S ToothPulleyContact::stick_force(int i, const PointState<S>& st, const S* z) const {
-  // Tangential spring-damper between the tooth point and its anchor, a material point of
-  // the pulley fixed at the last stick onset, along the slip direction.
+S ToothPulleyContact::stick_stretch(int i, const PointState<S>& st, const S* z) const {
+  // From the anchor, a material point of the pulley fixed at the last stick onset, to
+  // the tooth point, along the slip direction.
   const planar::Vec<S> r = planar::rotate(z[8], anchor_[i].x(), anchor_[i].y());
   const planar::Vec<S> anchor{z[6] + r.x, z[7] + r.y};
-  const S stretch = planar::dot(st.slip_direction, st.position - anchor);
-  return -st.stiffness * stretch - law_.stick_damping_n_s_per_m * st.slip;
+  return planar::dot(st.slip_direction, st.position - anchor);
+}
+
+template <typename S>
+S ToothPulleyContact::stick_force(int i, const PointState<S>& st, const S* z) const {
+  // Tangential spring-damper between the tooth point and its anchor.
+  return -st.stiffness * stick_stretch(i, st, z) - law_.stick_damping_n_s_per_m * st.slip;
 }
 
 template <typename S>
@@ -222,7 +227,7 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
     const PointState<double> st = point_state(i, z);
     double* gi = g + kRootsPerPoint * i;
     if (!active_[i]) {
-      gi[0] = st.gate;  // onset: the gap falls through 0
+      gi[0] = st.gate + kOnsetDepth;  // onset: the gap falls through -kOnsetDepth
       continue;
     }
     const double normal = normal_force(st);
@@ -261,7 +266,7 @@ void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
     friction_mode_[i] = 0;
     if (i >= point_count_ || !reach) continue;
     const PointState<double> st = point_state(i, z);
-    active_[i] = st.gate < 0.0;
+    active_[i] = st.gate + kOnsetDepth < 0.0;
     anchor_at(i, z, 0.0, st);  // stick with no tangential force
   }
 }
@@ -279,7 +284,9 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
       if (active_[i] && reach) {
         friction_mode_[i] = 0;
         anchor_at(i, z, 0.0, point_state(i, z));
-        discontinuous = !(law_.damping_ramp_m > 0.0);
+        // Even undamped (force continuous, its slope not) a restart keeps the step
+        // across the kink accurate: without it the energy test drifts 2.5x more.
+        discontinuous |= !(law_.damping_ramp_m > 0.0);
       }
       continue;
     }
@@ -308,6 +315,21 @@ void ToothPulleyContact::normal_forces(const double* z, double* out) const {
     const PointState<double> st = point_state(i, z);
     out[i] = std::max(0.0, normal_force(st));
   }
+}
+
+double ToothPulleyContact::potential_energy(const double* z) const {
+  if (!near(z)) return 0.0;
+  double energy = 0.0;
+  for (int i = 0; i < point_count_; ++i) {
+    if (!active_[i]) continue;
+    const PointState<double> st = point_state(i, z);
+    energy += 0.5 * st.stiffness * st.gap * st.gap;
+    if (law_.friction_coefficient > 0.0 && friction_mode_[i] == 0) {
+      const double stretch = stick_stretch(i, st, z);
+      energy += 0.5 * st.stiffness * stretch * stretch;
+    }
+  }
+  return energy;
 }
 
 double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const {

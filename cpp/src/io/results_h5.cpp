@@ -143,6 +143,7 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     dataset(file, "pulley_speed_rad_per_s", H5T_NATIVE_DOUBLE, r.pulley_speed_rad_per_s, {S, P});
     dataset(file, "pulley_torque_n_m", H5T_NATIVE_DOUBLE, r.pulley_torque_n_m, {S, P});
     dataset(file, "hub_force_n", H5T_NATIVE_DOUBLE, r.hub_force_n, {S, P, 2});
+    dataset(file, "energy_j", H5T_NATIVE_DOUBLE, r.energy_j, {S});
     string_attribute(file, "config_toml", config_toml);
     string_attribute(file, "model_spec_json", spec_json);
     string_attribute(file, "solver_json", solver.dump());

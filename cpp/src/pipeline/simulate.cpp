@@ -42,6 +42,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   r.contact_force_n.reserve(static_cast<std::size_t>(samples) * N * kContactKinds);
   r.contact_pulley.reserve(static_cast<std::size_t>(samples) * N * kContactKinds);
   r.cord_force_n.reserve(static_cast<std::size_t>(samples) * N);
+  r.energy_j.reserve(samples);
 
   // Tolerances: positions atol, rotations atol / pitch, velocities their own atol (the
   // teeth's rotation rates per pitch).
@@ -66,6 +67,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   // One sample: states, per-tooth contact forces by kind, cord forces, pulley loads.
   auto observe = [&](long, double t, const double* ys, const double*) {
     r.time_s.push_back(t);
+    r.energy_j.push_back(sys.kinetic_energy(t, ys) + sys.potential_energy(t, ys));
     double z[12], f[6], normals[ToothPulleyContact::kMaxPoints];
     for (int i = 0; i < N; ++i) {
       double q[3], u[3];

@@ -87,6 +87,11 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
  public:
   static constexpr int kMaxPoints = 5;
   static constexpr int kRootsPerPoint = 2;
+  /// Onset at a penetration of 1 pm rather than at exactly 0, m: a point sliding along a
+  /// circle (a grazing tooth, a belt running onto a plain pulley) can have a gap of exactly
+  /// 0.0 at two nearby times, which IDA refuses as a root "at and very near t"; after the
+  /// onset the normal force is then at least k x 1 pm > 0.
+  static constexpr double kOnsetDepth = 1e-12;
 
   ToothPulleyContact(int tooth_body, int pulley_body, const ElementGeometry& element,
                      const PulleyContactGeometry& pulley, const ContactLaw& law);
@@ -100,6 +105,11 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   void initialise_modes(double t, const double* z) override;
   bool update_modes(double t, const int* found, const double* z) override;
   double dissipated_power(double t, const double* z) const override;
+  /// Elastic energy of the active points (1/2 k gap^2) and of sticking points' tangential
+  /// springs, J. The radial, tip and back forces derive from it; the flank force does not
+  /// (it acts at the paper's point and angle of applied force, not along the flank gap's
+  /// gradient), so with flanks in contact the energy is not conserved by construction.
+  double potential_energy(const double* z) const override;
 
   /// Number of contact points of this pair and the kind of each.
   int point_count() const { return point_count_; }
@@ -121,6 +131,8 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   PointState<S> point_state(int i, const S* z) const;
   template <typename S>
   S normal_force(const PointState<S>& st) const;
+  template <typename S>
+  S stick_stretch(int i, const PointState<S>& st, const S* z) const;
   template <typename S>
   S stick_force(int i, const PointState<S>& st, const S* z) const;
   void anchor_at(int i, const double* z, double stretch, const PointState<double>& st);

@@ -32,6 +32,8 @@ struct SimulationResult {
   std::vector<double> pulley_speed_rad_per_s;  ///< (samples x pulleys)
   std::vector<double> pulley_torque_n_m;       ///< (samples x pulleys) torque of the belt on it
   std::vector<double> hub_force_n;             ///< (samples x pulleys x 2) belt force on the hub
+  /// (samples) kinetic energy of the bodies plus elastic energy of the elements, J
+  std::vector<double> energy_j;
   IntegratorStats stats;
   double settle_s = 0.0;            ///< discarded transient
   std::vector<double> final_state;  ///< (2 n) integrator state at the last sample
