@@ -136,7 +136,32 @@ def _format_summary(summary: dict, title: str) -> str:
         f"restarts), {sol['jacobian_evaluations']} Jacobians, {sol['simulated_s']:.4f} s "
         f"simulated in {sol['wall_s']:.1f} s"
     )
+    if "acoustics" in summary:
+        lines += ["", *_format_acoustics(summary["acoustics"])]
     return "\n".join(lines)
+
+
+def _format_acoustics(a: dict) -> list[str]:
+    """The sound power table of `beltcore run`: spans by analysis frequency, dB."""
+    from beltcore.layout import format_table
+
+    def db(value: float | None) -> str:
+        return "-" if value is None else f"{value:.1f}"
+
+    where = (
+        f"rigid plane {a['plane_gap_mm']:g} mm below the belt" if a["rigid_plane"] else "free field"
+    )
+    lines = [
+        f"sound power, dB re 1e-12 W ({where}; {a['faces']} boundary elements, {a['bem_s']:.1f} s)"
+    ]
+    rows = [[s["name"], *(db(v) for v in s["sound_power_db"])] for s in a["spans"]]
+    rows.append(["total", *(db(v) for v in a["total_sound_power_db"])])
+    lines += format_table(["span", *(f"{f:.1f}_hz" for f in a["frequencies_hz"])], rows)
+    lines.append(
+        f"sum over the analysis frequencies: linear {db(a['total_linear_db'])} dB, "
+        f"A-weighted {db(a['total_a_weighted_db'])} dB(A)"
+    )
+    return lines
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -180,6 +205,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     path = out_dir / "results.h5"
     result.save(path)
     summary = summarize(result, layout)
+    if args.summary_json or not args.quiet:
+        from beltcore.belt_radiation import sound_power
+
+        summary["acoustics"] = sound_power(result, source=str(args.config)).summary()
     if args.summary_json:
         write_text_atomically(_output_path(args.summary_json), json.dumps(summary, indent=2) + "\n")
     if not args.quiet:

@@ -355,7 +355,8 @@ class SimulationConfig(_Strict):
 
 
 class AcousticsConfig(_Strict):
-    """``[acoustics]``: span probes and the frequencies analysed at them."""
+    """``[acoustics]``: span probes, the frequencies analysed at them, and the belt's sound
+    radiation model (each free span a closed strip, boundary elements)."""
 
     probe_spacing_mm: float = Field(
         4.0,
@@ -383,6 +384,46 @@ class AcousticsConfig(_Strict):
     frequencies_hz: list[Annotated[float, Field(gt=0)]] = Field(
         default_factory=list, description="Also analyse these frequencies, Hz."
     )
+    strip_thickness_mm: float | None = Field(
+        None,
+        gt=0,
+        description="Thickness of the closed strip that stands for each free span in the "
+        "sound radiation model, mm; the strip reaches from the belt back toward the tooth "
+        "side. Default: the belt's full height, belt.pitch_line_to_back_mm + "
+        "belt.pitch_line_differential_mm + belt.tooth_height_mm (5.49 mm for the paper's "
+        "belt: the teeth and the air between them move with the belt).",
+    )
+    element_size_mm: float | None = Field(
+        None,
+        gt=0,
+        description="Boundary element length along the spans, mm; across the section the "
+        "faces are the strip thickness over ceil(thickness / this), and the width is cut "
+        "into faces of the same size. Default: one sixth of the shorter of the sound "
+        "wavelength and the belt's slower transverse wavelength, (sqrt(T0 / rho) - belt "
+        "speed) / f, at the highest analysis frequency, T0 the static tension.",
+    )
+    width_phase_deg: float = Field(
+        0.0,
+        allow_inf_nan=False,
+        description="Phase of the span velocity across the belt width, deg: it varies "
+        "linearly from -this/2 at the lower edge (z = 0, toward the plate) to +this/2 at "
+        "the upper edge, the amplitude unchanged. 0 is the paper's plane model (the width "
+        "in phase), which the paper holds partly to blame for its 12-18 dB excess; other "
+        "values stand in for twisting of the span, whose halves then partly cancel.",
+    )
+    rigid_plane: bool = Field(
+        False,
+        strict=True,
+        description="Put an infinite rigid plane (the steel plate under the paper's rig) "
+        "below the belt's lower edge, parallel to the drive plane (image method); "
+        "the sound power is then what the belt radiates into the half-space above it.",
+    )
+    plane_gap_mm: float = Field(
+        2.0,
+        gt=0,
+        description="Gap between the belt's lower edge and the rigid plane, mm (with "
+        "rigid_plane = true). Default 2 mm: a project estimate, the paper gives no value.",
+    )
 
 
 class DriveFile(_Strict):
@@ -402,7 +443,8 @@ class DriveFile(_Strict):
         default_factory=SimulationConfig, description="Integration; defaults as below."
     )
     acoustics: AcousticsConfig = Field(
-        default_factory=AcousticsConfig, description="Span probes; defaults as below."
+        default_factory=AcousticsConfig,
+        description="Span probes and sound radiation; defaults as below.",
     )
 
     @model_validator(mode="after")
@@ -560,6 +602,8 @@ def _describe(error: dict[str, Any]) -> tuple[str, bool]:
         "model_attributes_type": ("must be a table", True),
         "dict_type": ("must be a table", True),
         "finite_number": ("must be finite", True),
+        "bool_type": ("must be true or false", True),
+        "bool_parsing": ("must be true or false", True),
     }
     if kind in rules:
         return rules[kind]

@@ -1,0 +1,542 @@
+"""The belt as a sound radiator: every free span a thin closed strip, all in one BEM problem.
+
+Stage "BEM sound power" of the pipeline: it takes a simulation ``Result`` (the span probes'
+complex velocity amplitudes at the analysis frequencies) and returns the sound power each
+span radiates and the total, per analysis frequency, with the linear and A-weighted sums
+over the frequencies (:func:`sound_power`).
+
+The model (after the paper's plane strip model, its section 7):
+
+- Each free span is a closed box, span length x belt width x strip thickness, lying along
+  the span's static line in the drive plane (x, y), its width along z (the shaft axes are
+  vertical), its lower edge at z = 0. Across the section it reaches from the belt back
+  (``pitch_line_to_back`` behind the pitch line) toward the tooth side.
+- The strip moves as a whole: its two large faces (outward normals +-span normal) carry
+  the probes' normal velocity, interpolated linearly along the span to each face centroid
+  (held constant beyond the end probes), equal and opposite in outward-normal terms; the
+  edges and ends carry none. Across the width the velocity is in phase unless
+  ``width_phase_deg`` spreads a linear phase over it.
+- All spans make one boundary element problem (each radiates into the field of the
+  others), optionally above a rigid plane z = -gap (image method). One assembly and
+  factorisation per frequency serves the whole belt's velocity field and each span's own.
+
+Sound power from the far field: the spans' transverse waves at the meshing frequency are
+much shorter than the sound's (about 65 mm against 470 mm at 733 Hz), so a span radiates
+only a small fraction of the reactive power near its surface, and the surface formula
+1/2 Re sum p conj(v) A takes that fraction as a small difference of large numbers: with
+constant elements its error exceeds it (a 300 mm strip carrying a travelling 65 mm wave at
+733 Hz gives -6e-10 W, -3.7e-10 W, -1.5e-10 W on refining the mesh twice). The power is
+therefore the flux |p|^2 / (2 rho0 c0) through a sphere far away (the upper hemisphere
+above a rigid plane), p from the Kirchhoff-Helmholtz integral of the BEM solution: it is
+positive by construction and converges (1.89e-11, 1.78e-11, 1.65e-11 W on the same
+meshes). For a strip translating as a whole the two agree within about 3 %.
+
+Time convention: the engine's amplitudes X mean x(t) = mean + Re(X e^{+i 2 pi f t}); the
+BEM's mean v(t) = Re(v e^{-i 2 pi f t}). The BEM normal velocity is therefore conj(X).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import tomllib
+from pydantic import ValidationError
+
+from beltcore import _core, acoustics
+from beltcore.config import AcousticsConfig, _describe
+from beltcore.errors import ConfigError
+
+__all__ = [
+    "BeltMesh",
+    "SoundPower",
+    "StripGeometry",
+    "a_weighting_db",
+    "belt_mesh",
+    "face_velocity",
+    "radiation_options",
+    "sound_power",
+    "strip_geometry",
+]
+
+REFERENCE_POWER_W = 1e-12
+
+
+def a_weighting_db(frequency_hz) -> np.ndarray:
+    """A-weighting (IEC 61672-1, its equations E.1 and E.6), dB, normalised to 0 dB at
+    1 kHz: A(f) = 20 log10(R_A(f) / R_A(1 kHz)),
+    R_A(f) = f4^2 f^4 / ((f^2 + f1^2) sqrt((f^2 + f2^2)(f^2 + f3^2)) (f^2 + f4^2)),
+    f1 = 20.6 Hz, f2 = 107.7 Hz, f3 = 737.9 Hz, f4 = 12194 Hz. frequency_hz: array, Hz."""
+    f = np.asarray(frequency_hz, dtype=np.float64)
+
+    def response(f: np.ndarray) -> np.ndarray:
+        f2 = f * f
+        return (
+            12194.0**2
+            * f2
+            * f2
+            / ((f2 + 20.6**2) * np.sqrt((f2 + 107.7**2) * (f2 + 737.9**2)) * (f2 + 12194.0**2))
+        )
+
+    with np.errstate(divide="ignore"):
+        return 20.0 * np.log10(response(f) / response(np.float64(1000.0)))
+
+
+def level_db(power_w) -> np.ndarray:
+    """10 log10(W / 1e-12 W), dB; -inf for zero or negative power (a span that takes in
+    more sound from the others than it gives out)."""
+    w = np.asarray(power_w, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(
+            w > 0, 10.0 * np.log10(np.where(w > 0, w, 1.0) / REFERENCE_POWER_W), -np.inf
+        )
+
+
+# ---------------------------------------------------------------------------------------
+# Options
+
+
+@dataclass(frozen=True)
+class StripGeometry:
+    """The strips' section and mesh, SI: belt width_m (along z), thickness_m (across the
+    span, in the drive plane), back_offset_m (pitch line to the belt back, where the strip
+    starts), element_size_m (face length along the span)."""
+
+    width_m: float
+    thickness_m: float
+    back_offset_m: float
+    element_size_m: float
+
+
+@dataclass(frozen=True)
+class RadiationOptions:
+    """The resolved ``[acoustics]`` radiation keys, SI."""
+
+    geometry: StripGeometry
+    width_phase_rad: float
+    plane_gap_m: float | None  # None: free field
+
+
+def _acoustics_of(result, overrides: dict, source: str) -> AcousticsConfig:
+    """The [acoustics] table of the run's configuration (defaults if it has none), with
+    keyword overrides, validated; a ConfigError names the key, rule and value."""
+    table: dict = {}
+    if getattr(result, "config_toml", ""):
+        table = dict(tomllib.loads(result.config_toml).get("acoustics", {}))
+    table.update({k: v for k, v in overrides.items() if v is not None})
+    try:
+        return AcousticsConfig.model_validate(table)
+    except ValidationError as exc:
+        error = exc.errors(include_url=False)[0]
+        key = "acoustics." + ".".join(str(part) for part in error["loc"])
+        if error["type"] == "extra_forbidden":
+            raise ConfigError(source, key, "unknown key") from None
+        rule, show = _describe(error)
+        raise ConfigError(source, key, rule, error.get("input"), has_value=show) from None
+
+
+def strip_geometry(
+    spec: dict, acoustics_config: AcousticsConfig, *, frequency_hz: float, static_tension_n: float
+) -> StripGeometry:
+    """The strip section and element size for a model spec (SI) and its [acoustics] keys.
+
+    Default thickness: the belt's full height (back to tooth tips). Default element size:
+    a sixth of the shorter of the sound wavelength c0 / f and the slower transverse belt
+    wave's (sqrt(T0 / rho) - V) / f at frequency_hz (the highest analysis frequency),
+    T0 the static tension, V the belt speed (from the layout report)."""
+    belt = spec["belt"]
+    a = acoustics_config
+    if a.strip_thickness_mm is not None:
+        thickness = a.strip_thickness_mm * 1e-3
+    else:
+        thickness = (
+            belt["pitch_line_to_back_m"]
+            + belt["pitch_line_differential_m"]
+            + belt["tooth_height_m"]
+        )
+    if a.element_size_mm is not None:
+        size = a.element_size_mm * 1e-3
+    else:
+        report = json.loads(_core.analyze_layout(json.dumps(spec)))
+        wave = math.sqrt(max(static_tension_n, 0.0) / belt["mass_per_length_kg_per_m"])
+        belt_wave = max(wave - report["belt_speed_m_per_s"], 0.1 * wave)
+        size = min(343.0, belt_wave) / frequency_hz / 6.0
+    return StripGeometry(
+        width_m=belt["width_m"],
+        thickness_m=thickness,
+        back_offset_m=belt["pitch_line_to_back_m"],
+        element_size_m=size,
+    )
+
+
+def radiation_options(result, *, source: str = "sound_power", **overrides) -> RadiationOptions:
+    """The radiation model's options for a result: its configuration's [acoustics] keys
+    (``strip_thickness_mm``, ``element_size_mm``, ``width_phase_deg``, ``rigid_plane``,
+    ``plane_gap_mm``), each overridable by keyword. Raises ConfigError for bad values."""
+    a = _acoustics_of(result, overrides, source)
+    frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)
+    if frequencies.size == 0:
+        raise ConfigError(
+            source,
+            "acoustics",
+            "the result has no analysis frequencies (set meshing_harmonics, rotation_orders, "
+            "span_modes or frequencies_hz)",
+        )
+    geometry = strip_geometry(
+        result.spec,
+        a,
+        frequency_hz=float(frequencies.max()),
+        static_tension_n=float(result.static_tension_n),
+    )
+    return RadiationOptions(
+        geometry=geometry,
+        width_phase_rad=math.radians(a.width_phase_deg),
+        plane_gap_m=a.plane_gap_mm * 1e-3 if a.rigid_plane else None,
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Mesh and face velocities
+
+
+@dataclass(frozen=True)
+class BeltMesh:
+    """All spans' strips as one closed-surface mesh (several bodies).
+
+    vertices (n, 3) m; faces (m, 4) quadrilaterals, counter-clockwise seen from outside;
+    span (m,) index of the span each face belongs to; side (m,) +1 / -1 where the face's
+    outward normal is + / - the span normal (the large faces), 0 on edges and ends;
+    along_m (m,) face centroid's distance along the span from its start; across (m,) its
+    height across the width as a fraction, -1/2 at the lower edge to +1/2 at the upper.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    span: np.ndarray
+    side: np.ndarray
+    along_m: np.ndarray
+    across: np.ndarray
+    geometry: StripGeometry
+
+    @property
+    def face_count(self) -> int:
+        return len(self.faces)
+
+
+def _span_frame(span) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    start = np.asarray(span.start_m, dtype=np.float64)
+    end = np.asarray(span.end_m, dtype=np.float64)
+    normal = np.asarray(span.normal, dtype=np.float64)
+    length = float(np.hypot(*(end - start)))
+    if not length > 0:
+        raise ValueError(f"span {span.name}: its static line has zero length")
+    return start, (end - start) / length, normal / np.hypot(*normal), length
+
+
+def _corners(span, geometry: StripGeometry) -> np.ndarray:
+    """(4, 2) in-plane corners of a span's strip, m."""
+    start, t, n, length = _span_frame(span)
+    back = start - geometry.back_offset_m * n
+    front = back + geometry.thickness_m * n
+    return np.array([back, back + length * t, front + length * t, front])
+
+
+def _check_apart(spans, geometry: StripGeometry) -> None:
+    """Raises ValueError if a corner of one span's strip lies inside another's."""
+    for i, a in enumerate(spans):
+        for j, b in enumerate(spans):
+            if i == j:
+                continue
+            start, t, n, length = _span_frame(b)
+            back = start - geometry.back_offset_m * n
+            rel = _corners(a, geometry) - back
+            u, w = rel @ t, rel @ n
+            inside = (
+                (u > 1e-9) & (u < length - 1e-9) & (w > 1e-9) & (w < geometry.thickness_m - 1e-9)
+            )
+            if inside.any():
+                raise ValueError(
+                    f"the strips of spans {a.name} and {b.name} overlap (a wrap too small "
+                    "for the strip thickness); lower it "
+                    f"(got {geometry.thickness_m * 1e3:.6g} mm)"
+                )
+
+
+def belt_mesh(spans: Sequence, geometry: StripGeometry) -> BeltMesh:
+    """The strips of the spans (objects with start_m, end_m, normal, name: SpanProbes).
+
+    Each strip is ``acoustics.box_mesh(length, thickness, width, n_length, n_thickness,
+    n_width)`` turned about z onto its span: n_length = ceil(length / element size),
+    n_thickness = ceil(thickness / element size), n_width = round(width / (thickness /
+    n_thickness)), so the faces on either side of the long folds have the same size.
+    Raises ValueError if two strips overlap."""
+    g = geometry
+    if not (g.element_size_m > 0 and g.thickness_m > 0 and g.width_m > 0):
+        raise ValueError(f"strip geometry: sizes must be > 0 (got {g})")
+    _check_apart(spans, g)
+    n_thickness = max(1, math.ceil(g.thickness_m / g.element_size_m - 1e-9))
+    n_width = max(1, round(g.width_m / (g.thickness_m / n_thickness)))
+    vertices, faces, span_of, side, along, across = [], [], [], [], [], []
+    offset = 0
+    for index, span in enumerate(spans):
+        start, t, n, length = _span_frame(span)
+        n_length = max(1, math.ceil(length / g.element_size_m - 1e-9))
+        box = acoustics.box_mesh(length, g.thickness_m, g.width_m, n_length, n_thickness, n_width)
+        # box x -> t, box y -> rot90(t), box z -> z: a proper rotation keeps the faces'
+        # outward orientation; then move the box's centre onto the strip's centre.
+        rot = np.array([[t[0], -t[1], 0.0], [t[1], t[0], 0.0], [0.0, 0.0, 1.0]])
+        centre_xy = start + 0.5 * length * t + (0.5 * g.thickness_m - g.back_offset_m) * n
+        centre = np.array([centre_xy[0], centre_xy[1], 0.5 * g.width_m])
+        v = box.vertices @ rot.T + centre
+        f = box.faces.astype(np.int64)
+        corner = v[f]  # (faces, 4, 3)
+        normal = np.cross(corner[:, 2] - corner[:, 0], corner[:, 3] - corner[:, 1])
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        centroid = corner.mean(axis=1)
+        vertices.append(v)
+        faces.append(f + offset)
+        offset += len(v)
+        span_of.append(np.full(len(f), index))
+        side.append(np.rint(normal[:, :2] @ n).astype(np.int8))
+        along.append((centroid[:, :2] - start) @ t)
+        across.append(centroid[:, 2] / g.width_m - 0.5)
+    return BeltMesh(
+        vertices=np.concatenate(vertices),
+        faces=np.concatenate(faces),
+        span=np.concatenate(span_of),
+        side=np.concatenate(side),
+        along_m=np.concatenate(along),
+        across=np.concatenate(across),
+        geometry=g,
+    )
+
+
+def face_velocity(
+    mesh: BeltMesh,
+    positions_m: Sequence[np.ndarray],
+    amplitudes: Sequence[np.ndarray | None],
+    width_phase_rad: float = 0.0,
+) -> np.ndarray:
+    """(m,) complex outward normal velocity per face in the BEM's e^{-i omega t}
+    convention, m/s, from each span's probe amplitudes X (probes,) in the engine's
+    e^{+i omega t} convention at probe positions_m (probes,) along it (None: the span
+    at rest). On the large faces side * conj(X(s)) * e^{-i phi zeta}, X interpolated to
+    the face centroid s, zeta its height across the width (-1/2 .. 1/2), phi the width
+    phase; 0 on edges and ends."""
+    velocity = np.zeros(mesh.face_count, dtype=np.complex128)
+    for index, (position, amplitude) in enumerate(zip(positions_m, amplitudes, strict=True)):
+        if amplitude is None:
+            continue
+        on = (mesh.span == index) & (mesh.side != 0)
+        x = np.asarray(amplitude, dtype=np.complex128)
+        s = mesh.along_m[on]
+        interpolated = np.interp(s, position, x.real) + 1j * np.interp(s, position, x.imag)
+        twist = np.exp(+1j * width_phase_rad * mesh.across[on])
+        # engine X e^{+i w t} -> BEM conj(X) e^{-i w t}, the twist with it
+        velocity[on] = mesh.side[on] * np.conj(interpolated * twist)
+    return velocity
+
+
+# ---------------------------------------------------------------------------------------
+# Sound power
+
+
+@dataclass(frozen=True)
+class SoundPower:
+    """Sound power of the belt's spans at the analysis frequencies.
+
+    frequencies_hz (f,); span_names (spans); total_power_w (f,): the whole belt's radiated
+    power, all spans vibrating together; span_power_w (f, spans): each span's share of it,
+    Re of the far-field integral of p_span conj(p) / (2 rho0 c0) (the shares add up to the
+    total; a share can be negative where a span's sound cancels the others'); span_alone_
+    power_w (f, spans): each span vibrating alone, the others at rest but present;
+    surface_power_w (f,): the total from the surface, 1/2 Re sum p conj(v) A, a check
+    (unreliable for subsonic span waves, see the module notes); face_count; bem_s (f,)
+    wall time per frequency (assembly, factorisation, solves, far field), s; options.
+    """
+
+    frequencies_hz: np.ndarray
+    span_names: list[str]
+    span_power_w: np.ndarray
+    span_alone_power_w: np.ndarray
+    total_power_w: np.ndarray
+    surface_power_w: np.ndarray
+    face_count: int
+    bem_s: np.ndarray
+    options: RadiationOptions
+
+    @property
+    def span_power_db(self) -> np.ndarray:
+        """(f, spans) dB re 1e-12 W (-inf where a span's share is not positive)."""
+        return level_db(self.span_power_w)
+
+    @property
+    def total_power_db(self) -> np.ndarray:
+        """(f,) dB re 1e-12 W."""
+        return level_db(self.total_power_w)
+
+    @property
+    def a_weighting_db(self) -> np.ndarray:
+        """(f,) IEC 61672-1 A-weighting at the analysis frequencies, dB."""
+        return a_weighting_db(self.frequencies_hz)
+
+    @property
+    def total_linear_db(self) -> float:
+        """Sum over the analysis frequencies of the total power, dB re 1e-12 W (the
+        paper's "L")."""
+        return float(level_db(self.total_power_w.sum()))
+
+    @property
+    def total_a_weighted_db(self) -> float:
+        """A-weighted sum over the analysis frequencies, dB(A) re 1e-12 W (the paper's
+        "A")."""
+        weights = 10.0 ** (self.a_weighting_db / 10.0)
+        return float(level_db((self.total_power_w * weights).sum()))
+
+    def summary(self) -> dict:
+        """The run summary's ``acoustics`` object (dB; None for a level of -inf)."""
+
+        def db(values) -> list:
+            return [float(v) if np.isfinite(v) else None for v in np.atleast_1d(values)]
+
+        gap = self.options.plane_gap_m
+        return {
+            "frequencies_hz": [float(f) for f in self.frequencies_hz],
+            "spans": [
+                {"name": name, "sound_power_db": db(self.span_power_db[:, i])}
+                for i, name in enumerate(self.span_names)
+            ],
+            "total_sound_power_db": db(self.total_power_db),
+            "total_linear_db": db(self.total_linear_db)[0],
+            "total_a_weighted_db": db(self.total_a_weighted_db)[0],
+            "rigid_plane": gap is not None,
+            "plane_gap_mm": None if gap is None else gap * 1e3,
+            "strip_thickness_mm": self.options.geometry.thickness_m * 1e3,
+            "element_size_mm": self.options.geometry.element_size_m * 1e3,
+            "width_phase_deg": math.degrees(self.options.width_phase_rad),
+            "faces": self.face_count,
+            "bem_s": float(self.bem_s.sum()),
+        }
+
+
+def far_field_points(
+    vertices: np.ndarray, wavenumber_per_m: float, plane_z_m: float | None
+) -> tuple[np.ndarray, float]:
+    """Points on a sphere far from the mesh (its upper half above a rigid plane z = z0)
+    and the area each stands for: (q, 3) m, m^2. Centre: the middle of the mesh's
+    bounding box (dropped onto the plane); radius R = 100 max(a, wavelength), a the
+    largest distance of a vertex from the centre, so the far-field intensity |p|^2 /
+    (2 rho0 c0) is exact to about 1 / (k R)^2; a Fibonacci lattice of 4 (k a + 10)^2
+    points (at least 800) over the whole sphere resolves the directivity."""
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    if plane_z_m is not None:
+        centre[2] = plane_z_m
+    a = float(np.max(np.linalg.norm(vertices - centre, axis=1)))
+    radius = 100.0 * max(a, 2.0 * math.pi / wavenumber_per_m)
+    count = max(800, math.ceil(4.0 * (wavenumber_per_m * a + 10.0) ** 2))
+    if plane_z_m is not None:
+        count = (count + 1) // 2
+        i = np.arange(count) + 0.5
+        z = i / count  # uniform in z: equal areas on the upper hemisphere
+        area = 2.0 * math.pi * radius**2 / count
+    else:
+        i = np.arange(count) + 0.5
+        z = 1.0 - 2.0 * i / count
+        area = 4.0 * math.pi * radius**2 / count
+    phi = math.pi * (3.0 - math.sqrt(5.0)) * np.arange(count)
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    points = radius * np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1) + centre
+    return points, area
+
+
+def radiate(
+    mesh: BeltMesh,
+    frequencies_hz: Sequence[float],
+    positions_m: Sequence[np.ndarray],
+    amplitudes: Sequence[np.ndarray],
+    *,
+    width_phase_rad: float = 0.0,
+    plane_gap_m: float | None = None,
+    density_kg_per_m3: float = 1.21,
+    sound_speed_m_per_s: float = 343.0,
+) -> dict[str, np.ndarray]:
+    """Sound power of the belt mesh: amplitudes[i] (frequencies, probes) complex, the
+    engine's convention, for span i with probes at positions_m[i]. Returns arrays
+    span_power_w, span_alone_power_w (f, spans), total_power_w, surface_power_w, bem_s
+    (f,), as in SoundPower. One RadiationSolver (one assembly and LU factorisation) per
+    frequency; one solve per span; the whole belt's field is the sum of the spans'."""
+    spans = len(positions_m)
+    count = len(frequencies_hz)
+    out = {
+        "span_power_w": np.zeros((count, spans)),
+        "span_alone_power_w": np.zeros((count, spans)),
+        "total_power_w": np.zeros(count),
+        "surface_power_w": np.zeros(count),
+        "bem_s": np.zeros(count),
+    }
+    plane_z = None if plane_gap_m is None else -plane_gap_m
+    impedance = 2.0 * density_kg_per_m3 * sound_speed_m_per_s
+    for k, f in enumerate(frequencies_hz):
+        begin = time.perf_counter()
+        solver = acoustics.RadiationSolver(
+            mesh.vertices,
+            mesh.faces,
+            f,
+            density_kg_per_m3=density_kg_per_m3,
+            sound_speed_m_per_s=sound_speed_m_per_s,
+            rigid_plane_z_m=plane_z,
+        )
+        points, area = far_field_points(mesh.vertices, solver.wavenumber_per_m, plane_z)
+        rows = [np.asarray(a)[k] for a in amplitudes]
+        field = np.zeros((spans, len(points)), dtype=np.complex128)
+        surface = np.zeros(mesh.face_count, dtype=np.complex128)  # p conj(v) A, whole belt
+        whole = face_velocity(mesh, positions_m, rows, width_phase_rad)
+        for i in range(spans):
+            only = [row if j == i else None for j, row in enumerate(rows)]
+            v = face_velocity(mesh, positions_m, only, width_phase_rad)
+            field[i] = solver.field_pressure(v, points)
+            surface += solver.surface_pressure(v)
+        total = field.sum(axis=0)
+        out["total_power_w"][k] = np.sum(np.abs(total) ** 2) * area / impedance
+        out["span_power_w"][k] = np.real(field @ np.conj(total)) * area / impedance
+        out["span_alone_power_w"][k] = np.sum(np.abs(field) ** 2, axis=1) * area / impedance
+        out["surface_power_w"][k] = 0.5 * np.real(
+            np.sum(surface * np.conj(whole) * solver.face_areas_m2)
+        )
+        out["bem_s"][k] = time.perf_counter() - begin
+    return out
+
+
+def sound_power(result, *, source: str = "sound_power", **overrides) -> SoundPower:
+    """Sound power radiated by the free spans of a simulation result, at its analysis
+    frequencies, each span a closed strip and all spans one BEM problem.
+
+    The options are the run's ``[acoustics]`` keys (``result.config_toml``; defaults if
+    it has none), each overridable by keyword: ``strip_thickness_mm``, ``element_size_mm``,
+    ``width_phase_deg``, ``rigid_plane``, ``plane_gap_mm``. Raises ConfigError for a bad
+    option or overlapping strips, naming the key (``source`` labels the message)."""
+    options = radiation_options(result, source=source, **overrides)
+    try:
+        mesh = belt_mesh(result.spans, options.geometry)
+    except ValueError as exc:
+        raise ConfigError(source, "acoustics.strip_thickness_mm", str(exc)) from None
+    frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)
+    power = radiate(
+        mesh,
+        frequencies,
+        [s.position_m for s in result.spans],
+        [s.velocity_amplitude_m_per_s for s in result.spans],
+        width_phase_rad=options.width_phase_rad,
+        plane_gap_m=options.plane_gap_m,
+    )
+    return SoundPower(
+        frequencies_hz=frequencies,
+        span_names=[s.name for s in result.spans],
+        face_count=mesh.face_count,
+        **power,
+        options=options,
+    )
