@@ -58,6 +58,9 @@ __all__ = [
     "a_weighting_db",
     "belt_mesh",
     "face_velocity",
+    "far_field_points",
+    "level_db",
+    "radiate",
     "radiation_options",
     "sound_power",
     "strip_geometry",
@@ -67,7 +70,7 @@ REFERENCE_POWER_W = 1e-12
 
 
 def a_weighting_db(frequency_hz) -> np.ndarray:
-    """A-weighting (IEC 61672-1, its equations E.1 and E.6), dB, normalised to 0 dB at
+    """A-weighting (the analytical form of IEC 61672-1), dB, normalised to 0 dB at
     1 kHz: A(f) = 20 log10(R_A(f) / R_A(1 kHz)),
     R_A(f) = f4^2 f^4 / ((f^2 + f1^2) sqrt((f^2 + f2^2)(f^2 + f3^2)) (f^2 + f4^2)),
     f1 = 20.6 Hz, f2 = 107.7 Hz, f3 = 737.9 Hz, f4 = 12194 Hz. frequency_hz: array, Hz."""

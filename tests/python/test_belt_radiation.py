@@ -306,7 +306,14 @@ def test_run_prints_and_writes_the_sound_power(cli, write_toml, tmp_path):
         "cam->crank",
         "total",
     ]
-    a = json.loads(summary_path.read_text())["acoustics"]
+    summary = json.loads(summary_path.read_text())
+    a = summary["acoustics"]
+    # default mesh: the belt's full height; a sixth of the slower belt wave at 73.3 Hz,
+    # (sqrt(T0 / rho) - V) / f, V = 22 x 9.525 mm x 200 / 60 s
+    assert a["strip_thickness_mm"] == pytest.approx(1.3 + 0.686 + 3.5, rel=1e-12)
+    wave = math.sqrt(summary["static_tension_n"] / 0.12) - 22 * 9.525e-3 * 200 / 60
+    assert a["element_size_mm"] == pytest.approx(wave / (22 * 200 / 60) / 6 * 1e3, rel=1e-6)
+    assert a["rigid_plane"] is False and a["plane_gap_mm"] is None
     assert a["frequencies_hz"] == pytest.approx([22 * 200 / 60], rel=1e-12)
     assert [s["name"] for s in a["spans"]] == ["crank->cam", "cam->crank"]
     total = a["total_sound_power_db"][0]
