@@ -352,6 +352,14 @@ class SimulationConfig(_Strict):
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."
     )
+    max_step_us: float = Field(
+        50.0,
+        gt=0,
+        description="Longest integration step, microseconds. Where no contact event keeps "
+        "the steps short (a belt at rest, slow drives) the error control alone lets BDF "
+        "steps grow until span vibrations lose 1-4 % in frequency; 50 us keeps the first "
+        "three modes of a 300 mm span (82-246 Hz) at their converged frequencies.",
+    )
 
 
 class AcousticsConfig(_Strict):
@@ -706,6 +714,7 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "absolute_tolerance_m": sim.absolute_tolerance_mm * mm,
         "velocity_tolerance_m_per_s": sim.velocity_tolerance_mm_per_s * mm,
         "max_order": sim.max_order,
+        "max_step_s": sim.max_step_us * 1e-6,
     }
     spec = {
         "belt": spec_belt,

@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 
 #include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/sampling/span_probes.hpp"
 #include "test_specs.hpp"
 
 namespace beltcore {
@@ -288,6 +290,80 @@ TEST(BeltModel, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   EXPECT_LT(worst, 1e-3);
   RecordProperty("energy_drift", std::to_string(worst));
   RecordProperty("events", std::to_string(r.stats.events));
+}
+
+// Frequency of the largest Hann-windowed spectral peak of x (uniform samples at fs)
+// between f_lo and f_hi, by a fine scan of the windowed Fourier sum, Hz.
+double peak_frequency_hz(const std::vector<double>& x, double fs, double f_lo, double f_hi) {
+  const long n = static_cast<long>(x.size());
+  double mean = 0.0;
+  for (double v : x) mean += v / n;
+  double best = -1.0, at = f_lo;
+  for (double f = f_lo; f <= f_hi; f += 2e-4 * f_lo) {
+    std::complex<double> sum = 0.0;
+    for (long k = 0; k < n; ++k) {
+      const double w = 0.5 - 0.5 * std::cos(2.0 * M_PI * k / (n - 1));
+      sum += w * (x[k] - mean) * std::polar(1.0, -2.0 * M_PI * f * k / fs);
+    }
+    if (std::abs(sum) > best) best = std::abs(sum), at = f;
+  }
+  return at;
+}
+
+// Verification 4 (span vibration). The 305 mm span of a belt at rest (crank at 1 r/min,
+// no bending stiffness, no bending damping: the paper's damps mode 3 out within the
+// record), given the transverse velocity 5 sin(pi s/L) + 3 sin(2 pi s/L) +
+// 2 sin(3 pi s/L) mm/s, rings at the lumped beaded-string frequencies
+// f_n = n/(2L) sqrt(T/rho) sin(x)/x, x = n pi p / (2 L), within 2 % for modes 1-3. The
+// rest of the difference is the chain's (pin-jointed rigid links are 0.02-0.34 % stiffer
+// than beads) and the wrap entries'. Measured at a probe at 0.23 L (no mode's node).
+TEST(BeltModel, SpanRingsAtTheBeadedStringFrequencies) {
+  ModelSpec spec = crank_cam(1.0, 300.0, 0.0);
+  spec.belt.bending_stiffness_n_m_per_rad = 0.0;
+  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  auto m = assemble(spec);
+  MultibodySystem& sys = *m->system;
+  const int n = sys.free_count();
+  std::vector<SpanProbes> lines = span_lines(*m);
+  const SpanProbes& line = lines[0];
+  const double L = line.length_m;
+  const Eigen::Vector2d t = (line.end_m - line.start_m) / L;
+  const double amplitude[3] = {5e-3, 3e-3, 2e-3};
+  for (int i = 0; i < m->teeth; ++i) {
+    const Eigen::Vector2d p(m->y0[sys.free_index(i, 0)], m->y0[sys.free_index(i, 1)]);
+    const double s = t.dot(p - line.start_m);
+    if (s <= 0.0 || s >= L || std::abs(line.normal.dot(p - line.start_m)) > 0.01) continue;
+    double u = 0.0, slope_rate = 0.0;
+    for (int k = 1; k <= 3; ++k) {
+      u += amplitude[k - 1] * std::sin(k * M_PI * s / L);
+      slope_rate += amplitude[k - 1] * k * M_PI / L * std::cos(k * M_PI * s / L);
+    }
+    m->y0[n + sys.free_index(i, 0)] += u * line.normal.x();
+    m->y0[n + sys.free_index(i, 1)] += u * line.normal.y();
+    m->y0[n + sys.free_index(i, 2)] += slope_rate;
+  }
+  m->yp0 = sys.consistent_derivatives(0.0, m->y0.data());
+  const double fs = 20000.0;
+  const SimulationResult r = simulate_window(*m, 0.0, 1.0 / fs, 6001);
+  const std::vector<SpanProbes> spans = sample_spans(*m, r);
+  const SpanProbes& probes = spans[0];
+  const long P = probes.probes(), j = static_cast<long>(0.23 * P);
+  std::vector<double> velocity(r.time_s.size());
+  for (std::size_t k = 0; k < velocity.size(); ++k)
+    velocity[k] = probes.velocity_m_per_s[k * P + j];
+  double tension = 0.0;
+  for (std::size_t k = 0; k < r.time_s.size(); k += 100) {
+    tension += span_tension(*m, r, static_cast<long>(k)).mean / (r.time_s.size() / 100 + 1);
+  }
+  const double c = std::sqrt(tension / spec.belt.mass_per_length_kg_per_m);
+  for (int mode = 1; mode <= 3; ++mode) {
+    const double x = mode * M_PI * kPitch / (2.0 * L);
+    const double expected = mode / (2.0 * L) * c * std::sin(x) / x;
+    const double measured = peak_frequency_hz(velocity, fs, 0.8 * expected, 1.2 * expected);
+    EXPECT_NEAR(measured, expected, 0.02 * expected) << "mode " << mode;
+    RecordProperty("mode" + std::to_string(mode) + "_expected_hz_measured_hz",
+                   std::to_string(expected) + " " + std::to_string(measured));
+  }
 }
 
 }  // namespace

@@ -71,6 +71,7 @@ inline SimulationSpec default_simulation() {
   s.absolute_tolerance_m = 1e-8;
   s.velocity_tolerance_m_per_s = 1e-4;
   s.max_order = 2;
+  s.max_step_s = 50e-6;
   return s;
 }
 

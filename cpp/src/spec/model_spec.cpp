@@ -291,6 +291,7 @@ void validate(const ModelSpec& spec) {
   }
   require_positive("simulation.absolute_tolerance_m", sim.absolute_tolerance_m);
   require_positive("simulation.velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s);
+  require_positive("simulation.max_step_s", sim.max_step_s);
   if (sim.max_order < 1 || sim.max_order > 5) {
     throw InputError("simulation.max_order", "must be in 1..5", std::to_string(sim.max_order));
   }
@@ -399,6 +400,7 @@ ModelSpec spec_from_json(const json& root) {
   sim.absolute_tolerance_m = simulation.number("absolute_tolerance_m");
   sim.velocity_tolerance_m_per_s = simulation.number("velocity_tolerance_m_per_s");
   sim.max_order = simulation.integer("max_order");
+  sim.max_step_s = simulation.number("max_step_s");
   simulation.finish();
 
   ObjectReader acoustics(top.at("acoustics"), "acoustics");
@@ -484,7 +486,8 @@ json spec_to_json(const ModelSpec& spec) {
                      {"relative_tolerance", sim.relative_tolerance},
                      {"absolute_tolerance_m", sim.absolute_tolerance_m},
                      {"velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s},
-                     {"max_order", sim.max_order}};
+                     {"max_order", sim.max_order},
+                     {"max_step_s", sim.max_step_s}};
   return {{"belt", belt},
           {"pulley", pulleys},
           {"contact", contact},

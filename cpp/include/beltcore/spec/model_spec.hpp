@@ -115,6 +115,7 @@ struct SimulationSpec {
   double absolute_tolerance_m = 0.0;        ///< IDA atol on positions (rotations: per pitch), m
   double velocity_tolerance_m_per_s = 0.0;  ///< IDA atol on velocities, m/s
   int max_order = 2;                        ///< BDF order limit (2: A-stable for the stiff cord)
+  double max_step_s = 0.0;                  ///< longest integration step, s
 };
 
 /// Span sampling and acoustic analysis. JSON object "acoustics".
