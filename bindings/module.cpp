@@ -9,6 +9,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
 #include <nlohmann/json.hpp>
 
 #include "beltcore/acoustics/mesh_shapes.hpp"
@@ -121,7 +122,13 @@ PYBIND11_MODULE(_core, m) {
           model = beltcore::assemble(beltcore::spec_from_json_text(spec_json));
           beltcore::check_sampling(*model);
           // Called now and then from the integrator: report, and stop on Ctrl-C.
+          // Python is called at most every 50 ms of wall time: taking the GIL at every
+          // poll (every sample, 20,000 per simulated second) cost several per cent.
+          auto last = std::chrono::steady_clock::now() - std::chrono::seconds(1);
           auto report = [&](double t, double t_end) {
+            const auto now = std::chrono::steady_clock::now();
+            if (now - last < std::chrono::milliseconds(50) && t < t_end) return;
+            last = now;
             py::gil_scoped_acquire acquire;
             if (progress) progress(t, t_end);
             if (PyErr_CheckSignals() != 0) stop = true;
