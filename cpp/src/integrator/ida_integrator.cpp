@@ -355,6 +355,9 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
             accumulate(stats, now, since);
             check(IDAReInit(mem.get(), tret, y.get(), yp.get()), "IDAReInit", tret);
             since = read_counters(mem.get());
+            // The linear solver's counters restart at its initialisation in the next
+            // IDASolve, not here (IDA's own restart at IDAReInit).
+            since.jacobians = since.linear_residuals = 0;
             ++stats.reinitialisations;
             consistent_ic(tret, tk);
             // An event on the sample time itself: the re-initialised state is the sample
