@@ -164,6 +164,38 @@ def _format_acoustics(a: dict) -> list[str]:
     return lines
 
 
+def _stage_progress(quiet: bool, desc: str):
+    """A tqdm bar over named stages on stderr (None when quiet) and its callback."""
+    if quiet:
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=1, desc=desc, file=sys.stderr, bar_format="{desc} {n}/{total} {postfix}")
+
+    def progress(stage: str, done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.set_postfix_str(stage)
+        bar.refresh()
+
+    return bar, progress
+
+
+def _write_report(result, html_path: Path, *, sound, quiet: bool, source: str) -> None:
+    from beltcore.report import write_report
+
+    bar, progress = _stage_progress(quiet, "report")
+    try:
+        files = write_report(result, html_path, sound=sound, progress=progress, source=source)
+    finally:
+        if bar is not None:
+            bar.close()
+    print(
+        f"wrote {files.html} and {len(files.figures)} figures in {files.figures[0].parent}",
+        file=sys.stderr,
+    )
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from beltcore.layout import check_layout
     from beltcore.simulation import simulate, summarize
@@ -171,8 +203,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     out_dir = Path(args.output)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(args.output, "-o", "is a file, not a folder")
-    config = load_config(args.config)
-    layout = check_layout(config, str(args.config))
+    # With no configuration given, run the paper's layout 3 and write its report too.
+    report = args.report if args.report is not None else args.config is None
+    config_name = args.config if args.config is not None else DEFAULT_LAYOUT
+    config = load_config(config_name)
+    layout = check_layout(config, str(config_name))
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -194,26 +229,57 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         result = simulate(config, progress=progress)
     except KeyboardInterrupt:
-        raise ConfigError(str(args.config), "", "interrupted: no results written") from None
+        raise ConfigError(str(config_name), "", "interrupted: no results written") from None
     except RuntimeError as exc:
-        raise ConfigError(str(args.config), "simulation", f"the integrator failed: {exc}") from None
+        raise ConfigError(str(config_name), "simulation", f"the integrator failed: {exc}") from None
     finally:
         if bar is not None:
             bar.close()
-    result.config_toml = read_config_text(args.config)[1]
+    result.config_toml = read_config_text(config_name)[1]
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "results.h5"
     result.save(path)
+    print(f"wrote {path}", file=sys.stderr)
     summary = summarize(result, layout)
-    if args.summary_json or not args.quiet:
+    sound = None
+    if args.summary_json or not args.quiet or report:
         from beltcore.belt_radiation import sound_power
 
-        summary["acoustics"] = sound_power(result, source=str(args.config)).summary()
+        sound = sound_power(result, source=str(config_name))
+        summary["acoustics"] = sound.summary()
     if args.summary_json:
         write_text_atomically(_output_path(args.summary_json), json.dumps(summary, indent=2) + "\n")
     if not args.quiet:
-        print(_format_summary(summary, str(args.config)))
-    print(f"wrote {path}", file=sys.stderr)
+        print(_format_summary(summary, str(config_name)))
+    if report:
+        _write_report(
+            result, out_dir / "report.html", sound=sound, quiet=args.quiet, source=str(config_name)
+        )
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from beltcore.simulation import load_result
+
+    source = Path(args.results)
+    if not source.is_file():
+        raise ConfigError(args.results, "", "no such results file")
+    try:
+        result = load_result(source)
+    except (OSError, KeyError) as exc:
+        raise ConfigError(args.results, "", f"not a beltcore results file ({exc})") from None
+    html_path = _output_path(args.output) if args.output else source.parent / "report.html"
+    if html_path.suffix not in (".html", ".htm"):
+        raise ConfigError(str(html_path), "-o", "the report's file name must end in .html")
+    _write_report(result, html_path, sound=None, quiet=args.quiet, source=args.results)
+    return 0
+
+
+def cmd_init(args: argparse.Namespace) -> int:
+    from beltcore.starter import write_starter
+
+    path = write_starter(args.config, force=args.force)
+    print(f"wrote {path}; next: beltcore check {path}", file=sys.stderr)
     return 0
 
 
@@ -247,8 +313,21 @@ EXAMPLES = {
     """,
     "run": """
         examples:
-          beltcore run                        # paper-layout-3: 2 + 2 crank revolutions
+          beltcore run                        # paper-layout-3: results.h5 and report.html
           beltcore run my-drive.toml -o out --summary-json out/summary.json
+          beltcore run my-drive.toml -o out --report
+          beltcore run paper-layout-1 --quiet --no-report
+    """,
+    "report": """
+        examples:
+          beltcore report out/results.h5                 # writes out/report.html
+          beltcore report out/results.h5 -o drive.html   # and drive_figures/*.png
+    """,
+    "init": """
+        examples:
+          beltcore init my-drive.toml
+          beltcore check my-drive.toml
+          beltcore run my-drive.toml -o out --report
     """,
     "layouts": """
         examples:
@@ -323,13 +402,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "config",
         nargs="?",
-        default=DEFAULT_LAYOUT,
-        help=f"TOML file or built-in layout name (default: {DEFAULT_LAYOUT})",
+        default=None,
+        help=f"TOML file or built-in layout name (default: {DEFAULT_LAYOUT}, with --report)",
     )
     p.add_argument("-o", "--output", default=".", help="output folder (default: .)")
     p.add_argument("--summary-json", help="also write the summary as JSON to this file")
-    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary table")
+    p.add_argument(
+        "--report",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also write report.html and its figures in the output folder (default: on "
+        "when no configuration is given)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bars and no summary table")
     p.set_defaults(func=cmd_run)
+
+    p = add("report", "Write the HTML report (figures, tables, design advice) of a results file.")
+    p.add_argument("results", help="results.h5 written by beltcore run")
+    p.add_argument(
+        "-o", "--output", help="report file (default: report.html beside the results file)"
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_report)
+
+    p = add("init", "Write a commented starter configuration to edit into your drive.")
+    p.add_argument("config", help="the new TOML file, e.g. my-drive.toml")
+    p.add_argument("--force", action="store_true", help="overwrite the file if it exists")
+    p.set_defaults(func=cmd_init)
 
     p = add("layouts", "List the built-in layouts.")
     p.set_defaults(func=cmd_layouts)

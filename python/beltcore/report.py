@@ -622,7 +622,8 @@ def figure_spectra(result: Result, layout: dict, orders: int):
         ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("frequency, Hz")
     fig.suptitle(
-        f"Span velocity spectra (rms over the probes, {1.0 / (result.time_s[-1] - result.time_s[0] + dt):.1f} Hz resolution)"
+        "Span velocity spectra (rms over the probes, "
+        f"{1.0 / (result.time_s[-1] - result.time_s[0] + dt):.1f} Hz resolution)"
     )
     fig.tight_layout()
     return fig
@@ -914,7 +915,8 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
                 rows.append([*head, None, None, None, None, o["reason"]])
                 continue
             setting = (
-                f"{o['adjuster']}: {o['setting_before']:.2f} -> {o['setting_after']:.2f} {o['setting_unit']}"
+                f"{o['adjuster']}: {o['setting_before']:.2f} -> "
+                f"{o['setting_after']:.2f} {o['setting_unit']}"
                 if o["setting_before"] is not None
                 else "-"
             )
@@ -949,6 +951,8 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
 def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane, wall_s) -> str:
     te = {t["name"]: t for t in transmission_error(result, layout)}
     loads = {p["name"]: p for p in peak_loads(result)}
+    driver_rpm = next(p for p in layout["pulleys"] if p["name"] == layout["driver"])["speed_rpm"]
+    recorded_s = float(result.time_s[-1] - result.time_s[0])
     parts = [
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
         f"<title>beltcore report</title><style>{STYLE}</style></head><body>",
@@ -956,9 +960,9 @@ def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane, wal
         f"<p>{layout['belt_teeth']}-tooth belt over "
         + html.escape(", ".join(p["name"] for p in layout["pulleys"]))
         + f"; driver {html.escape(layout['driver'])} at "
-        f"{next(p for p in layout['pulleys'] if p['name'] == layout['driver'])['speed_rpm']:.0f} r/min, "
+        f"{driver_rpm:.0f} r/min, "
         f"meshing frequency {layout['meshing_frequency_hz']:.1f} Hz, static tension "
-        f"{layout['preload_tension_n']:.1f} N; recorded {result.time_s[-1] - result.time_s[0]:.4f} s "
+        f"{layout['preload_tension_n']:.1f} N; recorded {recorded_s:.4f} s "
         f"after {result.settle_s:.4f} s settling.</p>",
     ]
     for i, ((key, title), data) in enumerate(zip(FIGURES, pngs, strict=True)):
@@ -1014,7 +1018,8 @@ def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane, wal
     )
     parts.append(
         f"<p>belt length {layout['belt_length_mm']:.2f} mm, path {layout['path_length_mm']:.2f} mm "
-        f"(strain {layout['strain_percent']:.4f} %), belt speed {layout['belt_speed_m_per_s']:.3f} m/s</p>"
+        f"(strain {layout['strain_percent']:.4f} %), belt speed "
+        f"{layout['belt_speed_m_per_s']:.3f} m/s</p>"
     )
     parts.append("<h2>Span tensions</h2>")
     static = {f"{s['from']}->{s['to']}": s for s in layout["spans"]}
@@ -1114,7 +1119,14 @@ def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane, wal
     parts.append("<h2>Solver statistics</h2>")
     parts.append(_table(["statistic", "value"], [[k, v] for k, v in summary["solver"].items()]))
     parts.append("<h2>Input configuration</h2>")
-    parts.append(f"<pre>{html.escape(result.config_toml)}</pre>")
+    if result.config_toml:
+        parts.append(f"<pre>{html.escape(result.config_toml)}</pre>")
+    else:
+        parts.append(
+            "<p>The result carries no configuration text (it was run from a DriveFile); "
+            "the validated configuration:</p>"
+            f"<pre>{html.escape(config.model_dump_json(indent=2))}</pre>"
+        )
     parts.append("<details><summary>Resolved model spec (SI, JSON)</summary>")
     parts.append(f"<pre>{html.escape(json.dumps(result.spec, indent=2))}</pre></details>")
     parts.append("</body></html>\n")
