@@ -196,6 +196,12 @@ def _write_report(result, html_path: Path, *, sound, quiet: bool, source: str) -
     )
 
 
+def run_writes_report(args: argparse.Namespace) -> bool:
+    """Whether `beltcore run` writes report.html: --report / --no-report, and by default
+    when no configuration is given (the paper's layout 3)."""
+    return args.report if args.report is not None else args.config is None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from beltcore.layout import check_layout
     from beltcore.simulation import simulate, summarize
@@ -203,8 +209,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     out_dir = Path(args.output)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(args.output, "-o", "is a file, not a folder")
-    # With no configuration given, run the paper's layout 3 and write its report too.
-    report = args.report if args.report is not None else args.config is None
+    report = run_writes_report(args)
     config_name = args.config if args.config is not None else DEFAULT_LAYOUT
     config = load_config(config_name)
     layout = check_layout(config, str(config_name))

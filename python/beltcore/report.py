@@ -36,7 +36,6 @@ import html
 import io
 import json
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -843,7 +842,6 @@ def write_report(
             progress(name, done, len(stages))
         done += 1
 
-    started = time.perf_counter()
     stage("layout")
     layout = check_layout(config, source)
     summary = summarize(result, layout)
@@ -887,7 +885,6 @@ def write_report(
         advice,
         pngs,
         plane,
-        time.perf_counter() - started,
     )
     write_text_atomically(path, page)
     return ReportFiles(html=path, figures=written, advice=advice, campbell=cmap)
@@ -925,9 +922,9 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
     return (
         "<p>Each span mode within 10 % of k x the meshing frequency, and the preload that "
         "moves it to 15 % separation (bisection on preload.tension_n through the layout "
-        "stage). The sound power at the new preload was not re-run (a re-run is a new "
-        "simulation and BEM solve; this report took "
-        f"{wall_s:.1f} s without one).</p>"
+        "stage). The sound power at the new preload was not re-run: that is a new "
+        f"simulation and BEM solve (this run's simulation took {wall_s:.1f} s); run "
+        "the drive again at the preload shown to predict the change in dB.</p>"
         + _table(
             [
                 "span",
@@ -948,7 +945,7 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
     )
 
 
-def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane, wall_s) -> str:
+def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane) -> str:
     te = {t["name"]: t for t in transmission_error(result, layout)}
     loads = {p["name"]: p for p in peak_loads(result)}
     driver_rpm = next(p for p in layout["pulleys"] if p["name"] == layout["driver"])["speed_rpm"]
@@ -1110,12 +1107,12 @@ def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane, wal
     )
     parts.append(
         f"<p>dB re 1e-12 W; {where}; {a['faces']} boundary elements, element size "
-        f"{a['element_size_mm']:.2f} mm; BEM {a['bem_s']:.1f} s. A span's share can be "
+        f"{a['element_size_mm']:.2f} mm. A span's share can be "
         "negative where its sound cancels the others' (shown as -). Field plane of figure 6: "
         f"peak {float(np.max(plane.spl_db)):.1f} dB re 20 uPa at {plane.frequency_hz:.1f} Hz.</p>"
     )
     parts.append("<h2>Design advice</h2>")
-    parts.append(_advice_html(advice, wall_s))
+    parts.append(_advice_html(advice, float(result.solver.get("wall_s", 0.0))))
     parts.append("<h2>Solver statistics</h2>")
     parts.append(_table(["statistic", "value"], [[k, v] for k, v in summary["solver"].items()]))
     parts.append("<h2>Input configuration</h2>")
