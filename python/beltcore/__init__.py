@@ -1,19 +1,25 @@
 """beltcore: timing belt drive dynamics and noise.
 
-Describe a drive in TOML (or take a built-in layout), check its layout, and, as the
-engine grows, simulate it and predict the sound power its spans radiate.
+Describe a drive in TOML (or take a built-in layout), check its layout, simulate it,
+predict the sound power its spans radiate and write the HTML report.
 
     import beltcore
     config = beltcore.load_config("paper-layout-3")
     report = beltcore.check_layout(config)
     print(report["meshing_frequency_hz"], [s["tension_n"] for s in report["spans"]])
+    result = beltcore.simulate(config)
+    power = beltcore.sound_power(result)
+    beltcore.write_report(result, "report.html", config=config, sound=power)
 """
 
 from beltcore import acoustics
 from beltcore._core import build_info
+from beltcore.belt_radiation import sound_power
 from beltcore.config import builtin_layouts, load_config, parse_config, resolve_spec
 from beltcore.errors import ConfigError
 from beltcore.layout import check_layout, format_report
+from beltcore.report import write_report
+from beltcore.simulation import load_result, simulate, summarize
 
 __version__ = "0.1.0"
 
@@ -26,6 +32,11 @@ __all__ = [
     "check_layout",
     "format_report",
     "load_config",
+    "load_result",
     "parse_config",
     "resolve_spec",
+    "simulate",
+    "sound_power",
+    "summarize",
+    "write_report",
 ]

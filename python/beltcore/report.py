@@ -232,6 +232,14 @@ def design_advice(
                     "separation_pct": sep * 100.0,
                     "options": [],
                 }
+                # Modes n f1 lie f1 apart: with f1 below 2 x 15 % of the forcing frequency,
+                # a neighbouring mode always sits within 15 % of it, whatever the preload.
+                if span["frequencies_moving_hz"][0] < 2 * TARGET_SEPARATION * forcing:
+                    entry["note"] = (
+                        f"f1 = {span['frequencies_moving_hz'][0]:.1f} Hz is below 30 % of "
+                        f"{forcing:.1f} Hz: a neighbouring mode stays within 15 % at any "
+                        "preload; shorten the span (move an idler) to clear it"
+                    )
                 for direction, target in (
                     ("raise", TARGET_SEPARATION),
                     ("lower", -TARGET_SEPARATION),
@@ -707,7 +715,10 @@ def figure_campbell(cmap: CampbellMap):
             ls="-" if k == 1 else "--",
             label="meshing" if k == 1 else f"meshing x {k}",
         )
-    top = max(cmap.orders) * float(np.nanmax(cmap.meshing_hz)) * 1.1
+    # Up to the highest meshing order or the highest span mode computed, whichever is lower.
+    top = 1.1 * min(
+        max(cmap.orders) * float(np.nanmax(cmap.meshing_hz)), float(np.nanmax(cmap.modes_hz))
+    )
     for s, name in enumerate(cmap.span_names):
         for m in range(cmap.modes_hz.shape[1]):
             y = cmap.modes_hz[s, m]
@@ -718,7 +729,7 @@ def figure_campbell(cmap: CampbellMap):
             )
     for c in cmap.crossings:
         ax.plot(c.speed_rpm, c.frequency_hz, "o", color="C3", ms=3.5)
-        if abs(c.speed_rpm - cmap.operating_rpm) <= 0.25 * cmap.operating_rpm and c.mode <= 3:
+        if abs(c.speed_rpm - cmap.operating_rpm) <= 0.1 * cmap.operating_rpm:
             ax.annotate(
                 f"{c.speed_rpm:.0f}",
                 (c.speed_rpm, c.frequency_hz),
@@ -918,6 +929,8 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
                 else "-"
             )
             note = "; ".join(o["conflicts"]) if o["conflicts"] else "no other mode within 15 %"
+            if "note" in a:
+                note += f" ({a['note']})"
             rows.append([*head, o["preload_n"], o["change_n"], o["mode_hz"], setting, note])
     return (
         "<p>Each span mode within 10 % of k x the meshing frequency, and the preload that "
