@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up a fresh machine for beltcore; safe to run again (idempotent).
-#   1. Debian packages the C++ core builds against (skipped when all are installed);
+#   1. Debian packages the C++ core builds against, and chromium for the report test
+#      (skipped when all are installed);
 #   2. a virtual environment in .venv;
 #   3. beltcore itself with its test extras (builds the C++ extension).
 set -euo pipefail
@@ -11,6 +12,7 @@ DEBIAN_PACKAGES=(
   libeigen3-dev libsundials-dev libsuitesparse-dev nlohmann-json3-dev libgtest-dev libhdf5-dev
   libopenblas-dev
   clang-format python3-venv python3-dev
+  chromium  # the report test renders report.html headless
 )
 
 missing=()
