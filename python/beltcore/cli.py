@@ -181,12 +181,31 @@ def _stage_progress(quiet: bool, desc: str):
     return bar, progress
 
 
-def _write_report(result, html_path: Path, *, sound, quiet: bool, source: str) -> None:
+def _check_rerun_budget(args: argparse.Namespace, source: str) -> None:
+    budget = args.rerun_budget_s
+    if not (budget >= 0 and budget < float("inf")):
+        raise ConfigError(source, "--rerun-budget-s", "must be a finite number >= 0", budget)
+
+
+def _write_report(
+    result, html_path: Path, *, sound, quiet: bool, source: str, rerun_budget_s: float
+) -> None:
     from beltcore.report import write_report
 
+    if not (rerun_budget_s >= 0 and rerun_budget_s < float("inf")):
+        raise ConfigError(
+            source, "--rerun-budget-s", "must be a finite number >= 0", rerun_budget_s
+        )
     bar, progress = _stage_progress(quiet, "report")
     try:
-        files = write_report(result, html_path, sound=sound, progress=progress, source=source)
+        files = write_report(
+            result,
+            html_path,
+            sound=sound,
+            progress=progress,
+            source=source,
+            rerun_budget_s=rerun_budget_s,
+        )
     finally:
         if bar is not None:
             bar.close()
@@ -211,6 +230,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError(args.output, "-o", "is a file, not a folder")
     report = run_writes_report(args)
     config_name = args.config if args.config is not None else DEFAULT_LAYOUT
+    _check_rerun_budget(args, str(config_name))
     config = load_config(config_name)
     layout = check_layout(config, str(config_name))
     bar = None
@@ -258,7 +278,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(_format_summary(summary, str(config_name)))
     if report:
         _write_report(
-            result, out_dir / "report.html", sound=sound, quiet=args.quiet, source=str(config_name)
+            result,
+            out_dir / "report.html",
+            sound=sound,
+            quiet=args.quiet,
+            source=str(config_name),
+            rerun_budget_s=args.rerun_budget_s,
         )
     return 0
 
@@ -266,6 +291,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from beltcore.simulation import load_result
 
+    _check_rerun_budget(args, args.results)
     source = Path(args.results)
     if not source.is_file():
         raise ConfigError(args.results, "", "no such results file")
@@ -276,7 +302,14 @@ def cmd_report(args: argparse.Namespace) -> int:
     html_path = _output_path(args.output) if args.output else source.parent / "report.html"
     if html_path.suffix not in (".html", ".htm"):
         raise ConfigError(str(html_path), "-o", "the report's file name must end in .html")
-    _write_report(result, html_path, sound=None, quiet=args.quiet, source=args.results)
+    _write_report(
+        result,
+        html_path,
+        sound=None,
+        quiet=args.quiet,
+        source=args.results,
+        rerun_budget_s=args.rerun_budget_s,
+    )
     return 0
 
 
@@ -354,7 +387,16 @@ def build_parser() -> argparse.ArgumentParser:
         prog="beltcore",
         description="Timing belt drive dynamics and noise.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="Run 'beltcore COMMAND --help' for a command's options and examples.",
+        epilog=textwrap.dedent(
+            """
+            examples:
+              beltcore init my-drive.toml && beltcore check my-drive.toml
+              beltcore run my-drive.toml -o out --report
+              beltcore run                  # paper-layout-3: results.h5 and report.html
+
+            Run 'beltcore COMMAND --help' for a command's options and examples.
+            """
+        ),
     )
     parser.add_argument("--version", action="version", version=f"beltcore {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
@@ -419,6 +461,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write report.html and its figures in the output folder (default: on "
         "when no configuration is given)",
     )
+    p.add_argument(
+        "--rerun-budget-s",
+        type=float,
+        default=20.0,
+        help="re-run the drive at each advised preload to predict its sound power when "
+        "that is estimated to take at most this many seconds (default 20; 0: never)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bars and no summary table")
     p.set_defaults(func=cmd_run)
 
@@ -426,6 +475,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("results", help="results.h5 written by beltcore run")
     p.add_argument(
         "-o", "--output", help="report file (default: report.html beside the results file)"
+    )
+    p.add_argument(
+        "--rerun-budget-s",
+        type=float,
+        default=20.0,
+        help="re-run the drive at each advised preload to predict its sound power when "
+        "that is estimated to take at most this many seconds (default 20; 0: never)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_report)

@@ -341,6 +341,73 @@ def _solve_preload(
     }
 
 
+def rerun_advice(
+    config: DriveFile,
+    result: Result,
+    sound,
+    advice: list[dict[str, Any]],
+    *,
+    budget_s: float,
+    source: str = "",
+) -> str:
+    """Predicts the sound power change of each advised preload by running the drive again
+    at it (same settings, same radiation options and boundary element size), if the runs
+    fit in budget_s: their cost is estimated as this run's simulation and BEM wall time
+    per distinct preload. Adds to each option ``delta_db`` (total over the analysis
+    frequencies both runs share, dB) and ``delta_forcing_db`` (at the forcing frequency,
+    if analysed; else None), both None when not re-run. Returns a sentence saying what
+    was done."""
+    from beltcore.belt_radiation import level_db, sound_power
+    from beltcore.simulation import simulate
+
+    options = [o for a in advice for o in a["options"] if "preload_n" in o]
+    for o in options:
+        o["delta_db"] = o["delta_forcing_db"] = None
+    preloads = sorted({o["preload_n"] for o in options})
+    if not preloads:
+        return ""
+    per_run = float(result.solver.get("wall_s", math.inf)) + float(np.sum(sound.bem_s))
+    if per_run * len(preloads) > budget_s:
+        return (
+            f"The sound power at the advised preloads was not re-run: {len(preloads)} runs of "
+            f"about {per_run:.0f} s each exceed the re-run budget of {budget_s:g} s."
+        )
+    g = sound.options.geometry
+    overrides = {
+        "strip_thickness_mm": g.thickness_m * 1e3,
+        "element_size_mm": g.element_size_m * 1e3,
+        "width_phase_deg": math.degrees(sound.options.width_phase_rad),
+        "rigid_plane": sound.options.plane_gap_m is not None,
+    }
+    if sound.options.plane_gap_m is not None:
+        overrides["plane_gap_mm"] = sound.options.plane_gap_m * 1e3
+    base = dict(zip(sound.frequencies_hz.tolist(), sound.total_power_w.tolist(), strict=True))
+    again = {}
+    for t in preloads:
+        run = simulate(with_preload(config, t))
+        power = sound_power(run, source=source, **overrides)
+        again[t] = dict(
+            zip(power.frequencies_hz.tolist(), power.total_power_w.tolist(), strict=True)
+        )
+    for a in advice:
+        for o in a["options"]:
+            if "preload_n" not in o:
+                continue
+            new = again[o["preload_n"]]
+            common = [f for f in base if f in new]
+            o["delta_db"] = float(
+                level_db(sum(new[f] for f in common)) - level_db(sum(base[f] for f in common))
+            )
+            match = [f for f in common if math.isclose(f, a["forcing_hz"], rel_tol=1e-9)]
+            if match:
+                o["delta_forcing_db"] = float(level_db(new[match[0]]) - level_db(base[match[0]]))
+    return (
+        f"The sound power at each advised preload was predicted by running the drive again "
+        f"({len(preloads)} runs, same settings and boundary elements): the change is in dB "
+        "against this run."
+    )
+
+
 # ---------------------------------------------------------------------------------------
 # Derived results
 
@@ -814,13 +881,16 @@ def write_report(
     progress: Progress | None = None,
     source: str = "report",
     orders: int | None = None,
+    rerun_budget_s: float = 20.0,
 ) -> ReportFiles:
     """Writes the HTML report of a result to ``path`` and its figures as PNG files to the
     folder ``<stem>_figures`` beside it (both atomically). ``config``: the run's
     configuration (default: parsed from ``result.config_toml``); ``sound``: the result's
     ``belt_radiation.sound_power`` (computed if None); ``orders``: meshing orders in the
     spectra, the resonance map and the advice (default max(3, acoustics.meshing_harmonics));
-    ``progress(stage, done, total)`` is called before each stage.
+    ``progress(stage, done, total)`` is called before each stage; the advised preloads
+    are simulated again to predict their sound power when that is estimated to take at
+    most ``rerun_budget_s`` (see :func:`rerun_advice`).
     Raises ConfigError if the result carries no configuration or has no analysis
     frequencies."""
     from beltcore.belt_radiation import sound_power
@@ -866,6 +936,7 @@ def write_report(
     cmap = campbell_map(config, orders=orders, source=source)
     stage("design advice")
     advice = design_advice(config, layout, orders=orders, source=source)
+    rerun_note = rerun_advice(config, result, sound, advice, budget_s=rerun_budget_s, source=source)
     stage("figures")
     figures = [
         figure_layout(result, layout),
@@ -894,6 +965,7 @@ def write_report(
         sound,
         cmap,
         advice,
+        rerun_note,
         pngs,
         plane,
     )
@@ -901,7 +973,7 @@ def write_report(
     return ReportFiles(html=path, figures=written, advice=advice, campbell=cmap)
 
 
-def _advice_html(advice: list[dict], wall_s: float) -> str:
+def _advice_html(advice: list[dict], rerun_note: str) -> str:
     if not advice:
         return (
             f"<p>No span mode lies within {RESONANCE_BAND * 100:.0f} % of the meshing "
@@ -920,7 +992,7 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
                 o["direction"],
             ]
             if "reason" in o:
-                rows.append([*head, None, None, None, None, o["reason"]])
+                rows.append([*head, None, None, None, None, None, None, o["reason"]])
                 continue
             setting = (
                 f"{o['adjuster']}: {o['setting_before']:.2f} -> "
@@ -931,13 +1003,22 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
             note = "; ".join(o["conflicts"]) if o["conflicts"] else "no other mode within 15 %"
             if "note" in a:
                 note += f" ({a['note']})"
-            rows.append([*head, o["preload_n"], o["change_n"], o["mode_hz"], setting, note])
+            rows.append(
+                [
+                    *head,
+                    o["preload_n"],
+                    o["change_n"],
+                    o["mode_hz"],
+                    setting,
+                    o.get("delta_db"),
+                    o.get("delta_forcing_db"),
+                    note,
+                ]
+            )
     return (
         "<p>Each span mode within 10 % of k x the meshing frequency, and the preload that "
         "moves it to 15 % separation (bisection on preload.tension_n through the layout "
-        "stage). The sound power at the new preload was not re-run: that is a new "
-        f"simulation and BEM solve (this run's simulation took {wall_s:.1f} s); run "
-        "the drive again at the preload shown to predict the change in dB.</p>"
+        f"stage). {html.escape(rerun_note)}</p>"
         + _table(
             [
                 "span",
@@ -951,6 +1032,8 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
                 "change_n",
                 "new_mode_hz",
                 "adjuster setting",
+                "sound_power_change_db",
+                "change_at_forcing_db",
                 "other modes within 15 %",
             ],
             rows,
@@ -958,7 +1041,7 @@ def _advice_html(advice: list[dict], wall_s: float) -> str:
     )
 
 
-def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane) -> str:
+def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs, plane) -> str:
     te = {t["name"]: t for t in transmission_error(result, layout)}
     loads = {p["name"]: p for p in peak_loads(result)}
     driver_rpm = next(p for p in layout["pulleys"] if p["name"] == layout["driver"])["speed_rpm"]
@@ -1125,7 +1208,7 @@ def _page(result, config, layout, summary, sound, cmap, advice, pngs, plane) -> 
         f"peak {float(np.max(plane.spl_db)):.1f} dB re 20 uPa at {plane.frequency_hz:.1f} Hz.</p>"
     )
     parts.append("<h2>Design advice</h2>")
-    parts.append(_advice_html(advice, float(result.solver.get("wall_s", 0.0))))
+    parts.append(_advice_html(advice, rerun_note))
     parts.append("<h2>Solver statistics</h2>")
     parts.append(_table(["statistic", "value"], [[k, v] for k, v in summary["solver"].items()]))
     parts.append("<h2>Input configuration</h2>")

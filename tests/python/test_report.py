@@ -285,3 +285,41 @@ def test_report_of_a_result_without_configuration_text_names_it(small_config, tm
     assert str(info.value) == (
         "report: config_toml: the result carries no configuration; pass config= (the drive it ran)"
     )
+
+
+def test_advised_preloads_are_re_run_when_cheap(small_report):
+    page = (small_report / "report.html").read_text(encoding="utf-8")
+    assert "predicted by running the drive again (2 runs, same settings" in page
+    # crank->cam mode 1 raised to +15 %: a change in dB is shown, not a dash.
+    row = re.search(r"<td>raise</td><td>351\.87</td>.*?</tr>", page).group(0)
+    cells = re.findall(r"<td>([^<]*)</td>", row)
+    assert float(cells[5]) == pytest.approx(float(cells[6]))  # one analysis frequency
+    assert -60.0 < float(cells[5]) < 60.0
+
+
+def test_advice_is_not_re_run_beyond_the_budget(small_report, small_config):
+    from beltcore.report import rerun_advice
+
+    result = load_result(small_report / "results.h5")
+    layout = beltcore.check_layout(small_config)
+    advice = design_advice(small_config, layout, orders=1)
+
+    class Sound:
+        bem_s = np.array([0.5])
+
+    result.solver["wall_s"] = 2.0
+    note = rerun_advice(small_config, result, Sound(), advice, budget_s=4.0)
+    assert note == (
+        "The sound power at the advised preloads was not re-run: 2 runs of about 2 s each "
+        "exceed the re-run budget of 4 s."
+    )
+    assert all(o["delta_db"] is None for o in advice[0]["options"])
+
+
+def test_a_bad_rerun_budget_is_refused_before_any_work(cli, tmp_path):
+    result = cli("run", "--rerun-budget-s", "-1", "-o", str(tmp_path))
+    assert (result.code, result.err) == (
+        2,
+        "error: paper-layout-3: --rerun-budget-s: must be a finite number >= 0 (got -1)\n",
+    )
+    assert list(tmp_path.iterdir()) == []
