@@ -705,23 +705,33 @@ def figure_spectra(result: Result, layout: dict, orders: int):
 
 def figure_sound_power(sound):
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7.5, 3.8))
+    fig, ax = plt.subplots(figsize=(9.0, 3.8))
     f = sound.frequencies_hz
     x = np.arange(len(f))
     total = np.where(np.isfinite(sound.total_power_db), sound.total_power_db, np.nan)
     weighted = total + sound.a_weighting_db
-    ax.bar(x - 0.2, total, 0.4, label=f"total, linear (L = {sound.total_linear_db:.1f} dB)")
-    ax.bar(x + 0.2, weighted, 0.4, label=f"A-weighted (A = {sound.total_a_weighted_db:.1f} dB(A))")
+    width = 0.35
+    ax.bar(x - width / 2, total, width, label=f"total, linear (L = {sound.total_linear_db:.1f} dB)")
+    ax.bar(
+        x + width / 2,
+        weighted,
+        width,
+        label=f"total, A-weighted (A = {sound.total_a_weighted_db:.1f} dB(A))",
+    )
+    spans = len(sound.span_names)
     for i, name in enumerate(sound.span_names):
-        ax.plot(x, sound.span_power_db[:, i], "o", ms=4, label=f"span {name}")
+        # Each span's share, spread across the linear bar so the markers do not overlap.
+        offset = -width / 2 + width * (i + 0.5 - spans / 2) / max(spans, 1) * 0.8
+        ax.plot(x + offset, sound.span_power_db[:, i], "o", ms=5, label=f"span {name}")
     ax.set_xticks(x, [f"{v:.1f}" for v in f], rotation=45 if len(f) > 6 else 0)
+    ax.set_xlim(-0.6, len(f) - 0.4)
     ax.set_xlabel("analysis frequency, Hz")
     ax.set_ylabel("sound power, dB re 1e-12 W")
     finite = np.concatenate([total[np.isfinite(total)], weighted[np.isfinite(weighted)]])
     if finite.size:
         ax.set_ylim(min(0.0, finite.min() - 10.0), finite.max() + 10.0)
-    ax.legend(fontsize=7, loc="upper left")
-    ax.set_title("Sound power at the analysis frequencies")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title("Sound power at the analysis frequencies (paper Fig. 9)")
     fig.tight_layout()
     return fig
 
