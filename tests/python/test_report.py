@@ -242,6 +242,12 @@ def test_every_command_help_has_examples(cli, command):
     assert "examples:\n  beltcore " in result.out
 
 
+def test_the_top_level_help_has_examples(cli):
+    result = cli("--help")
+    assert result.code == 0
+    assert "examples:\n  beltcore init my-drive.toml" in result.out
+
+
 def test_init_writes_a_starter_that_loads_and_checks(cli, tmp_path):
     path = tmp_path / "my-drive.toml"
     result = cli("init", str(path))
