@@ -188,7 +188,14 @@ def _check_rerun_budget(args: argparse.Namespace, source: str) -> None:
 
 
 def _write_report(
-    result, html_path: Path, *, sound, quiet: bool, source: str, rerun_budget_s: float
+    result,
+    html_path: Path,
+    *,
+    sound,
+    quiet: bool,
+    source: str,
+    rerun_budget_s: float,
+    config=None,
 ) -> None:
     from beltcore.report import write_report
 
@@ -205,6 +212,7 @@ def _write_report(
             progress=progress,
             source=source,
             rerun_budget_s=rerun_budget_s,
+            config=config,
         )
     finally:
         if bar is not None:
@@ -302,6 +310,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     html_path = _output_path(args.output) if args.output else source.parent / "report.html"
     if html_path.suffix not in (".html", ".htm"):
         raise ConfigError(str(html_path), "-o", "the report's file name must end in .html")
+    config = load_config(args.config) if args.config else None
     _write_report(
         result,
         html_path,
@@ -309,6 +318,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         source=args.results,
         rerun_budget_s=args.rerun_budget_s,
+        config=config,
     )
     return 0
 
@@ -360,6 +370,7 @@ EXAMPLES = {
         examples:
           beltcore report out/results.h5                 # writes out/report.html
           beltcore report out/results.h5 -o drive.html   # and drive_figures/*.png
+          beltcore report sim.h5 --config drive.toml     # results of beltcore-sim
     """,
     "init": """
         examples:
@@ -475,6 +486,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("results", help="results.h5 written by beltcore run")
     p.add_argument(
         "-o", "--output", help="report file (default: report.html beside the results file)"
+    )
+    p.add_argument(
+        "--config",
+        help="the drive's TOML file or layout name, for results that carry no configuration "
+        "text (beltcore-sim output); default: the configuration in the results file",
     )
     p.add_argument(
         "--rerun-budget-s",

@@ -911,9 +911,20 @@ def write_report(
             raise ConfigError(
                 source,
                 "config_toml",
-                "the result carries no configuration; pass config= (the drive it ran)",
+                "the result carries no configuration text; give the drive it ran "
+                "(beltcore report --config FILE, or config= in Python)",
             )
         config = parse_config(result.config_toml, source)
+    names = [p.name for p in config.pulley]
+    if result.pulley_names and names != list(result.pulley_names):
+        raise ConfigError(
+            source,
+            "config",
+            "is not the drive of the result: its pulleys are "
+            + ", ".join(names)
+            + "; the result's are "
+            + ", ".join(result.pulley_names),
+        )
     if orders is None:
         orders = max(3, config.acoustics.meshing_harmonics)
     stages = [

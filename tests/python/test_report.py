@@ -289,7 +289,8 @@ def test_report_of_a_result_without_configuration_text_names_it(small_config, tm
     with pytest.raises(ConfigError) as info:
         write_report(empty, tmp_path / "r.html")
     assert str(info.value) == (
-        "report: config_toml: the result carries no configuration; pass config= (the drive it ran)"
+        "report: config_toml: the result carries no configuration text; give the drive it "
+        "ran (beltcore report --config FILE, or config= in Python)"
     )
 
 
@@ -329,3 +330,13 @@ def test_a_bad_rerun_budget_is_refused_before_any_work(cli, tmp_path):
         "error: paper-layout-3: --rerun-budget-s: must be a finite number >= 0 (got -1)\n",
     )
     assert list(tmp_path.iterdir()) == []
+
+
+def test_report_refuses_a_configuration_of_another_drive(cli, small_report):
+    results = small_report / "results.h5"
+    result = cli("report", str(results), "--config", "paper-layout-3", "--quiet")
+    assert (result.code, result.err) == (
+        2,
+        f"error: {results}: config: is not the drive of the result: its pulleys are crank, "
+        "tensioner, idler-toothed, cam; the result's are crank, cam\n",
+    )
