@@ -26,7 +26,9 @@ Figures (matplotlib, Agg backend; SI inside, units on every axis):
 
 The design advice is computed: for each span mode within 10 % of the meshing frequency or a
 harmonic, the preload (and the adjusting pulley's displacement) that moves the mode to 15 %
-separation, found by bisection on ``preload.tension_n`` through the layout stage.
+separation, found by bisection on ``preload.tension_n`` through the layout stage; when a
+re-run is cheap (``rerun_budget_s``) the drive is simulated again at each advised preload
+and the sound power change is given in dB, else the page says it was not re-run.
 """
 
 from __future__ import annotations
