@@ -55,7 +55,9 @@ def main(out: Path) -> None:
     power = beltcore.sound_power(result)
     for f, db in zip(power.frequencies_hz, power.total_power_db, strict=True):
         print(f"sound power at {f:.1f} Hz: {db:.1f} dB re 1e-12 W")
-    files = beltcore.write_report(result, out / "report.html", sound=power)
+    # rerun_budget_s=0: the design advice gives the preloads without simulating them again
+    # (raise it to have the report predict their sound power, a run per preload).
+    files = beltcore.write_report(result, out / "report.html", sound=power, rerun_budget_s=0.0)
     print(f"wrote {out / 'results.h5'}, {files.html} and {len(files.figures)} figures")
 
 
