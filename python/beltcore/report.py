@@ -568,6 +568,7 @@ def figure_layout(result: Result, layout: dict):
             textcoords="offset points",
         )
     # Belt path: spans, and at each pulley the arc from the arriving span to the leaving one.
+    centre = np.mean([p["center_mm"] for p in layout["pulleys"]], axis=0)
     for i, s in enumerate(spans):
         a, b = np.array(s["start_mm"]), np.array(s["end_mm"])
         ax.plot([a[0], b[0]], [a[1], b[1]], color="C0", lw=1.6)
@@ -580,16 +581,23 @@ def figure_layout(result: Result, layout: dict):
         a_e, a_s = math.atan2(e[1], e[0]), math.atan2(st[1], st[0])
         sweep = (a_s - a_e) % (2 * math.pi) if ccw else -((a_e - a_s) % (2 * math.pi))
         ax.plot(*_arc(c, 0.5 * p["path_diameter_mm"], a_e, sweep), color="C0", lw=1.6)
+        # The label beside the span's middle, on the side away from the drive's centre.
         mid = 0.5 * (a + b)
+        normal = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-9)
+        if normal @ (mid - centre) < 0:
+            normal = -normal
         f1 = s["frequencies_hz"][0]
         ax.annotate(
             f"{s['length_mm']:.0f} mm\n{s['tension_n']:.0f} N\nf1 {f1:.0f} Hz",
             mid,
+            xytext=tuple(28.0 * normal),
+            textcoords="offset points",
             fontsize=7,
             color="C0",
             ha="center",
             va="center",
             bbox={"boxstyle": "round", "fc": "white", "ec": "C0", "alpha": 0.85},
+            arrowprops={"arrowstyle": "-", "color": "C0", "lw": 0.6},
         )
     # Probe lines (the recorded probes) and the fixed point of figure 3 (middle probe).
     for span in result.spans:
@@ -601,6 +609,7 @@ def figure_layout(result: Result, layout: dict):
     ax.plot([], [], color="C0", label="belt pitch line")
     ax.legend(loc="best", fontsize=7)
     ax.set_aspect("equal")
+    ax.margins(0.15)  # room for the span labels beside the belt
     ax.autoscale_view()
     ax.set_xlabel("x, mm")
     ax.set_ylabel("y, mm")
