@@ -1,0 +1,412 @@
+"""``beltcore validate``: the paper's test matrix run through the model, beside its data.
+
+Each case is the built-in layout with the case's preload and crank speed and a parameter
+set of the paper's tables (by default the case's Table 6 row, else Table 6's common set);
+its sound power is the total the free spans radiate at the meshing frequency, with the
+layout's own radiation keys (the rigid plate beneath the paper's rig). The tables:
+
+- ``table6.csv/.md``: case, parameter set, simulated dB (ours), every measured value
+  with its uncertainty and source, our difference, the paper's own simulated dB;
+- ``trends.csv/.md``: dB per doubling of speed for each layout and preload (least squares
+  on log2 of the speed; the paper measured +4 to +6 dB), the effect of the preload at each
+  layout and speed, and each case's smallest separation of a span mode from the meshing
+  frequency (the paper: the loudest cases are those where the meshing frequency meets a
+  span mode);
+- ``summary.csv/.md``: mean bias and RMS error against the measurements, ours and the
+  paper's own model's (12-18 dB high);
+- with ``sensitivity``: ``sensitivity.csv/.md``, each distinct row of Tables 4 and 5 on
+  its case, our dB beside the paper's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from beltcore.sweep import CaseRecord, run_cases, write_csv
+from beltcore.validation import (
+    PARAMETER_KEYS,
+    Case,
+    PaperData,
+    ParameterSet,
+    case_config,
+    load_paper_data,
+)
+
+
+def _case_data(case: Case, parameters: ParameterSet, overrides: dict[str, Any]) -> dict:
+    config = case_config(case, parameters, overrides=overrides)
+    return config.model_dump(mode="json", exclude_none=True)
+
+
+def run_matrix(
+    data: PaperData,
+    runs: Sequence[tuple[Case, ParameterSet]],
+    *,
+    overrides: dict[str, Any],
+    jobs: int | None,
+    cache_dir: Path | None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[CaseRecord]:
+    """Simulates (case, parameter set) pairs through the sweep machinery."""
+    cases = [_case_data(case, params, overrides) for case, params in runs]
+    # run_cases applies dotted values to one base mapping; here each case is a whole
+    # configuration, so the "values" replace the top-level tables.
+    values = [{key: table for key, table in case.items()} for case in cases]
+    return run_cases(
+        "validate",
+        {},
+        values,
+        outputs="simulation",
+        cache_dir=cache_dir,
+        jobs=jobs,
+        progress=progress,
+    )
+
+
+def _db(record: CaseRecord) -> float | None:
+    return None if record.error else record.outputs.get("total_sound_power_db")
+
+
+def _fmt(value: Any, digits: int = 1) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return "" if not math.isfinite(value) else f"{value:.{digits}f}"
+    return str(value)
+
+
+def table6_rows(
+    data: PaperData, runs: Sequence[tuple[Case, ParameterSet]], records: Sequence[CaseRecord]
+) -> list[dict[str, Any]]:
+    """The Table 6 analogue: one row per (case, measured value); a case the paper gives
+    no measurement for has one row with the measured columns empty."""
+    rows = []
+    for (case, params), record in zip(runs, records, strict=True):
+        ours = _db(record)
+        paper_sim = params.simulated_db if _same_case(params, case) else None
+        base = {
+            "case": case.name,
+            "layout": case.layout,
+            "preload_n": case.preload_n,
+            "crank_speed_rpm": case.crank_speed_rpm,
+            "parameter_set": params.name,
+            **params.values(),
+            "meshing_frequency_hz": record.outputs.get("meshing_frequency_hz"),
+            "simulated_db": ours,
+            "paper_simulated_db": paper_sim,
+            "error": record.error or "",
+        }
+        measured = data.measurements_for(case)
+        if not measured:
+            rows.append(
+                {
+                    **base,
+                    "measured_db": None,
+                    "uncertainty_db": None,
+                    "measured_source": "",
+                    "difference_db": None,
+                    "paper_difference_db": None,
+                }
+            )
+        for m in measured:
+            rows.append(
+                {
+                    **base,
+                    "measured_db": m.sound_power_db,
+                    "uncertainty_db": m.uncertainty_db,
+                    "measured_source": m.source,
+                    "difference_db": None if ours is None else ours - m.sound_power_db,
+                    "paper_difference_db": None
+                    if paper_sim is None
+                    else paper_sim - m.sound_power_db,
+                }
+            )
+    return rows
+
+
+def _same_case(params: ParameterSet, case: Case) -> bool:
+    return (params.layout, params.preload_n, params.crank_speed_rpm) == case.key()
+
+
+def trend_rows(
+    runs: Sequence[tuple[Case, ParameterSet]], records: Sequence[CaseRecord]
+) -> list[dict[str, Any]]:
+    """Speed, preload and resonance trends of the simulated sound power."""
+    by_key = {}
+    for (case, _), record in zip(runs, records, strict=True):
+        by_key[case.key()] = (case, record)
+    rows: list[dict[str, Any]] = []
+    # dB per doubling of speed: least squares of dB on log2(speed), per layout and preload
+    groups: dict[tuple[int, float], list[tuple[float, float]]] = {}
+    for (layout, t0, n), (_, record) in by_key.items():
+        db = _db(record)
+        if db is not None:
+            groups.setdefault((layout, t0), []).append((n, db))
+    for (layout, t0), points in sorted(groups.items()):
+        if len({n for n, _ in points}) < 2:
+            continue
+        x = np.log2([n for n, _ in points])
+        y = np.array([db for _, db in points])
+        slope = float(np.polyfit(x, y, 1)[0])
+        rows.append(
+            {
+                "trend": "speed_doubling",
+                "layout": layout,
+                "preload_n": t0,
+                "crank_speed_rpm": None,
+                "value_db": slope,
+                "paper": "+4 to +6 dB per doubling (measured)",
+                "detail": f"{len(points)} speeds " + ", ".join(f"{n:g}" for n, _ in points),
+            }
+        )
+    # preload: dB(high) - dB(low) at each layout and speed
+    speeds: dict[tuple[int, float], dict[float, float]] = {}
+    for (layout, t0, n), (_, record) in by_key.items():
+        db = _db(record)
+        if db is not None:
+            speeds.setdefault((layout, n), {})[t0] = db
+    for (layout, n), levels in sorted(speeds.items()):
+        if len(levels) < 2:
+            continue
+        low, high = min(levels), max(levels)
+        rows.append(
+            {
+                "trend": "preload_effect",
+                "layout": layout,
+                "preload_n": None,
+                "crank_speed_rpm": n,
+                "value_db": levels[high] - levels[low],
+                "paper": "no figure given",
+                "detail": f"dB at {high:g} N minus dB at {low:g} N",
+            }
+        )
+    # resonance: loudness against the smallest mode separation from the meshing frequency
+    loud = [
+        (case, _db(record), record.outputs.get("min_abs_separation_pct"))
+        for case, record in by_key.values()
+        if _db(record) is not None
+    ]
+    for case, db, sep in sorted(loud, key=lambda item: -item[1]):
+        rows.append(
+            {
+                "trend": "resonance",
+                "layout": case.layout,
+                "preload_n": case.preload_n,
+                "crank_speed_rpm": case.crank_speed_rpm,
+                "value_db": db,
+                "paper": "loudest where the meshing frequency meets a span mode",
+                "detail": f"smallest |separation| of a span mode {_fmt(sep)} %",
+            }
+        )
+    if len(loud) >= 3:
+        from scipy.stats import spearmanr
+
+        levels = [db for _, db, sep in loud if sep is not None]
+        seps = [sep for _, _, sep in loud if sep is not None]
+        rho = float(spearmanr(levels, seps).statistic) if len(levels) >= 3 else None
+        rows.append(
+            {
+                "trend": "resonance_rank_correlation",
+                "layout": None,
+                "preload_n": None,
+                "crank_speed_rpm": None,
+                "value_db": None,
+                "paper": "negative expected (louder nearer a mode)",
+                "detail": f"Spearman rank correlation of dB with |separation|: {_fmt(rho, 2)}",
+            }
+        )
+    return rows
+
+
+def summary_rows(table6: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Mean bias and RMS error against the measurements: over every measured value, and
+    over the Table 6 values only (those with a stated uncertainty); ours and the paper's."""
+    rows = []
+    selections = {
+        "all measured values": lambda r: r["measured_db"] is not None,
+        "Table 6 values (+-3 dB)": lambda r: r["uncertainty_db"] is not None,
+    }
+    for label, keep in selections.items():
+        for model, column in (("beltcore", "difference_db"), ("paper", "paper_difference_db")):
+            diffs = [r[column] for r in table6 if keep(r) and r[column] is not None]
+            rows.append(
+                {
+                    "model": model,
+                    "measurements": label,
+                    "count": len(diffs),
+                    "mean_bias_db": float(np.mean(diffs)) if diffs else None,
+                    "rms_error_db": float(np.sqrt(np.mean(np.square(diffs)))) if diffs else None,
+                    "min_difference_db": float(min(diffs)) if diffs else None,
+                    "max_difference_db": float(max(diffs)) if diffs else None,
+                }
+            )
+    return rows
+
+
+def sensitivity_runs(data: PaperData) -> list[tuple[Case, ParameterSet]]:
+    """Each distinct row of Tables 4 and 5 (parameters and case), on its case."""
+    seen = set()
+    runs = []
+    cases = {c.key(): c for c in data.cases()}
+    for p in data.parameter_set:
+        if not p.source.startswith(("Table 4", "Table 5")):
+            continue
+        key = (p.layout, p.preload_n, p.crank_speed_rpm, *p.values().values())
+        if key in seen:
+            continue
+        seen.add(key)
+        runs.append((cases[(p.layout, p.preload_n, p.crank_speed_rpm)], p))
+    return runs
+
+
+def sensitivity_rows(
+    data: PaperData, runs: Sequence[tuple[Case, ParameterSet]], records: Sequence[CaseRecord]
+) -> list[dict[str, Any]]:
+    rows = []
+    for (case, params), record in zip(runs, records, strict=True):
+        measured = [m.sound_power_db for m in data.measurements_for(case) if m.uncertainty_db]
+        rows.append(
+            {
+                "case": case.name,
+                "parameter_set": params.name,
+                "source": params.source,
+                **params.values(),
+                "simulated_db": _db(record),
+                "paper_simulated_db": params.simulated_db,
+                "measured_db": measured[0] if measured else None,
+                "error": record.error or "",
+            }
+        )
+    return rows
+
+
+def markdown_table(columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> str:
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for row in rows:
+        cells = []
+        for c in columns:
+            value = row.get(c)
+            digits = 3 if c in PARAMETER_KEYS else 1
+            if isinstance(value, float) and (c.endswith("_db") or c.endswith("_hz")):
+                digits = 1 if c != "uncertainty_db" else 0
+            cells.append(_fmt(value, digits).replace("|", "/"))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+TABLE6_COLUMNS = [
+    "case",
+    "layout",
+    "preload_n",
+    "crank_speed_rpm",
+    "parameter_set",
+    *PARAMETER_KEYS,
+    "meshing_frequency_hz",
+    "simulated_db",
+    "measured_db",
+    "uncertainty_db",
+    "measured_source",
+    "difference_db",
+    "paper_simulated_db",
+    "paper_difference_db",
+    "error",
+]
+TREND_COLUMNS = ["trend", "layout", "preload_n", "crank_speed_rpm", "value_db", "paper", "detail"]
+SUMMARY_COLUMNS = [
+    "model",
+    "measurements",
+    "count",
+    "mean_bias_db",
+    "rms_error_db",
+    "min_difference_db",
+    "max_difference_db",
+]
+SENSITIVITY_COLUMNS = [
+    "case",
+    "parameter_set",
+    "source",
+    *PARAMETER_KEYS,
+    "simulated_db",
+    "paper_simulated_db",
+    "measured_db",
+    "error",
+]
+
+
+def write_table(out: Path, name: str, columns: Sequence[str], rows, title: str) -> None:
+    from beltcore.files import write_text_atomically
+
+    write_csv(out / f"{name}.csv", columns, rows)
+    write_text_atomically(out / f"{name}.md", f"# {title}\n\n" + markdown_table(columns, rows))
+
+
+def validate(
+    out_dir: str | Path,
+    *,
+    case_names: Sequence[str] | None = None,
+    parameter_set: str | None = None,
+    settle_revolutions: float | None = None,
+    record_revolutions: float | None = None,
+    jobs: int | None = 1,
+    sensitivity: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, list[dict[str, Any]]]:
+    """Runs the matrix (or the named cases), writes the tables into ``out_dir`` and
+    returns their rows by table name."""
+    data = load_paper_data()
+    cases = [data.case(n) for n in case_names] if case_names else data.cases()
+    fixed = data.parameter(parameter_set) if parameter_set else None
+    runs = [(case, fixed or data.default_parameters(case)) for case in cases]
+    overrides: dict[str, Any] = {}
+    if settle_revolutions is not None:
+        overrides["simulation.settle_revolutions"] = settle_revolutions
+    if record_revolutions is not None:
+        overrides["simulation.record_revolutions"] = record_revolutions
+    sens_runs = sensitivity_runs(data) if sensitivity else []
+    if case_names and sens_runs:
+        wanted = {c.key() for c in cases}
+        sens_runs = [(c, p) for c, p in sens_runs if c.key() in wanted]
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    records = run_matrix(
+        data,
+        [*runs, *sens_runs],
+        overrides=overrides,
+        jobs=jobs,
+        cache_dir=out / "cache",
+        progress=progress,
+    )
+    main, sens = records[: len(runs)], records[len(runs) :]
+    tables = {
+        "table6": table6_rows(data, runs, main),
+        "trends": trend_rows(runs, main),
+    }
+    tables["summary"] = summary_rows(tables["table6"])
+    write_table(
+        out,
+        "table6",
+        TABLE6_COLUMNS,
+        tables["table6"],
+        "Simulated and measured sound power at the meshing frequency (paper Table 6 analogue)",
+    )
+    write_table(
+        out, "trends", TREND_COLUMNS, tables["trends"], "Trends of the simulated sound power"
+    )
+    write_table(
+        out, "summary", SUMMARY_COLUMNS, tables["summary"], "Bias and RMS error vs measurements"
+    )
+    if sensitivity:
+        tables["sensitivity"] = sensitivity_rows(data, sens_runs, sens)
+        write_table(
+            out,
+            "sensitivity",
+            SENSITIVITY_COLUMNS,
+            tables["sensitivity"],
+            "Sensitivity to the parameters of paper Tables 4 and 5",
+        )
+    return tables

@@ -1,0 +1,165 @@
+"""The paper's validation data (Callegari et al. 2003) and `beltcore validate`."""
+
+from __future__ import annotations
+
+import csv
+import math
+from importlib import resources
+
+import pytest
+
+from beltcore.errors import ConfigError
+from beltcore.sweep import CaseRecord
+from beltcore.validation import case_config, load_paper_data
+from beltcore.validation.matrix import summary_rows, table6_rows, trend_rows
+
+
+@pytest.fixture(scope="module")
+def data():
+    return load_paper_data()
+
+
+def test_data_file_ships_with_the_package():
+    assert resources.files("beltcore.validation").joinpath("callegari2003.toml").is_file()
+
+
+def test_matrix_has_the_18_cases(data):
+    cases = data.cases()
+    assert len(cases) == 18
+    assert [c.name for c in cases[:3]] == [
+        "L1-150N-1000rpm",
+        "L1-150N-1500rpm",
+        "L1-150N-2000rpm",
+    ]
+    assert cases[-1].name == "L3-350N-2000rpm"
+    assert cases[-1].layout_name == "paper-layout-3"
+
+
+def test_the_three_measured_values_of_the_fig_11_case_are_kept(data):
+    measured = data.measurements_for(data.case("L2-150N-1500rpm"))
+    assert [(m.sound_power_db, m.uncertainty_db, m.source) for m in measured] == [
+        (53.4, 3.0, "Table 6, row 1"),
+        (52.4, None, "Table 5, rows 11, 12, experimental column"),
+        (50.4, None, "text on Fig. 11"),
+    ]
+
+
+def test_table_values_are_pinned(data):
+    t6 = data.parameter("table6-4")
+    assert (t6.layout, t6.preload_n, t6.crank_speed_rpm) == (3, 350.0, 1000.0)
+    assert (t6.bending_stiffness_nmm_per_deg, t6.bending_damping_nmms_per_deg) == (17.3, 0.05)
+    assert t6.simulated_db == 66.0
+    assert data.parameter("table5-13").bending_stiffness_nmm_per_deg == 100.0  # printed 1000
+    assert data.parameter("table5-7").angle_of_applied_force_rad == 0.880
+    assert data.parameter("table6-1").radial_damping_ns_per_mm == 0.3
+    assert data.parameter("table4-3").simulated_db == 78.9
+    sources = [p.source for p in data.parameter_set]
+    assert sum(s.startswith("Table 4") for s in sources) == 3
+    assert sum(s.startswith("Table 5") for s in sources) == 15
+    assert sum(s.startswith("Table 6") for s in sources) == 4
+    assert data.trends.speed_doubling_db == [4.0, 6.0]
+
+
+def test_default_parameters_are_the_case_table6_row_else_table6_3(data):
+    assert data.default_parameters(data.case("L3-150N-2000rpm")).name == "table6-2"
+    assert data.default_parameters(data.case("L1-350N-1500rpm")).name == "table6-3"
+
+
+def test_case_config_sets_preload_speed_and_parameters(data):
+    case = data.case("L2-150N-1500rpm")
+    config = case_config(case, data.parameter("table6-1"))
+    assert config.preload.tension_n == 150.0
+    assert [p.drive.speed_rpm for p in config.pulley if p.drive] == [1500.0]
+    assert config.belt.bending_stiffness_nmm_per_deg == 5.0
+    assert config.contact.radial_damping_ns_per_mm == 0.3
+    assert config.acoustics.rigid_plane is True  # the layout's plate is kept
+
+
+def test_unknown_case_and_parameter_set_are_named(data):
+    with pytest.raises(ConfigError, match=r"--cases: must name cases .* \(got 'L9-1N-1rpm'\)"):
+        data.case("L9-1N-1rpm")
+    with pytest.raises(ConfigError, match=r"--parameter-set: must name a parameter set"):
+        data.parameter("table7-1")
+
+
+def test_bad_data_file_names_the_key():
+    text = resources.files("beltcore.validation").joinpath("callegari2003.toml").read_text()
+    bad = text.replace('default_parameter_set = "table6-3"', 'default_parameter_set = "none"')
+    with pytest.raises(ConfigError, match=r"matrix\.default_parameter_set: must name"):
+        load_paper_data(bad)
+
+
+def _record(db: float, sep: float | None = None) -> CaseRecord:
+    outputs = {"total_sound_power_db": db, "min_abs_separation_pct": sep}
+    return CaseRecord(index=0, inputs={}, hash="x", outputs=outputs)
+
+
+def test_speed_trend_is_the_least_squares_slope_per_doubling(data):
+    # dB = 50 + 5 log2(n / 1000): exactly 5 dB per doubling
+    runs, records = [], []
+    for n in (1000.0, 1500.0, 2000.0):
+        case = data.case(f"L3-350N-{n:g}rpm")
+        runs.append((case, data.default_parameters(case)))
+        records.append(_record(50.0 + 5.0 * math.log2(n / 1000.0), sep=abs(n - 1500.0) / 100))
+    rows = trend_rows(runs, records)
+    speed = [r for r in rows if r["trend"] == "speed_doubling"]
+    assert len(speed) == 1
+    assert speed[0]["value_db"] == pytest.approx(5.0, abs=1e-12)
+    resonance = [r for r in rows if r["trend"] == "resonance"]
+    assert [r["crank_speed_rpm"] for r in resonance] == [2000.0, 1500.0, 1000.0]  # loudest first
+
+
+def test_summary_is_mean_bias_and_rms_of_the_differences(data):
+    runs, records = [], []
+    for name, db in (("L3-350N-1000rpm", 62.2), ("L3-150N-2000rpm", 52.2)):
+        case = data.case(name)
+        runs.append((case, data.default_parameters(case)))
+        records.append(_record(db))
+    table = table6_rows(data, runs, records)
+    # L3-350N-1000rpm: Table 6 only (52.2 +-3); L3-150N-2000rpm: Table 6 only (56.2 +-3)
+    assert [r["difference_db"] for r in table] == pytest.approx([10.0, -4.0])
+    assert [r["paper_difference_db"] for r in table] == pytest.approx([13.8, 17.8])
+    rows = {(r["model"], r["measurements"]): r for r in summary_rows(table)}
+    ours = rows[("beltcore", "Table 6 values (+-3 dB)")]
+    assert ours["count"] == 2
+    assert ours["mean_bias_db"] == pytest.approx(3.0)
+    assert ours["rms_error_db"] == pytest.approx(math.sqrt((100 + 16) / 2))
+    assert rows[("paper", "all measured values")]["mean_bias_db"] == pytest.approx(15.8)
+
+
+def test_validate_runs_a_case_for_real(cli, tmp_path):
+    out = tmp_path / "val"
+    args = ["validate", "--cases", "L3-350N-1000rpm", "-o", str(out), "--quiet"]
+    result = cli(*args, "--settle-revolutions", "0", "--record-revolutions", "0.1")
+    assert result.code == 0, result.err
+    with (out / "table6.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 1
+    row = rows[0]
+    assert row["parameter_set"] == "table6-4"
+    assert row["measured_db"] == "52.2" and row["uncertainty_db"] == "3.0"
+    assert row["paper_simulated_db"] == "66.0"
+    simulated = float(row["simulated_db"])
+    assert math.isfinite(simulated) and 30.0 < simulated < 120.0
+    assert float(row["difference_db"]) == pytest.approx(simulated - 52.2, abs=1e-9)
+    assert float(row["meshing_frequency_hz"]) == pytest.approx(22 * 1000 / 60)
+    for name in ("table6", "trends", "summary"):
+        assert (out / f"{name}.md").read_text().startswith("# ")
+    # a second run reads the cache
+    again = cli(*args, "--settle-revolutions", "0", "--record-revolutions", "0.1")
+    assert again.code == 0
+    assert (out / "table6.csv").read_text().splitlines()[1].split(",")[12] == row["simulated_db"]
+
+
+def test_validate_bad_input_is_one_line(cli, tmp_path):
+    result = cli("validate", "--cases", "L4-150N-1000rpm", "-o", str(tmp_path), "--quiet")
+    assert result.code == 2
+    assert result.err == (
+        "error: validate: --cases: must name cases of the matrix such as L3-350N-2000rpm "
+        "(got 'L4-150N-1000rpm')\n"
+    )
+    result = cli("validate", "--record-revolutions", "-1", "-o", str(tmp_path), "--quiet")
+    assert result.code == 2
+    assert result.err == (
+        "error: validate: --record-revolutions: must be a finite number > 0 (got -1)\n"
+    )
