@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import textwrap
 from pathlib import Path
@@ -217,6 +218,114 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress_bar(quiet: bool, desc: str):
+    """A tqdm bar on stderr and a progress(done, total) callback for it (None if quiet)."""
+    if quiet:
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=0, unit="case", desc=desc, file=sys.stderr)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return bar, progress
+
+
+def _out_dir(value: str) -> Path:
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(value, "-o", "is a file, not a folder")
+    return path
+
+
+def _check_revolutions(args: argparse.Namespace) -> None:
+    for flag, value, rule in (
+        ("--settle-revolutions", args.settle_revolutions, "must be a finite number >= 0"),
+        ("--record-revolutions", args.record_revolutions, "must be a finite number > 0"),
+    ):
+        if value is None:
+            continue
+        ok = math.isfinite(value) and (value >= 0 if flag.startswith("--settle") else value > 0)
+        if not ok:
+            raise ConfigError("validate", flag, rule, value)
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError("validate", "--jobs", "must be >= 1", args.jobs)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from beltcore.validation.matrix import validate
+
+    _check_revolutions(args)
+    out = _out_dir(args.output)
+    names = None
+    if args.cases:
+        names = [n.strip() for part in args.cases for n in part.split(",") if n.strip()]
+    bar, progress = _progress_bar(args.quiet, "validate")
+    try:
+        tables = validate(
+            out,
+            case_names=names,
+            parameter_set=args.parameter_set,
+            settle_revolutions=args.settle_revolutions,
+            record_revolutions=args.record_revolutions,
+            jobs=args.jobs,
+            sensitivity=args.sensitivity,
+            progress=progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    if not args.quiet:
+        print((out / "table6.md").read_text(encoding="utf-8"))
+        print((out / "summary.md").read_text(encoding="utf-8"))
+    failed = sum(1 for r in tables["table6"] if r["error"])
+    names_written = ", ".join(f"{name}.csv/.md" for name in tables)
+    print(
+        f"wrote {names_written} in {out}" + (f"; {failed} failed" if failed else ""),
+        file=sys.stderr,
+    )
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from beltcore.sweep import run_sweep
+
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError("sweep", "--jobs", "must be >= 1", args.jobs)
+    out = _out_dir(args.output)
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ConfigError("sweep", "--scheduler", "needs dask.distributed installed") from None
+        try:
+            client = Client(args.scheduler, timeout=30)
+        except OSError as exc:
+            raise ConfigError(
+                "sweep", "--scheduler", f"cannot connect: {exc}", args.scheduler
+            ) from None
+    bar, progress = _progress_bar(args.quiet, "sweep")
+    try:
+        records = run_sweep(args.sweep, out, jobs=args.jobs, client=client, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+        if client is not None:
+            client.close()
+    failed = sum(1 for r in records if r.error)
+    cached = sum(1 for r in records if r.cached)
+    print(
+        f"{len(records)} cases ({cached} from the cache, {failed} failed); "
+        f"wrote {out / 'sweep.csv'} and {out / 'sweep.parquet'}",
+        file=sys.stderr,
+    )
+    return 0
+
+
 def cmd_layouts(args: argparse.Namespace) -> int:
     for name in builtin_layouts():
         config = load_config(name)
@@ -253,6 +362,17 @@ EXAMPLES = {
     "layouts": """
         examples:
           beltcore layouts
+    """,
+    "validate": """
+        examples:
+          beltcore validate -o validation            # all 18 cases, 2 + 2 revolutions each
+          beltcore validate --cases L3-350N-2000rpm,L3-350N-1000rpm --jobs 2
+          beltcore validate --record-revolutions 0.5 --settle-revolutions 0.5 --sensitivity
+    """,
+    "sweep": """
+        examples:
+          beltcore sweep my-sweep.toml -o sweep-out            # local processes, all cores
+          beltcore sweep my-sweep.toml --scheduler tcp://10.0.0.5:8786
     """,
 }
 
@@ -330,6 +450,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--summary-json", help="also write the summary as JSON to this file")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary table")
     p.set_defaults(func=cmd_run)
+
+    p = add("validate", "Run the paper's 18-case test matrix and compare with its data.")
+    p.add_argument(
+        "--cases",
+        action="append",
+        help="comma-separated case names such as L3-350N-2000rpm (default: all 18)",
+    )
+    p.add_argument("-o", "--output", default="validation", help="output folder")
+    p.add_argument(
+        "--parameter-set",
+        help="run every case with this parameter set (e.g. table6-3; default: the case's "
+        "Table 6 row, else table6-3)",
+    )
+    p.add_argument("--settle-revolutions", type=float, help="override [simulation]")
+    p.add_argument("--record-revolutions", type=float, help="override [simulation]")
+    p.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    p.add_argument("--sensitivity", action="store_true", help="also run the rows of Tables 4 and 5")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no tables printed")
+    p.set_defaults(func=cmd_validate)
+
+    p = add("sweep", "Run a parameter sweep (grid or Latin hypercube) with an on-disk cache.")
+    p.add_argument("sweep", help="sweep file (TOML)")
+    p.add_argument("-o", "--output", default="sweep-out", help="output folder")
+    p.add_argument("--jobs", type=int, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", help="address of a dask.distributed scheduler")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
     p = add("layouts", "List the built-in layouts.")
     p.set_defaults(func=cmd_layouts)

@@ -1,0 +1,499 @@
+"""Parameter sweeps: many variants of one drive, evaluated in parallel, cached on disk.
+
+A sweep file (TOML) names a base drive, fixed overrides and the parameters to vary by
+dotted configuration key, on a grid or a Latin hypercube::
+
+    base = "paper-layout-3"          # built-in layout or TOML path (relative to this file)
+    outputs = "simulation"           # or "layout": layout-stage outputs only (no dynamics)
+    method = "grid"                  # or "latin-hypercube" (scipy.stats.qmc)
+    samples = 24                     # latin-hypercube: number of cases
+    seed = 1                         # latin-hypercube: seed (deterministic)
+
+    [set]                            # fixed overrides, dotted keys
+    "simulation.record_revolutions" = 0.5
+
+    [[parameter]]
+    key = "preload.tension_n"
+    values = [150.0, 250.0, 350.0]   # grid: these values; or low/high/count
+
+    [[parameter]]
+    key = "belt.bending_stiffness_nmm_per_deg"
+    low = 5.0
+    high = 20.0
+    count = 4                        # grid: count values from low to high (latin: low/high)
+
+Each case is the base configuration with ``set`` and the case's values applied, validated
+and resolved to the SI model spec; its outputs are cached as JSON under
+``CACHE/<hash>.json``, the hash taken over the resolved spec, the radiation options and
+the output kind, so an interrupted sweep resumes where it stopped and a repeated case is
+computed once. A case that fails (bad value, infeasible layout, integrator failure) is
+recorded with its error and the sweep goes on.
+
+Outputs (units in the names): ``meshing_frequency_hz``, ``belt_speed_m_per_s``,
+``static_tension_n``, ``min_abs_separation_pct`` (smallest |separation| of a span mode from
+the meshing frequency), and per span ``span[FROM->TO].length_mm``, ``.tension_n``,
+``.f1_hz``, ``.f1_moving_hz``, ``.separation_pct``; with ``outputs = "simulation"`` also
+``span[..].tension_mean_n``, ``.tension_p2p_n``, ``.sound_power_db`` (at the first analysis
+frequency), ``total_sound_power_db``, ``total_linear_db``, ``total_a_weighted_db``,
+``peak_tooth_load_n`` and the solver's ``solver.steps``, ``solver.events``,
+``solver.wall_s``, ... .
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import copy
+import csv
+import hashlib
+import itertools
+import json
+import math
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import tomllib
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from beltcore.config import DriveFile, read_config_text, resolve_spec, validate_config
+from beltcore.errors import ConfigError
+from beltcore.files import atomic_path, write_text_atomically
+
+CACHE_VERSION = 1
+OutputKind = Literal["layout", "simulation"]
+
+
+# ---------------------------------------------------------------------------------------
+# Evaluating one configuration
+
+
+def layout_outputs(report: dict[str, Any]) -> dict[str, Any]:
+    """Flat layout-stage outputs of a layout report (units in the names)."""
+    out: dict[str, Any] = {
+        "meshing_frequency_hz": report["meshing_frequency_hz"],
+        "belt_speed_m_per_s": report["belt_speed_m_per_s"],
+        "static_tension_n": report["preload_tension_n"],
+    }
+    resonances = {r["span"]: r for r in report["resonances"]}
+    separations = []
+    for s in report["spans"]:
+        name = f"{s['from']}->{s['to']}"
+        prefix = f"span[{name}]"
+        out[f"{prefix}.length_mm"] = s["length_mm"]
+        out[f"{prefix}.tension_n"] = s["tension_n"]
+        out[f"{prefix}.f1_hz"] = s["frequencies_hz"][0]
+        out[f"{prefix}.f1_moving_hz"] = s["frequencies_moving_hz"][0]
+        r = resonances.get(name)
+        sep = r["separation_percent"] if r else None
+        out[f"{prefix}.separation_pct"] = sep
+        if sep is not None:
+            separations.append(abs(sep))
+    out["min_abs_separation_pct"] = min(separations) if separations else None
+    return out
+
+
+def evaluate(config: DriveFile, outputs: OutputKind = "simulation", source: str = "") -> dict:
+    """The outputs of one drive: layout stage, and with ``outputs="simulation"`` the
+    dynamics, span tensions, solver statistics and sound power (with the configuration's
+    own radiation keys: rigid plane, gap, strip, element size, width phase).
+
+    Raises ConfigError for an infeasible layout and RuntimeError if the integrator fails.
+    """
+    from beltcore.layout import check_layout
+
+    report = check_layout(config, source)
+    out = layout_outputs(report)
+    if outputs == "layout":
+        return out
+    from beltcore.belt_radiation import sound_power
+    from beltcore.simulation import simulate, summarize
+
+    result = simulate(config)
+    summary = summarize(result, report)
+    for s in summary["spans"]:
+        prefix = f"span[{s['from']}->{s['to']}]"
+        out[f"{prefix}.tension_mean_n"] = s["tension_mean_n"]
+        out[f"{prefix}.tension_p2p_n"] = s["tension_p2p_n"]
+    out["peak_tooth_load_n"] = summary["peak_tooth_load_n"]
+    for key, value in summary["solver"].items():
+        if isinstance(value, (int, float)):
+            out[f"solver.{key}"] = value
+    a = config.acoustics
+    power = sound_power(
+        result,
+        source=source,
+        rigid_plane=a.rigid_plane,
+        plane_gap_mm=a.plane_gap_mm,
+        strip_thickness_mm=a.strip_thickness_mm,
+        element_size_mm=a.element_size_mm,
+        width_phase_deg=a.width_phase_deg,
+    ).summary()
+    out["analysis_frequency_hz"] = power["frequencies_hz"][0]
+    for s in power["spans"]:
+        out[f"span[{s['name']}].sound_power_db"] = s["sound_power_db"][0]
+    out["total_sound_power_db"] = power["total_sound_power_db"][0]
+    out["total_linear_db"] = power["total_linear_db"]
+    out["total_a_weighted_db"] = power["total_a_weighted_db"]
+    out["bem_faces"] = power["faces"]
+    return out
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def case_hash(config: DriveFile, outputs: OutputKind) -> str:
+    """SHA-256 of what determines a case's outputs: the resolved SI model spec, the
+    radiation options (``[acoustics]``, Python-side) and the output kind."""
+    from beltcore import __version__
+
+    payload = {
+        "cache_version": CACHE_VERSION,
+        "beltcore": __version__,
+        "spec": resolve_spec(config),
+        "acoustics": config.acoustics.model_dump(mode="json"),
+        "outputs": outputs,
+    }
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def run_task(data: dict[str, Any], outputs: OutputKind, label: str) -> dict[str, Any]:
+    """Evaluates one configuration mapping (a worker task: picklable in and out).
+
+    Returns ``{"outputs": {...}}`` or ``{"error": "one line"}``; never raises for a failed
+    case (bad value, infeasible layout, integrator failure)."""
+    try:
+        config = validate_config(data, label)
+        return {"outputs": {k: _finite(v) for k, v in evaluate(config, outputs, label).items()}}
+    except ConfigError as exc:
+        return {"error": str(exc)}
+    except RuntimeError as exc:
+        return {"error": f"{label}: simulation: the integrator failed: {exc}"}
+
+
+# ---------------------------------------------------------------------------------------
+# Sweep files
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SweepParameter(_Strict):
+    """``[[parameter]]``: one varied key."""
+
+    key: str = Field(min_length=1, description="Dotted configuration key (required).")
+    values: list[Any] | None = Field(None, min_length=1, description="Grid: the values.")
+    low: float | None = Field(None, description="Lower bound (grid with count, or latin).")
+    high: float | None = Field(None, description="Upper bound (grid with count, or latin).")
+    count: int | None = Field(None, ge=1, description="Grid: values from low to high.")
+
+    @model_validator(mode="after")
+    def _range(self) -> SweepParameter:
+        if self.values is None:
+            if self.low is None or self.high is None:
+                raise ValueError("give values, or low and high")
+            if not (math.isfinite(self.low) and math.isfinite(self.high)) or self.high < self.low:
+                raise ValueError(f"high must be >= low (got low {self.low:g}, high {self.high:g})")
+        return self
+
+    def grid_values(self) -> list[Any]:
+        if self.values is not None:
+            return list(self.values)
+        if self.count is None:
+            raise ValueError("count: required for a grid over low..high")
+        if self.count == 1:
+            return [self.low]
+        step = (self.high - self.low) / (self.count - 1)
+        return [self.low + i * step for i in range(self.count)]
+
+
+class SweepFile(_Strict):
+    base: str = Field(description="Built-in layout name or TOML path (required).")
+    outputs: OutputKind = "simulation"
+    method: Literal["grid", "latin-hypercube"] = "grid"
+    samples: int | None = Field(None, ge=1)
+    seed: int = 0
+    set: dict[str, Any] = Field(default_factory=dict)
+    parameter: list[SweepParameter] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _method(self) -> SweepFile:
+        keys = [p.key for p in self.parameter]
+        if len(set(keys)) != len(keys):
+            raise ValueError("parameter: keys must be unique")
+        if self.method == "latin-hypercube":
+            if self.samples is None:
+                raise ValueError("samples: required for method 'latin-hypercube'")
+            for p in self.parameter:
+                if p.low is None or p.high is None:
+                    raise ValueError(f"parameter {p.key!r}: latin-hypercube needs low and high")
+        return self
+
+
+def load_sweep(path: str | Path) -> tuple[SweepFile, Path]:
+    """Reads a sweep file; returns it and the folder its relative paths refer to."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(str(path), "", f"cannot read the file: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(path), "", f"invalid TOML: {exc}") from None
+    try:
+        return SweepFile.model_validate(data), path.parent
+    except ValidationError as exc:
+        error = exc.errors(include_url=False)[0]
+        key = ".".join(str(p) for p in error["loc"]) or "sweep"
+        value = error.get("input")
+        shown = not isinstance(value, dict) and error["type"] != "value_error"
+        raise ConfigError(
+            str(path), key, error["msg"].removeprefix("Value error, "), value, has_value=shown
+        ) from None
+
+
+def base_data(base: str, folder: Path | None = None) -> tuple[str, dict[str, Any]]:
+    """(label, parsed TOML mapping) of a base drive: a path (relative to folder) or a
+    built-in layout name."""
+    candidate = Path(base)
+    if folder is not None and not candidate.is_absolute() and (folder / candidate).is_file():
+        candidate = folder / candidate
+    label, text = read_config_text(candidate if candidate.is_file() else base)
+    return label, tomllib.loads(text)
+
+
+def sweep_cases(sweep: SweepFile) -> list[dict[str, Any]]:
+    """The cases of a sweep: one mapping of dotted key -> value each, in a fixed order."""
+    if sweep.method == "grid":
+        columns = [p.grid_values() for p in sweep.parameter]
+        return [
+            dict(zip((p.key for p in sweep.parameter), combo, strict=True))
+            for combo in itertools.product(*columns)
+        ]
+    from scipy.stats import qmc
+
+    sampler = qmc.LatinHypercube(d=len(sweep.parameter), seed=sweep.seed)
+    unit = sampler.random(sweep.samples)
+    return [
+        {p.key: p.low + float(row[j]) * (p.high - p.low) for j, p in enumerate(sweep.parameter)}
+        for row in unit.tolist()
+    ]
+
+
+def apply_values(data: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """A deep copy of a configuration mapping with dotted keys set."""
+    from beltcore.validation import set_dotted
+
+    out = copy.deepcopy(data)
+    for key, value in values.items():
+        set_dotted(out, key, value)
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Running many cases
+
+
+@dataclass
+class CaseRecord:
+    """One case of a sweep: its inputs, hash, outputs or error, and whether it came from
+    the cache."""
+
+    index: int
+    inputs: dict[str, Any]
+    hash: str | None
+    outputs: dict[str, Any] = field(default_factory=dict)
+    error: str | None = None
+    cached: bool = False
+
+
+def _cache_file(cache_dir: Path, digest: str) -> Path:
+    return cache_dir / f"{digest}.json"
+
+
+def _pool_submitter(jobs: int | None):
+    """A process pool (spawned workers, so no OpenMP state is forked)."""
+    workers = jobs or os.cpu_count() or 1
+    return cf.ProcessPoolExecutor(
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+    )
+
+
+def run_cases(
+    label: str,
+    data: dict[str, Any],
+    cases: Sequence[dict[str, Any]],
+    *,
+    outputs: OutputKind = "simulation",
+    cache_dir: Path | None = None,
+    jobs: int | None = None,
+    client: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[CaseRecord]:
+    """Evaluates cases (dotted-key values over the base mapping ``data``) in parallel.
+
+    ``client``: a dask.distributed Client to submit to; otherwise a local process pool of
+    ``jobs`` workers (default: all cores); ``jobs=1`` runs in this process. Results are
+    read from and written to ``cache_dir`` (one JSON per case hash) when given; equal cases
+    are computed once. ``progress(done, total)`` is called as cases finish.
+    """
+    records: list[CaseRecord] = []
+    todo: dict[str, tuple[dict[str, Any], str]] = {}
+    for i, values in enumerate(cases):
+        case_label = f"{label} case {i}"
+        record = CaseRecord(index=i, inputs=dict(values), hash=None)
+        records.append(record)
+        try:
+            case_data = apply_values(data, values)
+            config = validate_config(case_data, case_label)
+            record.hash = case_hash(config, outputs)
+        except ConfigError as exc:
+            record.error = str(exc)
+            continue
+        if cache_dir is not None:
+            path = _cache_file(cache_dir, record.hash)
+            if path.is_file():
+                stored = json.loads(path.read_text(encoding="utf-8"))
+                record.outputs = stored.get("outputs", {})
+                record.error = stored.get("error")
+                record.cached = True
+                continue
+        todo.setdefault(record.hash, (case_data, case_label))
+
+    done_results: dict[str, dict[str, Any]] = {}
+    total = len(todo)
+    finished = 0
+
+    def store(digest: str, result: dict[str, Any]) -> None:
+        nonlocal finished
+        done_results[digest] = result
+        if cache_dir is not None:
+            cache_dir.mkdir(parents=True, exist_ok=True)
+            write_text_atomically(_cache_file(cache_dir, digest), json.dumps(result) + "\n")
+        finished += 1
+        if progress is not None:
+            progress(finished, total)
+
+    if total:
+        if client is not None:
+            from distributed import as_completed
+
+            futures = {
+                client.submit(
+                    run_task, d, outputs, lab, key=f"beltcore-{digest}", pure=False
+                ): digest
+                for digest, (d, lab) in todo.items()
+            }
+            for future in as_completed(futures):
+                store(futures[future], future.result())
+        elif jobs == 1:
+            for digest, (d, lab) in todo.items():
+                store(digest, run_task(d, outputs, lab))
+        else:
+            with _pool_submitter(min(jobs or os.cpu_count() or 1, total)) as pool:
+                futures = {
+                    pool.submit(run_task, d, outputs, lab): digest
+                    for digest, (d, lab) in todo.items()
+                }
+                for future in cf.as_completed(futures):
+                    store(futures[future], future.result())
+
+    for record in records:
+        if record.hash in done_results:
+            result = done_results[record.hash]
+            record.outputs = result.get("outputs", {})
+            record.error = result.get("error")
+    return records
+
+
+def records_table(records: Sequence[CaseRecord]) -> tuple[list[str], list[dict[str, Any]]]:
+    """Columns and rows of a sweep table: case, status, error, cached, hash, inputs
+    (dotted keys), outputs (sorted by name)."""
+    input_keys: list[str] = []
+    output_keys: set[str] = set()
+    for r in records:
+        for k in r.inputs:
+            if k not in input_keys:
+                input_keys.append(k)
+        output_keys.update(r.outputs)
+    columns = ["case", "status", "error", "cached", "hash", *input_keys, *sorted(output_keys)]
+    rows = []
+    for r in records:
+        row: dict[str, Any] = {
+            "case": r.index,
+            "status": "failed" if r.error else "ok",
+            "error": r.error or "",
+            "cached": r.cached,
+            "hash": r.hash or "",
+        }
+        for k in input_keys:
+            value = r.inputs.get(k)
+            row[k] = json.dumps(value) if isinstance(value, (list, dict)) else value
+        for k in output_keys:
+            row[k] = r.outputs.get(k)
+        rows.append(row)
+    return columns, rows
+
+
+def write_csv(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
+    """A CSV table, written atomically; None is an empty cell."""
+    with atomic_path(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow(["" if row.get(c) is None else row.get(c) for c in columns])
+
+
+def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
+    """A Parquet table (pyarrow), written atomically."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    data = {}
+    for c in columns:
+        values = [row.get(c) for row in rows]
+        numbers = [v for v in values if v is not None and not isinstance(v, (str, bool))]
+        all_numbers = numbers and len(numbers) == sum(v is not None for v in values)
+        if all_numbers and any(isinstance(v, float) for v in numbers):
+            values = [None if v is None else float(v) for v in values]
+        data[c] = values
+    table = pa.table(data)
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def run_sweep(
+    sweep_path: str | Path,
+    out_dir: str | Path,
+    *,
+    jobs: int | None = None,
+    client: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[CaseRecord]:
+    """Runs a sweep file: writes ``OUT/sweep.csv`` and ``OUT/sweep.parquet``, caching each
+    case under ``OUT/cache/``. Returns the records."""
+    sweep, folder = load_sweep(sweep_path)
+    label, data = base_data(sweep.base, folder)
+    data = apply_values(data, sweep.set)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    records = run_cases(
+        label,
+        data,
+        sweep_cases(sweep),
+        outputs=sweep.outputs,
+        cache_dir=out / "cache",
+        jobs=jobs,
+        client=client,
+        progress=progress,
+    )
+    columns, rows = records_table(records)
+    write_csv(out / "sweep.csv", columns, rows)
+    write_parquet(out / "sweep.parquet", columns, rows)
+    return records
