@@ -36,7 +36,7 @@ the meshing frequency), and per span ``span[FROM->TO].length_mm``, ``.tension_n`
 ``span[..].tension_mean_n``, ``.tension_p2p_n``, ``.sound_power_db`` (at the first analysis
 frequency), ``total_sound_power_db``, ``total_linear_db``, ``total_a_weighted_db``,
 ``peak_tooth_load_n`` and the solver's ``solver.steps``, ``solver.events``,
-``solver.wall_s``, ... .
+``solver.wall_s``, ... (all deterministic except the wall-clock ``solver.wall_s``).
 """
 
 from __future__ import annotations
