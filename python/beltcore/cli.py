@@ -326,6 +326,33 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    from beltcore.compare import compare
+
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError("compare", "--jobs", "must be >= 1", args.jobs)
+    for flag, value in (
+        ("--tolerance-pct", args.tolerance_pct),
+        ("--peak-prominence-db", args.peak_prominence_db),
+    ):
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError("compare", flag, "must be a finite number > 0", value)
+    out = _out_dir(args.output)
+    kind, tables = compare(
+        args.measured,
+        args.config,
+        out,
+        jobs=args.jobs,
+        tolerance_pct=args.tolerance_pct,
+        peak_prominence_db=args.peak_prominence_db,
+    )
+    for name in tables:
+        if not args.quiet:
+            print((out / f"compare_{name}.md").read_text(encoding="utf-8"))
+        print(f"wrote {out / f'compare_{name}.csv'} ({kind} data)", file=sys.stderr)
+    return 0
+
+
 def cmd_layouts(args: argparse.Namespace) -> int:
     for name in builtin_layouts():
         config = load_config(name)
@@ -368,6 +395,12 @@ EXAMPLES = {
           beltcore validate -o validation            # all 18 cases, 2 + 2 revolutions each
           beltcore validate --cases L3-350N-2000rpm,L3-350N-1000rpm --jobs 2
           beltcore validate --record-revolutions 0.5 --settle-revolutions 0.5 --sensitivity
+    """,
+    "compare": """
+        examples:
+          beltcore compare measured-power.csv --config paper-layout-3 -o compare-out
+          beltcore compare spectrum.csv --config my-drive.toml --tolerance-pct 2
+          beltcore compare vibrometer.csv --config my-drive.toml
     """,
     "sweep": """
         examples:
@@ -477,6 +510,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", help="address of a dask.distributed scheduler")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
+
+    p = add("compare", "Compare the model with measured sound power, spectra or span velocity.")
+    p.add_argument("measured", help="measurement CSV (formats in the README)")
+    p.add_argument(
+        "--config", default=DEFAULT_LAYOUT, help=f"TOML file or built-in layout ({DEFAULT_LAYOUT})"
+    )
+    p.add_argument("-o", "--output", default="compare-out", help="output folder")
+    p.add_argument("--jobs", type=int, default=1, help="parallel processes (sound power format)")
+    p.add_argument(
+        "--tolerance-pct", type=float, default=3.0, help="spectrum: line-to-peak match, %% (3)"
+    )
+    p.add_argument(
+        "--peak-prominence-db", type=float, default=3.0, help="spectrum: peak prominence, dB (3)"
+    )
+    p.add_argument("--quiet", action="store_true", help="no tables printed")
+    p.set_defaults(func=cmd_compare)
 
     p = add("layouts", "List the built-in layouts.")
     p.set_defaults(func=cmd_layouts)

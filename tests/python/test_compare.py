@@ -1,0 +1,180 @@
+"""`beltcore compare` on small synthetic measurement files written by the tests (none of
+these numbers is a measurement)."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+import beltcore
+from beltcore.compare import compare_spectrum, level_difference_db, mac
+from beltcore.simulation import simulate
+from beltcore.sweep import evaluate
+from beltcore.validation import set_dotted
+
+TINY = """
+[belt]
+teeth = 100
+pitch_mm = 9.525
+
+[[pulley]]
+name = "crank"
+teeth = 22
+center_mm = [0.0, 0.0]
+drive = { speed_rpm = 200.0 }
+
+[[pulley]]
+name = "cam"
+teeth = 48
+center_mm = [0.0, 310.0]
+slide_direction = [0.0, 1.0]
+slide_travel_mm = 50.0
+load = { torque_nm = 5.0 }
+
+[preload]
+tension_n = 300.0
+adjust = "cam"
+
+[simulation]
+settle_revolutions = 0.0
+record_revolutions = 0.05
+"""
+
+
+def _write_csv(path, columns, rows):
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(columns)
+        writer.writerows(rows)
+
+
+def _read_csv(path):
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_mac_and_level_difference_closed_forms():
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=20) + 1j * rng.normal(size=20)
+    assert mac(a, a) == pytest.approx(1.0, abs=1e-14)
+    assert mac(a, (2.0 - 3.0j) * a) == pytest.approx(1.0, abs=1e-14)
+    assert mac([1.0, 0.0], [0.0, 1.0j]) == 0.0
+    assert mac([1.0, 1.0], [1.0, 0.0]) == pytest.approx(0.5, abs=1e-15)
+    assert level_difference_db(2.0 * a, a) == pytest.approx(20 * math.log10(2.0), abs=1e-12)
+    assert level_difference_db(2.0 * a, a) == pytest.approx(6.0206, abs=1e-4)
+    with pytest.raises(ValueError, match="mac: needs two fields of the same length"):
+        mac([1.0], [1.0, 2.0])
+
+
+def test_vibrometer_data_equal_to_the_model_twice_over(tmp_path, cli):
+    drive = tmp_path / "tiny.toml"
+    drive.write_text(TINY)
+    config = beltcore.load_config(drive)
+    frequency = 22 * 200.0 / 60.0  # the meshing frequency
+    data = config.model_dump(mode="json", exclude_none=True)
+    set_dotted(data, "acoustics.frequencies_hz", [frequency])
+    result = simulate(beltcore.config.validate_config(data))
+    index = int(np.argmin(np.abs(result.analysis_frequencies_hz - frequency)))
+    rows = []
+    for span in result.spans:
+        x = span.velocity_amplitude_m_per_s[index]
+        for position, value in zip(span.position_m[::3], x[::3], strict=True):
+            for across in (2.0, 12.5, 23.0):
+                v = 2.0 * value  # the synthetic "measurement": the model's field doubled
+                rows.append(
+                    [
+                        frequency,
+                        span.name,
+                        float(position) * 1e3,
+                        across,
+                        float(v.real),
+                        float(v.imag),
+                    ]
+                )
+    columns = [
+        "frequency_hz",
+        "span",
+        "position_along_mm",
+        "position_across_mm",
+        "velocity_real_m_per_s",
+        "velocity_imag_m_per_s",
+    ]
+    measured = tmp_path / "vibrometer.csv"
+    _write_csv(
+        measured, columns, [[repr(c) if isinstance(c, float) else c for c in r] for r in rows]
+    )
+    out = tmp_path / "out"
+    run = cli("compare", str(measured), "--config", str(drive), "-o", str(out), "--quiet")
+    assert run.code == 0, run.err
+    table = _read_csv(out / "compare_vibrometer.csv")
+    assert [r["span"] for r in table] == [*(s.name for s in result.spans), "all"]
+    for r in table:
+        assert float(r["mac"]) == pytest.approx(1.0, abs=1e-9)
+        assert float(r["level_difference_db"]) == pytest.approx(20 * math.log10(2), abs=1e-6)
+    assert int(table[-1]["points"]) == len(rows)
+
+
+def test_sound_power_per_case_difference(tmp_path, cli):
+    drive = tmp_path / "tiny.toml"
+    drive.write_text(TINY)
+    measured = tmp_path / "power.csv"
+    _write_csv(
+        measured,
+        ["case", "preload.tension_n", "sound_power_db", "uncertainty_db"],
+        [["low", "200.0", "30.0", "3.0"], ["high", "400.0", "20.0", ""]],
+    )
+    out = tmp_path / "out"
+    run = cli("compare", str(measured), "--config", str(drive), "-o", str(out), "--quiet")
+    assert run.code == 0, run.err
+    table = _read_csv(out / "compare_sound_power.csv")
+    assert [r["case"] for r in table] == ["low", "high"]
+    for r, preload, level in zip(table, (200.0, 400.0), (30.0, 20.0), strict=True):
+        data = beltcore.load_config(drive).model_dump(mode="json", exclude_none=True)
+        set_dotted(data, "preload.tension_n", preload)
+        expected = evaluate(beltcore.config.validate_config(data))["total_sound_power_db"]
+        assert float(r["simulated_db"]) == expected  # deterministic: bit for bit
+        assert float(r["difference_db"]) == pytest.approx(expected - level, abs=1e-12)
+    assert table[0]["within_uncertainty"] == str(abs(float(table[0]["difference_db"])) <= 3.0)
+    assert table[1]["within_uncertainty"] == ""
+
+
+def test_spectrum_peaks_matched_missed_and_unexplained():
+    report = beltcore.check_layout(beltcore.parse_config(TINY))
+    mesh = report["meshing_frequency_hz"]
+    modes = [s["frequencies_moving_hz"][0] for s in report["spans"]]
+    low, high = 0.5 * min(modes), 1.2 * mesh
+    f = np.arange(low, high, 0.05)
+    lines = [mesh] + [n * m for m in modes for n in range(1, 4) if low <= n * m <= high]
+    # an extra peak far from every predicted line
+    candidates = np.linspace(low + 2, high - 2, 400)
+    extra = float(candidates[np.argmax([min(abs(c - x) / x for x in lines) for c in candidates])])
+    level = 40.0 + 0 * f
+    for centre in (mesh, 1.01 * modes[0], extra):  # modes[0] found 1 % high
+        level = level + 20.0 * np.exp(-(((f - centre) / 0.3) ** 2))
+    rows = compare_spectrum(report, f, level, tolerance_pct=3.0, peak_prominence_db=3.0)
+    by_line = {r["line"]: r for r in rows if r["kind"] == "line"}
+    assert by_line["meshing x1"]["status"] == "matched"
+    assert by_line["meshing x1"]["offset_pct"] == pytest.approx(0.0, abs=0.1)
+    first = f"span {report['spans'][0]['from']}->{report['spans'][0]['to']} mode 1"
+    assert by_line[first]["status"] == "matched"
+    assert by_line[first]["offset_pct"] == pytest.approx(1.0, abs=0.1)
+    assert len(by_line) == len(lines)
+    missed = [r for r in by_line.values() if r["status"] == "missed"]
+    assert len(missed) == len(lines) - 2
+    unexplained = [r for r in rows if r["status"] == "unexplained"]
+    assert [round(r["peak_hz"] / 0.05) for r in unexplained] == [round(extra / 0.05)]
+
+
+def test_bad_measurement_files_are_one_line_errors(tmp_path, cli):
+    bad = tmp_path / "bad.csv"
+    _write_csv(bad, ["frequency_hz", "level"], [["100", "3"]])
+    run = cli("compare", str(bad), "--config", "paper-layout-1", "-o", str(tmp_path / "o"))
+    assert run.code == 2
+    assert run.err.startswith(f"error: {bad}: header: columns must be one of the documented")
+    assert run.err.endswith("(got 'frequency_hz, level')\n")
+    _write_csv(bad, ["frequency_hz", "sound_power_db"], [["100", "3"], ["x", "4"]])
+    run = cli("compare", str(bad), "--config", "paper-layout-1", "-o", str(tmp_path / "o"))
+    assert run.err == f"error: {bad}: line 3: frequency_hz: must be a number (got 'x')\n"
