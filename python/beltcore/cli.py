@@ -353,6 +353,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_identify(args: argparse.Namespace) -> int:
+    from beltcore.identify import format_identify, identify
+
+    out = _out_dir(args.output)
+    report = identify(args.spec, out)
+    if not args.quiet:
+        print(format_identify(report))
+    print(f"wrote {out / 'identify.json'} and {out / 'identify_observations.csv'}", file=sys.stderr)
+    return 0
+
+
 def cmd_layouts(args: argparse.Namespace) -> int:
     for name in builtin_layouts():
         config = load_config(name)
@@ -401,6 +412,10 @@ EXAMPLES = {
           beltcore compare measured-power.csv --config paper-layout-3 -o compare-out
           beltcore compare spectrum.csv --config my-drive.toml --tolerance-pct 2
           beltcore compare vibrometer.csv --config my-drive.toml
+    """,
+    "identify": """
+        examples:
+          beltcore identify fit.toml -o fit-out
     """,
     "sweep": """
         examples:
@@ -526,6 +541,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--quiet", action="store_true", help="no tables printed")
     p.set_defaults(func=cmd_compare)
+
+    p = add("identify", "Fit model parameters to observations (least squares, hold-out check).")
+    p.add_argument("spec", help="identification file (TOML)")
+    p.add_argument("-o", "--output", default="identify-out", help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no table printed")
+    p.set_defaults(func=cmd_identify)
 
     p = add("layouts", "List the built-in layouts.")
     p.set_defaults(func=cmd_layouts)
