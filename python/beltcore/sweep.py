@@ -335,18 +335,20 @@ def run_cases(
     jobs: int | None = None,
     client: Any = None,
     progress: Callable[[int, int], None] | None = None,
+    labels: Sequence[str] | None = None,
 ) -> list[CaseRecord]:
     """Evaluates cases (dotted-key values over the base mapping ``data``) in parallel.
 
     ``client``: a dask.distributed Client to submit to; otherwise a local process pool of
     ``jobs`` workers (default: all cores); ``jobs=1`` runs in this process. Results are
     read from and written to ``cache_dir`` (one JSON per case hash) when given; equal cases
-    are computed once. ``progress(done, total)`` is called as cases finish.
+    are computed once. ``progress(done, total)`` is called as cases finish. ``labels``
+    name the cases in error messages (default ``LABEL case I``).
     """
     records: list[CaseRecord] = []
     todo: dict[str, tuple[dict[str, Any], str]] = {}
     for i, values in enumerate(cases):
-        case_label = f"{label} case {i}"
+        case_label = labels[i] if labels is not None else f"{label} case {i}"
         record = CaseRecord(index=i, inputs=dict(values), hash=None)
         records.append(record)
         try:

@@ -224,3 +224,20 @@ def test_sweep_file_errors_name_the_key(tmp_path, cli):
     assert result.err == (
         f"error: {path}: outputs: Input should be 'layout' or 'simulation' (got 'all')\n"
     )
+
+
+def test_sweep_command_line(tmp_path, cli):
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        'base = "paper-layout-1"\noutputs = "layout"\n'
+        '[[parameter]]\nkey = "preload.tension_n"\nlow = 150.0\nhigh = 350.0\ncount = 3\n'
+    )
+    out = tmp_path / "out"
+    result = cli("sweep", str(path), "-o", str(out), "--jobs", "1", "--quiet")
+    assert result.code == 0, result.err
+    assert result.err.startswith("3 cases (0 from the cache, 0 failed); wrote ")
+    rows = _rows(out / "sweep.csv")
+    assert [float(r["preload.tension_n"]) for r in rows] == [150.0, 250.0, 350.0]
+    assert [float(r["static_tension_n"]) for r in rows] == pytest.approx([150, 250, 350], rel=1e-6)
+    again = cli("sweep", str(path), "-o", str(out), "--jobs", "1", "--quiet")
+    assert again.err.startswith("3 cases (3 from the cache, 0 failed); wrote ")

@@ -163,3 +163,14 @@ def test_validate_bad_input_is_one_line(cli, tmp_path):
     assert result.err == (
         "error: validate: --record-revolutions: must be a finite number > 0 (got -1)\n"
     )
+
+
+def test_sensitivity_runs_each_distinct_row_of_tables_4_and_5_once(data):
+    from beltcore.validation.matrix import sensitivity_runs
+
+    runs = sensitivity_runs(data)
+    # Table 5 repeats Table 4 rows 1 and 2 (its rows 5 and 8) and its own row 3 (row 9)
+    assert len(runs) == 3 + 15 - 3
+    names = [p.name for _, p in runs]
+    assert "table5-5" not in names and "table5-8" not in names and "table5-9" not in names
+    assert all(case.key() == (p.layout, p.preload_n, p.crank_speed_rpm) for case, p in runs)

@@ -65,6 +65,7 @@ def run_matrix(
         cache_dir=cache_dir,
         jobs=jobs,
         progress=progress,
+        labels=[f"{case.name} ({params.name})" for case, params in runs],
     )
 
 
