@@ -201,7 +201,7 @@ def trend_rows(
                 "crank_speed_rpm": case.crank_speed_rpm,
                 "value_db": db,
                 "paper": "loudest where the meshing frequency meets a span mode",
-                "detail": f"smallest |separation| of a span mode {_fmt(sep)} %",
+                "detail": f"smallest absolute separation of a span mode {_fmt(sep)} %",
             }
         )
     if len(loud) >= 3:
@@ -218,7 +218,7 @@ def trend_rows(
                 "crank_speed_rpm": None,
                 "value_db": None,
                 "paper": "negative expected (louder nearer a mode)",
-                "detail": f"Spearman rank correlation of dB with |separation|: {_fmt(rho, 2)}",
+                "detail": f"Spearman rank correlation, dB with absolute separation: {_fmt(rho, 2)}",
             }
         )
     return rows
