@@ -241,3 +241,27 @@ def test_sweep_command_line(tmp_path, cli):
     assert [float(r["static_tension_n"]) for r in rows] == pytest.approx([150, 250, 350], rel=1e-6)
     again = cli("sweep", str(path), "-o", str(out), "--jobs", "1", "--quiet")
     assert again.err.startswith("3 cases (3 from the cache, 0 failed); wrote ")
+
+
+def test_sweep_command_line_on_a_scheduler(tmp_path, cli):
+    distributed = pytest.importorskip("distributed")
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        'base = "paper-layout-2"\noutputs = "layout"\n'
+        '[[parameter]]\nkey = "preload.tension_n"\nvalues = [150.0, 350.0]\n'
+    )
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        result = cli(
+            "sweep",
+            str(path),
+            "-o",
+            str(tmp_path / "out"),
+            "--quiet",
+            "--scheduler",
+            cluster.scheduler_address,
+        )
+    assert result.code == 0, result.err
+    rows = _rows(tmp_path / "out" / "sweep.csv")
+    assert [float(r["static_tension_n"]) for r in rows] == pytest.approx([150, 350], rel=1e-6)
