@@ -174,3 +174,17 @@ def test_sensitivity_runs_each_distinct_row_of_tables_4_and_5_once(data):
     names = [p.name for _, p in runs]
     assert "table5-5" not in names and "table5-8" not in names and "table5-9" not in names
     assert all(case.key() == (p.layout, p.preload_n, p.crank_speed_rpm) for case, p in runs)
+
+
+def test_sensitivity_rows_show_the_measured_value_of_their_own_table(data):
+    from beltcore.validation.matrix import sensitivity_rows, sensitivity_runs
+
+    runs = sensitivity_runs(data)
+    rows = sensitivity_rows(data, runs, [_record(70.0) for _ in runs])
+    by_name = {r["parameter_set"]: r for r in rows}
+    assert by_name["table5-11"]["measured_db"] == 52.4  # Table 5 (Table 6 says 53.4)
+    assert by_name["table5-3"]["measured_db"] == 53.6
+    assert by_name["table4-1"]["measured_db"] == 60.4
+    assert by_name["table4-1"]["measured_source"] == "Tables 4 and 5, experimental column"
+    assert by_name["table5-7"]["paper_simulated_db"] == 91.0
+    assert all(r["simulated_db"] == 70.0 for r in rows)

@@ -270,7 +270,11 @@ def sensitivity_rows(
 ) -> list[dict[str, Any]]:
     rows = []
     for (case, params), record in zip(runs, records, strict=True):
-        measured = [m.sound_power_db for m in data.measurements_for(case) if m.uncertainty_db]
+        # the experimental column of the table the row comes from, else Table 6's value
+        table = params.source.split(",")[0]  # "Table 4" or "Table 5"
+        found = data.measurements_for(case)
+        same = [m for m in found if table in m.source or "Tables 4 and 5" in m.source]
+        chosen = (same or [m for m in found if m.uncertainty_db] or [None])[0]
         rows.append(
             {
                 "case": case.name,
@@ -279,7 +283,8 @@ def sensitivity_rows(
                 **params.values(),
                 "simulated_db": _db(record),
                 "paper_simulated_db": params.simulated_db,
-                "measured_db": measured[0] if measured else None,
+                "measured_db": None if chosen is None else chosen.sound_power_db,
+                "measured_source": "" if chosen is None else chosen.source,
                 "error": record.error or "",
             }
         )
@@ -335,6 +340,7 @@ SENSITIVITY_COLUMNS = [
     "simulated_db",
     "paper_simulated_db",
     "measured_db",
+    "measured_source",
     "error",
 ]
 
