@@ -1,13 +1,57 @@
-"""Writing output files safely: through a temporary name in the same folder, renamed at
-the end, so a failed or interrupted write never leaves a partial file behind."""
+"""Reading input files with one-line errors, and writing output files safely: through a
+temporary name in the same folder, renamed at the end, so a failed or interrupted write
+never leaves a partial file behind."""
 
 from __future__ import annotations
 
+import csv
 import os
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TypeVar
+
+import tomllib
+from pydantic import BaseModel, ValidationError
+
+from beltcore.errors import ConfigError
+
+Model = TypeVar("Model", bound=BaseModel)
+
+
+def read_toml_model(path: str | Path, model: type[Model], root_key: str) -> tuple[Model, Path]:
+    """Reads a TOML file into a pydantic model; returns it and the folder its relative
+    paths refer to. Raises ConfigError naming the file, the key (root_key for the file as a
+    whole), the rule and the value."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(str(path), "", f"cannot read the file: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(path), "", f"invalid TOML: {exc}") from None
+    try:
+        return model.model_validate(data), path.parent
+    except ValidationError as exc:
+        error = exc.errors(include_url=False)[0]
+        key = ".".join(str(p) for p in error["loc"]) or root_key
+        value = error.get("input")
+        shown = not isinstance(value, dict) and error["type"] != "value_error"
+        raise ConfigError(
+            str(path), key, error["msg"].removeprefix("Value error, "), value, has_value=shown
+        ) from None
+
+
+def read_csv_rows(path: str | Path) -> tuple[list[str], list[dict[str, str]]]:
+    """The header and the rows of a CSV file. Raises ConfigError if it cannot be read."""
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            return list(reader.fieldnames or []), list(reader)
+    except OSError as exc:
+        raise ConfigError(str(path), "", f"cannot read the file: {exc.strerror}") from None
 
 
 @contextmanager

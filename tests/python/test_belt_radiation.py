@@ -288,7 +288,7 @@ def test_paper_layouts_stand_on_the_plate():
 
 
 def test_run_prints_and_writes_the_sound_power(cli, write_toml, tmp_path):
-    from test_simulation import SMALL
+    from drives import SMALL
 
     summary_path = tmp_path / "summary.json"
     result = cli(

@@ -11,7 +11,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from test_simulation import SMALL
+from drives import SMALL
 
 import beltcore
 from beltcore.cli import build_parser, run_writes_report

@@ -7,40 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from drives import SMALL
 
 import beltcore
 from beltcore.simulation import load_result, simulate, summarize
-
-# A 100-tooth belt on a 22-tooth crank at 200 r/min and a 48-tooth cam on a slide that
-# sets the preload, loaded with 5 N m: a short window keeps the test quick.
-SMALL = """
-[belt]
-teeth = 100
-pitch_mm = 9.525
-
-[[pulley]]
-name = "crank"
-teeth = 22
-center_mm = [0.0, 0.0]
-drive = { speed_rpm = 200.0 }
-
-[[pulley]]
-name = "cam"
-teeth = 48
-center_mm = [0.0, 310.0]
-slide_direction = [0.0, 1.0]
-slide_travel_mm = 50.0
-load = { torque_nm = 5.0 }
-
-[preload]
-tension_n = 300.0
-adjust = "cam"
-
-[simulation]
-settle_revolutions = 0.25
-record_revolutions = 0.25
-sample_rate_hz = 20000.0
-"""
 
 
 @pytest.fixture(scope="module")
