@@ -103,7 +103,8 @@ def test_latin_hypercube_one_sample_per_stratum_and_deterministic(tmp_path):
 
 
 def test_pool_and_dask_give_identical_results(sweep_file, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     pool = run_sweep(sweep_file, tmp_path / "pool", jobs=2)
     with (
         distributed.LocalCluster(
@@ -128,7 +129,8 @@ def test_pool_and_dask_give_identical_results(sweep_file, tmp_path):
     rows = _rows(tmp_path / "pool" / "sweep.csv")
     assert len(rows) == 24
     assert rows[0]["status"] == "ok" and rows[-1]["status"] == "failed"
-    pq = pytest.importorskip("pyarrow.parquet")
+    import pyarrow.parquet as pq
+
     table = pq.read_table(tmp_path / "dask" / "sweep.parquet")
     assert table.num_rows == 24
     assert table.column("preload.tension_n").to_pylist()[:2] == [150.0, 150.0]
@@ -215,7 +217,8 @@ def test_sweep_command_line(tmp_path, cli):
 
 
 def test_sweep_command_line_on_a_scheduler(tmp_path, cli):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     path = tmp_path / "sweep.toml"
     path.write_text(
         'base = "paper-layout-2"\noutputs = "layout"\n'
