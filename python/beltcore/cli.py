@@ -171,7 +171,13 @@ def _stage_progress(quiet: bool, desc: str):
         return None, None
     from tqdm import tqdm
 
-    bar = tqdm(total=1, desc=desc, file=sys.stderr, bar_format="{desc} {n}/{total} {postfix}")
+    bar = tqdm(
+        total=1,
+        desc=desc,
+        file=sys.stderr,
+        bar_format="{desc} {n}/{total} {postfix}",
+        disable=None,  # off when stderr is not a terminal (logs get no bar)
+    )
 
     def progress(stage: str, done: int, total: int) -> None:
         bar.total = total
@@ -252,6 +258,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             desc="simulating",
             file=sys.stderr,
             bar_format="{desc} {percentage:3.0f}%|{bar}| {postfix}",
+            disable=None,  # off when stderr is not a terminal (logs get no bar)
         )
 
     def progress(t: float, t_end: float) -> None:
@@ -338,7 +345,7 @@ def _progress_bar(quiet: bool, desc: str):
         return None, None
     from tqdm import tqdm
 
-    bar = tqdm(total=0, unit="case", desc=desc, file=sys.stderr)
+    bar = tqdm(total=0, unit="case", desc=desc, file=sys.stderr, disable=None)
 
     def progress(done: int, total: int) -> None:
         bar.total = total
