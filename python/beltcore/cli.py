@@ -165,29 +165,6 @@ def _format_acoustics(a: dict) -> list[str]:
     return lines
 
 
-def _stage_progress(quiet: bool, desc: str):
-    """A tqdm bar over named stages on stderr (None when quiet) and its callback."""
-    if quiet:
-        return None, None
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=1,
-        desc=desc,
-        file=sys.stderr,
-        bar_format="{desc} {n}/{total} {postfix}",
-        disable=None,  # off when stderr is not a terminal (logs get no bar)
-    )
-
-    def progress(stage: str, done: int, total: int) -> None:
-        bar.total = total
-        bar.n = done
-        bar.set_postfix_str(stage)
-        bar.refresh()
-
-    return bar, progress
-
-
 def _check_rerun_budget(args: argparse.Namespace, source: str) -> None:
     budget = args.rerun_budget_s
     if not (budget >= 0 and budget < float("inf")):
@@ -210,13 +187,17 @@ def _write_report(
         raise ConfigError(
             source, "--rerun-budget-s", "must be a finite number >= 0", rerun_budget_s
         )
-    bar, progress = _stage_progress(quiet, "report")
+    bar, progress = _progress_bar(quiet, "report", unit="stage")
+
+    def stage_progress(stage: str, done: int, total: int) -> None:
+        progress(done, total, stage)
+
     try:
         files = write_report(
             result,
             html_path,
             sound=sound,
-            progress=progress,
+            progress=None if progress is None else stage_progress,
             source=source,
             rerun_budget_s=rerun_budget_s,
             config=config,
@@ -339,17 +320,21 @@ def cmd_init(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress_bar(quiet: bool, desc: str):
-    """A tqdm bar on stderr and a progress(done, total) callback for it (None if quiet)."""
+def _progress_bar(quiet: bool, desc: str, unit: str = "case"):
+    """A tqdm bar on stderr (only on a terminal) and its progress(done, total, stage=None)
+    callback; (None, None) when quiet."""
     if quiet:
         return None, None
     from tqdm import tqdm
 
-    bar = tqdm(total=0, unit="case", desc=desc, file=sys.stderr, disable=None)
+    # disable=None: off when stderr is not a terminal (logs get no bar).
+    bar = tqdm(total=0, unit=unit, desc=desc, file=sys.stderr, disable=None)
 
-    def progress(done: int, total: int) -> None:
+    def progress(done: int, total: int, stage: str | None = None) -> None:
         bar.total = total
         bar.n = done
+        if stage is not None:
+            bar.set_postfix_str(stage)
         bar.refresh()
 
     return bar, progress
