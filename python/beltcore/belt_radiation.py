@@ -125,10 +125,11 @@ class RadiationOptions:
 
 
 def _acoustics_of(result, overrides: dict, source: str) -> AcousticsConfig:
-    """The [acoustics] table of the run's configuration (defaults if it has none), with
-    keyword overrides, validated; a ConfigError names the key, rule and value."""
-    table: dict = {}
-    if getattr(result, "config_toml", ""):
+    """The [acoustics] table of the run's configuration (``result.acoustics``; for a
+    result without it, its configuration text, else the defaults), with keyword
+    overrides, validated; a ConfigError names the key, rule and value."""
+    table: dict = dict(getattr(result, "acoustics", None) or {})
+    if not table and getattr(result, "config_toml", ""):
         table = dict(tomllib.loads(result.config_toml).get("acoustics", {}))
     table.update({k: v for k, v in overrides.items() if v is not None})
     try:
@@ -518,10 +519,10 @@ def sound_power(result, *, source: str = "sound_power", **overrides) -> SoundPow
     """Sound power radiated by the free spans of a simulation result, at its analysis
     frequencies, each span a closed strip and all spans one BEM problem.
 
-    The options are the run's ``[acoustics]`` keys (``result.config_toml``; defaults if
-    it has none), each overridable by keyword: ``strip_thickness_mm``, ``element_size_mm``,
-    ``width_phase_deg``, ``rigid_plane``, ``plane_gap_mm``. Raises ConfigError for a bad
-    option or overlapping strips, naming the key (``source`` labels the message)."""
+    The options are the run's ``[acoustics]`` keys (``result.acoustics``), each
+    overridable by keyword: ``strip_thickness_mm``, ``element_size_mm``, ``width_phase_deg``,
+    ``rigid_plane``, ``plane_gap_mm``. Raises ConfigError for a bad option or overlapping
+    strips, naming the key (``source`` labels the message)."""
     options = radiation_options(result, source=source, **overrides)
     try:
         mesh = belt_mesh(result.spans, options.geometry)

@@ -24,7 +24,8 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
   and ``velocity_amplitude_m_per_s`` (frequencies, probes, 2): complex amplitudes X
   (real, imaginary) with x(t) ~ mean + Re(X exp(i 2 pi f t)), fitted over whole periods.
 
-Attributes: ``config_toml`` (the configuration as given), ``model_spec_json`` (the
+Attributes: ``config_toml`` (the configuration as given), ``acoustics_json`` (its
+``[acoustics]`` table with defaults filled in), ``model_spec_json`` (the
 resolved SI spec), ``solver_json`` (solver statistics), ``settle_s``,
 ``static_tension_n``, ``beltcore_version``, ``contact_kinds``.
 """
@@ -104,6 +105,9 @@ class Result:
     pulley_names: list[str] = field(default_factory=list)
     spans: list[SpanProbes] = field(default_factory=list)
     analysis_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # The run's [acoustics] table as validated (every key, defaults filled in): the
+    # radiation stage reads its options here, also for a run made from a config object.
+    acoustics: dict[str, Any] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> np.ndarray:
         arrays = self.__dict__.get("arrays", {})
@@ -123,6 +127,7 @@ class Result:
             f.attrs["solver_json"] = json.dumps(self.solver)
             f.attrs["settle_s"] = self.settle_s
             f.attrs["static_tension_n"] = self.static_tension_n
+            f.attrs["acoustics_json"] = json.dumps(self.acoustics)
             f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
             f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
             f.create_dataset("analysis_frequencies_hz", data=self.analysis_frequencies_hz)
@@ -171,6 +176,7 @@ def load_result(path: str | Path) -> Result:
             pulley_names=[p["name"] for p in spec["pulley"]],
             spans=spans,
             analysis_frequencies_hz=f["analysis_frequencies_hz"][()],
+            acoustics=json.loads(f.attrs.get("acoustics_json", "{}")),
         )
 
 
@@ -213,6 +219,7 @@ def simulate(
         static_tension_n=float(raw["static_tension_n"]),
         pulley_names=names,
         spans=spans,
+        acoustics=config.acoustics.model_dump(),
         analysis_frequencies_hz=np.asarray(spec["acoustics"]["analysis_frequencies_hz"]),
     )
 

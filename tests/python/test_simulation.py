@@ -59,6 +59,24 @@ def assert_same_spans(back, result):
             assert a.arrays[name].dtype == array.dtype
 
 
+def test_acoustics_options_travel_with_the_result(tmp_path):
+    # A run made from a config object (no TOML text) keeps its [acoustics] table: the
+    # sound power stage sees the plate, also after a save and load.
+    from beltcore.belt_radiation import radiation_options
+    from beltcore.config import validate_config
+
+    data = beltcore.parse_config(SMALL, "small.toml").model_dump(exclude_none=True)
+    data["acoustics"] = {"rigid_plane": True, "plane_gap_mm": 3.0}
+    data["simulation"].update(settle_revolutions=0.0, record_revolutions=0.05)
+    result = simulate(validate_config(data))
+    assert result.config_toml == ""
+    assert radiation_options(result).plane_gap_m == pytest.approx(3e-3, rel=1e-12)
+    result.save(tmp_path / "r.h5")
+    back = load_result(tmp_path / "r.h5")
+    assert back.acoustics == result.acoustics
+    assert radiation_options(back).plane_gap_m == pytest.approx(3e-3, rel=1e-12)
+
+
 def test_span_probes_see_the_material_velocity(small_run):
     # The probes record the Eulerian displacement w(s, t) of the pitch line and the normal
     # velocity of the material passing them, which is w_t + V w_x for a belt running at V
