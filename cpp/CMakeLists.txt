@@ -28,8 +28,8 @@ beltcore_module(geometry
   DEPS beltcore_spec)
 
 beltcore_module(integrator
-  SOURCES src/integrator/ida_integrator.cpp
-  DEPS beltcore_common SUNDIALS::ida SUNDIALS::sunlinsolklu SUNDIALS::sunmatrixsparse
+  SOURCES src/integrator/ida_integrator.cpp src/integrator/klu_solver.cpp
+  DEPS beltcore_common SUNDIALS::ida SUNDIALS::KLU SUNDIALS::sunmatrixsparse
        SUNDIALS::nvecserial)
 
 beltcore_module(dynamics

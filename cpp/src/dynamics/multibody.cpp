@@ -87,27 +87,35 @@ ResidualStatus MultibodySystem::residual(double t, const double* y, const double
   return ResidualStatus::kOk;
 }
 
-void MultibodySystem::jacobian(double t, double cj, const double* y, const double* /*yp*/,
-                               std::vector<Eigen::Triplet<double>>& out) {
+template <typename Sink>
+void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&& sink) const {
   const int n = free_count_;
   // dF/dy + cj dF/dy' of the kinematic and inertial rows.
   for (int i = 0; i < n; ++i) {
-    out.emplace_back(i, i, cj);
-    out.emplace_back(i, n + i, -1.0);
-    out.emplace_back(n + i, n + i, cj * mass_[i]);
+    sink(i, i, cj);
+    sink(i, n + i, -1.0);
+    sink(n + i, n + i, cj * mass_[i]);
   }
   // Elements: -df/dz by forward automatic differentiation, scattered to free coordinates.
+  // Every element contributes the same entries at every call (zeros while inert).
   double z[12];
   ElementAd z_ad[12];
   ElementAd f_ad[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
-    gather(static_cast<int>(e), t, y, z);
-    for (int j = 0; j < 12; ++j) {
-      z_ad[j].value() = z[j];
-      z_ad[j].derivatives() = Eigen::Matrix<double, 12, 1>::Unit(j);
+    const ForceElement& element = *elements_[e];
+    bool live = false;
+    if (y != nullptr) {
+      gather(static_cast<int>(e), t, y, z);
+      live = !element.inert(z);
     }
-    elements_[e]->forces(t, z_ad, f_ad);
-    const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
+    if (live) {
+      for (int j = 0; j < 12; ++j) {
+        z_ad[j].value() = z[j];
+        z_ad[j].derivatives() = Eigen::Matrix<double, 12, 1>::Unit(j);
+      }
+      element.forces(t, z_ad, f_ad);
+    }
+    const int bodies[2] = {element.body_a(), element.body_b()};
     int columns[12];
     for (int j = 0; j < 12; ++j) {
       const int body = bodies[j / 6];
@@ -122,11 +130,32 @@ void MultibodySystem::jacobian(double t, double cj, const double* y, const doubl
       const int i = index_[3 * body + o % 3];
       if (i < 0) continue;
       for (int j = 0; j < 12; ++j) {
-        const double d = f_ad[o].derivatives()[j];
-        if (columns[j] >= 0) out.emplace_back(n + i, columns[j], -d);  // fixed pattern
+        if (columns[j] < 0) continue;
+        sink(n + i, columns[j], live ? -f_ad[o].derivatives()[j] : 0.0);
       }
     }
   }
+}
+
+void MultibodySystem::jacobian(double t, double cj, const double* y, const double* /*yp*/,
+                               std::vector<Eigen::Triplet<double>>& out) {
+  visit_jacobian(t, cj, y, [&](int r, int c, double v) { out.emplace_back(r, c, v); });
+}
+
+bool MultibodySystem::jacobian_structure(std::vector<int>& rows, std::vector<int>& columns) {
+  rows.clear();
+  columns.clear();
+  visit_jacobian(0.0, 0.0, nullptr, [&](int r, int c, double) {
+    rows.push_back(r);
+    columns.push_back(c);
+  });
+  return true;
+}
+
+void MultibodySystem::jacobian_values(double t, double cj, const double* y, const double* /*yp*/,
+                                      double* values) {
+  std::size_t k = 0;
+  visit_jacobian(t, cj, y, [&](int, int, double v) { values[k++] = v; });
 }
 
 int MultibodySystem::jacobian_capacity() const {
@@ -217,6 +246,7 @@ void MultibodySystem::generalized_forces(double t, const double* y, double* f_to
   double f[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     gather(static_cast<int>(e), t, y, z);
+    if (elements_[e]->inert(z)) continue;
     elements_[e]->forces(t, z, f);
     const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
     for (int side = 0; side < 2; ++side) {

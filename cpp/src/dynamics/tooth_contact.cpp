@@ -307,6 +307,11 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
   return discontinuous;
 }
 
+bool ToothPulleyContact::inert(const double* z) const {
+  return std::none_of(active_.begin(), active_.begin() + point_count_, [](bool a) { return a; }) ||
+         !near(z);
+}
+
 void ToothPulleyContact::normal_forces(const double* z, double* out) const {
   const bool reach = near(z);
   for (int i = 0; i < point_count_; ++i) {

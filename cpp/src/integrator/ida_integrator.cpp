@@ -4,7 +4,6 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_config.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <Eigen/SparseCore>
@@ -17,6 +16,7 @@
 #include <memory>
 
 #include "beltcore/common/error.hpp"
+#include "klu_solver.hpp"
 
 namespace beltcore {
 
@@ -101,12 +101,14 @@ struct CallbackData {
   long residual_calls = 0;
   bool stop = false;
   double stop_time = 0.0;
+  // Varying pattern: triplets summed into compressed columns at every call.
   std::vector<Eigen::Triplet<double>> triplets;
   Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> matrix;
-  std::vector<sunindextype> pattern_pointers;  // pattern of the last factorised matrix
-  std::vector<sunindextype> pattern_indices;
-  SUNLinearSolver solver = nullptr;
-  bool pattern_changed = false;
+  // Fixed pattern (DaeSystem::jacobian_structure): the compressed columns once, and the
+  // slot of each entry in them.
+  bool fixed = false;
+  std::vector<sunindextype> fixed_pointers, fixed_indices, slots;
+  std::vector<double> values;
 };
 
 int residual_callback(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
@@ -142,49 +144,76 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
                       SUNMatrix jac, void* user, N_Vector, N_Vector, N_Vector) {
   auto* data = static_cast<CallbackData*>(user);
   try {
+    const auto n = static_cast<sunindextype>(data->system->size());
+    sunindextype* pointers = SUNSparseMatrix_IndexPointers(jac);
+    sunindextype* indices = SUNSparseMatrix_IndexValues(jac);
+    sunrealtype* values = SUNSparseMatrix_Data(jac);
+    if (data->fixed) {
+      // Values in the system's fixed entry order, scattered into their slots.
+      data->system->jacobian_values(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                    data->values.data());
+      const auto nnz = static_cast<sunindextype>(data->fixed_indices.size());
+      std::copy(data->fixed_pointers.begin(), data->fixed_pointers.end(), pointers);
+      std::copy(data->fixed_indices.begin(), data->fixed_indices.end(), indices);
+      std::fill(values, values + nnz, 0.0);
+      for (std::size_t k = 0; k < data->slots.size(); ++k) values[data->slots[k]] += data->values[k];
+      return 0;
+    }
     // Triplets from the system, summed into compressed columns.
     data->triplets.clear();
     data->system->jacobian(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), data->triplets);
-    const auto n = static_cast<sunindextype>(data->system->size());
     data->matrix.resize(n, n);
     data->matrix.setFromTriplets(data->triplets.begin(), data->triplets.end());
     data->matrix.makeCompressed();
     const sunindextype nnz = data->matrix.nonZeros();
-
-    // Grow the SUNDIALS matrix when the pattern outgrew it.
+    // Grow the SUNDIALS matrix when the pattern outgrew it (the linear solver analyses a
+    // changed pattern anew).
     if (nnz > SUNSparseMatrix_NNZ(jac)) {
       if (SUNSparseMatrix_Reallocate(jac, nnz) != 0) {
         throw IntegrationError("cannot grow the sparse Jacobian", t, -1);
       }
+      pointers = SUNSparseMatrix_IndexPointers(jac);
+      indices = SUNSparseMatrix_IndexValues(jac);
+      values = SUNSparseMatrix_Data(jac);
     }
-    sunindextype* pointers = SUNSparseMatrix_IndexPointers(jac);
-    sunindextype* indices = SUNSparseMatrix_IndexValues(jac);
-    sunrealtype* values = SUNSparseMatrix_Data(jac);
     std::copy(data->matrix.outerIndexPtr(), data->matrix.outerIndexPtr() + n + 1, pointers);
     std::copy(data->matrix.innerIndexPtr(), data->matrix.innerIndexPtr() + nnz, indices);
     std::copy(data->matrix.valuePtr(), data->matrix.valuePtr() + nnz, values);
-
-    // KLU refactors with the symbolic analysis of the first pattern: a new pattern needs
-    // a new analysis (SUNLinSol_KLUReInit before the solver's setup, which follows).
-    const bool same = data->pattern_pointers.size() == static_cast<std::size_t>(n + 1) &&
-                      data->pattern_indices.size() == static_cast<std::size_t>(nnz) &&
-                      std::equal(pointers, pointers + n + 1, data->pattern_pointers.begin()) &&
-                      std::equal(indices, indices + nnz, data->pattern_indices.begin());
-    if (!same) {
-      data->pattern_pointers.assign(pointers, pointers + n + 1);
-      data->pattern_indices.assign(indices, indices + nnz);
-      if (data->solver != nullptr &&
-          SUNLinSol_KLUReInit(data->solver, jac, SUNSparseMatrix_NNZ(jac), SUNKLU_REINIT_PARTIAL) !=
-              0) {
-        throw IntegrationError("KLU re-initialisation failed", t, -1);
-      }
-      data->pattern_changed = true;
-    }
     return 0;
   } catch (...) {
     data->error = std::current_exception();
     return -1;
   }
+}
+
+// Compressed columns of a fixed entry list (duplicates merged) and each entry's slot.
+void compress_structure(int n, const std::vector<int>& rows, const std::vector<int>& columns,
+                        CallbackData& data) {
+  BELTCORE_DEMAND(rows.size() == columns.size(), "jacobian_structure: rows and columns");
+  std::vector<std::size_t> order(rows.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    BELTCORE_DEMAND(rows[k] >= 0 && rows[k] < n && columns[k] >= 0 && columns[k] < n,
+                    "jacobian_structure: entry out of range");
+    order[k] = k;
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return columns[a] != columns[b] ? columns[a] < columns[b] : rows[a] < rows[b];
+  });
+  data.fixed_pointers.assign(n + 1, 0);
+  data.fixed_indices.clear();
+  data.slots.assign(rows.size(), 0);
+  for (std::size_t m = 0; m < order.size(); ++m) {
+    const std::size_t k = order[m];
+    const bool repeat = m > 0 && rows[order[m - 1]] == rows[k] && columns[order[m - 1]] == columns[k];
+    if (!repeat) {
+      data.fixed_indices.push_back(rows[k]);
+      ++data.fixed_pointers[columns[k] + 1];
+    }
+    data.slots[k] = static_cast<sunindextype>(data.fixed_indices.size()) - 1;
+  }
+  for (int c = 0; c < n; ++c) data.fixed_pointers[c + 1] += data.fixed_pointers[c];
+  data.values.assign(rows.size(), 0.0);
+  data.fixed = true;
 }
 
 // Counters of one IDA life (between re-initialisations).
@@ -279,11 +308,16 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
     check(IDASVtolerances(mem.get(), options.relative_tolerance, atol.get()), "IDASVtolerances",
           t0);
   }
-  const sunindextype capacity = std::max(system.jacobian_capacity(), n);
+  {
+    std::vector<int> rows, columns;
+    if (system.jacobian_structure(rows, columns)) compress_structure(n, rows, columns, data);
+  }
+  const sunindextype capacity =
+      data.fixed ? std::max<sunindextype>(static_cast<sunindextype>(data.fixed_indices.size()), 1)
+                 : std::max(system.jacobian_capacity(), n);
   MatrixPtr matrix(
       check_created(SUNSparseMatrix(n, n, capacity, CSC_MAT, ctx.get()), "sparse Jacobian"));
-  SolverPtr solver(check_created(SUNLinSol_KLU(y.get(), matrix.get(), ctx.get()), "KLU solver"));
-  data.solver = solver.get();
+  SolverPtr solver(check_created(make_klu_solver(ctx.get()), "KLU solver"));
   check(IDASetLinearSolver(mem.get(), solver.get(), matrix.get()), "IDASetLinearSolver", t0);
   check(IDASetJacFn(mem.get(), jacobian_callback), "IDASetJacFn", t0);
   check(IDASetId(mem.get(), id.get()), "IDASetId", t0);

@@ -55,6 +55,9 @@ class ForceElement {
   virtual void forces(double t, const double* z, double* f) const = 0;
   /// The same with derivatives.
   virtual void forces(double t, const ElementAd* z, ElementAd* f) const = 0;
+  /// True when the element certainly exerts no force at inputs z in its current modes
+  /// (its Jacobian block is then zero and is not differentiated).
+  virtual bool inert(const double* /*z*/) const { return false; }
   /// Potential energy stored in the element, J (0 for non-conservative elements).
   virtual double potential_energy(const double* /*z*/) const { return 0.0; }
   /// Power dissipated by the element at this state, W (>= 0 for passive elements).
@@ -110,6 +113,9 @@ class MultibodySystem : public DaeSystem {
   void jacobian(double t, double cj, const double* y, const double* yp,
                 std::vector<Eigen::Triplet<double>>& out) override;
   int jacobian_capacity() const override;
+  bool jacobian_structure(std::vector<int>& rows, std::vector<int>& columns) override;
+  void jacobian_values(double t, double cj, const double* y, const double* yp,
+                       double* values) override;
   void differential_ids(double* id) const override;
   int root_count() const override { return root_total_; }
   void roots(double t, const double* y, const double* yp, double* g) override;
@@ -146,6 +152,10 @@ class MultibodySystem : public DaeSystem {
 
  private:
   void gather(int element, double t, const double* y, double* z) const;
+  // Visits the Jacobian entries in their fixed order: sink(row, column, value). With
+  // y == nullptr only the structure is wanted (values 0).
+  template <typename Sink>
+  void visit_jacobian(double t, double cj, const double* y, Sink&& sink) const;
 
   std::vector<Body> bodies_;
   std::vector<std::unique_ptr<ForceElement>> elements_;

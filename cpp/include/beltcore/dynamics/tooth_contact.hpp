@@ -104,6 +104,8 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   void root_directions(int* direction) const override;
   void initialise_modes(double t, const double* z) override;
   bool update_modes(double t, const int* found, const double* z) override;
+  /// No point in contact, or the tooth out of the pulley's reach: no force.
+  bool inert(const double* z) const override;
   double dissipated_power(double t, const double* z) const override;
   /// Elastic energy of the active points (1/2 k gap^2) and of sticking points' tangential
   /// springs, J. The radial, tip and back forces derive from it; the flank force does not

@@ -37,6 +37,16 @@ class DaeSystem {
   /// Upper bound on the number of distinct non-zeros of the Jacobian (for allocation).
   virtual int jacobian_capacity() const = 0;
 
+  /// Fast path for a Jacobian whose pattern never changes: the entries (row, column) in
+  /// a fixed order, duplicates allowed (they are summed). Returns false (the default)
+  /// when the pattern may change between calls; then `jacobian` is used.
+  virtual bool jacobian_structure(std::vector<int>& /*rows*/, std::vector<int>& /*columns*/) {
+    return false;
+  }
+  /// With a fixed structure: the values of its entries, in its order (as many values).
+  virtual void jacobian_values(double /*t*/, double /*cj*/, const double* /*y*/,
+                               const double* /*yp*/, double* /*values*/) {}
+
   /// Writes 1.0 for differential and 0.0 for algebraic components (length n), as IDASetId.
   virtual void differential_ids(double* id) const = 0;
 
