@@ -6,6 +6,9 @@ An identification file (TOML)::
     outputs = "layout"               # or "simulation": which model outputs are needed
     observations = "observed.csv"    # relative to this file
     jobs = 1                         # parallel cases per evaluation (default 1)
+    diff_step = 0.05                 # finite-difference step, share of each bound range
+                                     # (default 1e-6 for layout outputs, 0.05 for simulation)
+    max_evaluations = 60             # model evaluations at most (default 100)
 
     [[parameter]]
     key = "belt.mass_per_length_kg_per_m"
@@ -23,7 +26,12 @@ with a dot or bracket, as in ``beltcore compare``) giving the row's conditions, 
 The fit minimises sum ((model - value) / uncertainty)^2 over the calibration rows with
 ``scipy.optimize.least_squares`` (trust region reflective, within the bounds), the
 parameters scaled to [0, 1] on their bounds; every model evaluation goes through the
-sweep machinery (``run_cases``), so equal cases are computed once. The report gives the
+sweep machinery (``run_cases``), so equal cases are computed once. Layout outputs are
+smooth in the parameters, so the Jacobian comes from steps of 1e-6 of each range and the
+fit converges to 1e-12. A simulation's outputs are not smooth at that scale (a small
+change moves every contact event, and the dB of a run moves by its own scatter), so for
+them the steps are 5 % of each range and the fit stops at 1e-3 (scaled) in the parameters
+or the cost. The report gives the
 fitted values, their standard errors from the Jacobian (cov = s^2 (J^T J)^-1 with
 s^2 = chi^2 / (m - n), m calibration rows, n parameters; unscaled when m = n) and the
 normalised RMS residual of the calibration and the hold-out rows separately.
@@ -71,7 +79,15 @@ class IdentifyFile(_Strict):
     outputs: Literal["layout", "simulation"] = "layout"
     observations: str
     jobs: int = Field(1, ge=1)
+    diff_step: float | None = Field(None, gt=0, le=0.25)
+    max_evaluations: int = Field(100, ge=1)
     parameter: list[IdentifyParameter] = Field(min_length=1)
+
+    def step_and_tolerance(self) -> tuple[float, float]:
+        """Finite-difference step (share of each range) and the stopping tolerance."""
+        smooth = self.outputs == "layout"
+        step = self.diff_step if self.diff_step is not None else (1e-6 if smooth else 0.05)
+        return step, 1e-12 if smooth else 1e-3
 
 
 @dataclass(frozen=True)
@@ -181,16 +197,18 @@ def identify(spec_path: str | Path, out_dir: str | Path | None = None) -> dict[s
     value = np.array([o.value for o in calibration])
     sigma = np.array([o.uncertainty for o in calibration])
     u0 = (np.array([p.start() for p in params]) - low) / span
+    step, tolerance = spec.step_and_tolerance()
     fit = least_squares(
         lambda u: (model(u, calibration) - value) / sigma,
         u0,
         bounds=(np.zeros(len(params)), np.ones(len(params))),
         method="trf",
-        diff_step=1e-6,
+        diff_step=step,
         x_scale=1.0,
-        xtol=1e-12,
-        ftol=1e-12,
+        xtol=tolerance,
+        ftol=tolerance,
         gtol=1e-12,
+        max_nfev=spec.max_evaluations,
     )
     fitted = low + fit.x * span
     m, n = len(calibration), len(params)

@@ -124,3 +124,28 @@ def test_unknown_output_is_named(spec, tmp_path, cli):
     assert result.code == 2
     assert result.err.startswith(f"error: {spec}: line 2: output: is not a model output (")
     assert result.err.endswith("(got 'f9_hz')\n")
+
+
+def test_simulation_outputs_get_coarse_steps_and_tolerances(tmp_path):
+    """A simulation's outputs move by their own scatter under steps of 1e-6 (every contact
+    event shifts): the Jacobian then comes from steps of 5 % of each range."""
+    from beltcore.identify import load_identify
+
+    (tmp_path / "fit.toml").write_text(SPEC)
+    layout, _ = load_identify(tmp_path / "fit.toml")
+    assert layout.step_and_tolerance() == (1e-6, 1e-12)
+    (tmp_path / "fit.toml").write_text(SPEC.replace('"layout"', '"simulation"'))
+    simulation, _ = load_identify(tmp_path / "fit.toml")
+    assert simulation.step_and_tolerance() == (0.05, 1e-3)
+    (tmp_path / "fit.toml").write_text("diff_step = 0.01\n" + SPEC)
+    assert load_identify(tmp_path / "fit.toml")[0].step_and_tolerance() == (0.01, 1e-12)
+
+
+def test_a_diff_step_above_a_quarter_is_refused(tmp_path, cli):
+    (tmp_path / "fit.toml").write_text("diff_step = 0.5\n" + SPEC)
+    result = cli("identify", str(tmp_path / "fit.toml"), "--quiet")
+    assert result.code == 2
+    assert result.err == (
+        f"error: {tmp_path / 'fit.toml'}: diff_step: Input should be less than or equal to "
+        "0.25 (got 0.5)\n"
+    )
