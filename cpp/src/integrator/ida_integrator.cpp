@@ -156,7 +156,8 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
       std::copy(data->fixed_pointers.begin(), data->fixed_pointers.end(), pointers);
       std::copy(data->fixed_indices.begin(), data->fixed_indices.end(), indices);
       std::fill(values, values + nnz, 0.0);
-      for (std::size_t k = 0; k < data->slots.size(); ++k) values[data->slots[k]] += data->values[k];
+      for (std::size_t k = 0; k < data->slots.size(); ++k)
+        values[data->slots[k]] += data->values[k];
       return 0;
     }
     // Triplets from the system, summed into compressed columns.
@@ -204,7 +205,8 @@ void compress_structure(int n, const std::vector<int>& rows, const std::vector<i
   data.slots.assign(rows.size(), 0);
   for (std::size_t m = 0; m < order.size(); ++m) {
     const std::size_t k = order[m];
-    const bool repeat = m > 0 && rows[order[m - 1]] == rows[k] && columns[order[m - 1]] == columns[k];
+    const bool repeat =
+        m > 0 && rows[order[m - 1]] == rows[k] && columns[order[m - 1]] == columns[k];
     if (!repeat) {
       data.fixed_indices.push_back(rows[k]);
       ++data.fixed_pointers[columns[k] + 1];

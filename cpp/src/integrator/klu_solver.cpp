@@ -75,8 +75,8 @@ int setup(SUNLinearSolver s, SUNMatrix a) {
   c.numeric = klu_l_factor(p, i, x, c.symbolic, &c.common);
   if (c.numeric == nullptr) {
     // A singular iteration matrix: IDA may recover with a smaller step.
-    return c.last_flag = c.common.status == KLU_SINGULAR ? SUNLS_PACKAGE_FAIL_REC
-                                                         : SUNLS_PACKAGE_FAIL_UNREC;
+    return c.last_flag =
+               c.common.status == KLU_SINGULAR ? SUNLS_PACKAGE_FAIL_REC : SUNLS_PACKAGE_FAIL_UNREC;
   }
   return c.last_flag = 0;
 }
