@@ -165,6 +165,16 @@ def _format_acoustics(a: dict) -> list[str]:
     return lines
 
 
+def _add_rerun_budget(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--rerun-budget-s",
+        type=float,
+        default=20.0,
+        help="re-run the drive at each advised preload to predict its sound power when "
+        "that is estimated to take at most this many seconds (default 20; 0: never)",
+    )
+
+
 def _check_rerun_budget(args: argparse.Namespace, source: str) -> None:
     budget = args.rerun_budget_s
     if not (budget >= 0 and budget < float("inf")):
@@ -183,10 +193,6 @@ def _write_report(
 ) -> None:
     from beltcore.report import write_report
 
-    if not (rerun_budget_s >= 0 and rerun_budget_s < float("inf")):
-        raise ConfigError(
-            source, "--rerun-budget-s", "must be a finite number >= 0", rerun_budget_s
-        )
     bar, progress = _progress_bar(quiet, "report", unit="stage")
 
     def stage_progress(stage: str, done: int, total: int) -> None:
@@ -632,13 +638,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write report.html and its figures in the output folder (default: on "
         "when no configuration is given)",
     )
-    p.add_argument(
-        "--rerun-budget-s",
-        type=float,
-        default=20.0,
-        help="re-run the drive at each advised preload to predict its sound power when "
-        "that is estimated to take at most this many seconds (default 20; 0: never)",
-    )
+    _add_rerun_budget(p)
     p.add_argument("--quiet", action="store_true", help="no progress bars and no summary table")
     p.set_defaults(func=cmd_run)
 
@@ -652,13 +652,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the drive's TOML file or layout name, for results that carry no configuration "
         "text (beltcore-sim output); default: the configuration in the results file",
     )
-    p.add_argument(
-        "--rerun-budget-s",
-        type=float,
-        default=20.0,
-        help="re-run the drive at each advised preload to predict its sound power when "
-        "that is estimated to take at most this many seconds (default 20; 0: never)",
-    )
+    _add_rerun_budget(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_report)
 

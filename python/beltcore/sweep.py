@@ -121,16 +121,7 @@ def evaluate(config: DriveFile, outputs: OutputKind = "simulation", source: str 
     for key, value in summary["solver"].items():
         if isinstance(value, (int, float)):
             out[f"solver.{key}"] = value
-    a = config.acoustics
-    power = sound_power(
-        result,
-        source=source,
-        rigid_plane=a.rigid_plane,
-        plane_gap_mm=a.plane_gap_mm,
-        strip_thickness_mm=a.strip_thickness_mm,
-        element_size_mm=a.element_size_mm,
-        width_phase_deg=a.width_phase_deg,
-    ).summary()
+    power = sound_power(result, source=source).summary()  # the run's [acoustics] keys
     out["analysis_frequency_hz"] = power["frequencies_hz"][0]
     for s in power["spans"]:
         out[f"span[{s['name']}].sound_power_db"] = s["sound_power_db"][0]
