@@ -155,6 +155,37 @@ TEST(BeltModel, SynchronousKinematics) {
   RecordProperty("speed_ratio_error", std::to_string(cam / crank / (22.0 / 48.0) - 1.0));
 }
 
+// IDA watches only the roots of the contacts whose tooth is near its pulley (a pool of
+// slots refreshed every 50 us): 10 ms of a loaded drive at 2000 r/min, teeth running on
+// and off both pulleys, gives the same states and events as watching every root. (Sampled
+// at the refresh interval, so that IDA is asked for the same output times both ways: its
+// first step after a restart depends on the next output time, and the impacts make the
+// motion sensitive to that.)
+TEST(BeltModel, WatchingOnlyNearbyContactsChangesNothing) {
+  auto windowed = assemble(crank_cam(2000.0, 300.0, 5.0));
+  auto every = assemble(crank_cam(2000.0, 300.0, 5.0));
+  every->system->watch_all_roots();
+  const SimulationResult a = simulate_window(*windowed, 0.0, kRootRefreshInterval, 201);
+  const SimulationResult b = simulate_window(*every, 0.0, kRootRefreshInterval, 201);
+  const int pairs = windowed->teeth * windowed->pulleys;
+  EXPECT_LT(windowed->system->watched_count(), pairs / 2);
+  EXPECT_LT(windowed->system->root_count(), every->system->root_count() / 2);
+  EXPECT_GT(a.stats.events, 100);
+  EXPECT_EQ(a.stats.events, b.stats.events);
+  EXPECT_EQ(a.stats.steps, b.stats.steps);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < a.tooth_state.size(); ++k) {
+    worst = std::max(worst, std::abs(a.tooth_state[k] - b.tooth_state[k]));
+  }
+  EXPECT_LE(worst, 1e-12);
+  RecordProperty("watched_pairs", std::to_string(windowed->system->watched_count()) + " of " +
+                                      std::to_string(pairs));
+  RecordProperty("roots", std::to_string(windowed->system->root_count()) + " of " +
+                              std::to_string(every->system->root_count()));
+  RecordProperty("wall_s_windowed_every",
+                 std::to_string(a.stats.wall_s) + " " + std::to_string(b.stats.wall_s));
+}
+
 }  // namespace
 }  // namespace beltcore
 

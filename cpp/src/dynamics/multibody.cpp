@@ -31,9 +31,82 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
     BELTCORE_DEMAND(e->body_a() >= 0 && e->body_a() < body_count && e->body_b() >= -1 &&
                         e->body_b() < body_count,
                     "element body index out of range");
-    root_offset_.push_back(root_total_);
-    root_total_ += e->root_count();
+    if (e->root_count() > 0 && e->windowed_roots()) {
+      root_offset_.push_back(-1);  // a block of the pool while watched
+      block_size_ = std::max(block_size_, e->root_count());
+    } else {
+      root_offset_.push_back(fixed_roots_);
+      fixed_roots_ += e->root_count();
+    }
   }
+  root_total_ = fixed_roots_;
+  if (block_size_ > 0) root_refresh_interval_s_ = kRootRefreshInterval;
+}
+
+void MultibodySystem::watch_all_roots() {
+  fixed_roots_ = 0;
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    root_offset_[e] = fixed_roots_;
+    fixed_roots_ += elements_[e]->root_count();
+  }
+  root_total_ = fixed_roots_;
+  block_size_ = watched_ = 0;
+  free_blocks_.clear();
+  root_refresh_interval_s_ = 0.0;
+}
+
+MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const double* y,
+                                                           double horizon_s) {
+  return refresh_roots(t, y, horizon_s, true);
+}
+
+MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const double* y,
+                                                           double horizon_s, bool check) {
+  if (block_size_ == 0) return RootChange::kNone;
+  double z[12];
+  // Which windowed elements must be watched; release the others' blocks first.
+  std::vector<int> wanted;
+  bool reassigned = false;
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const ForceElement& element = *elements_[e];
+    if (element.root_count() == 0 || !element.windowed_roots()) continue;
+    gather(static_cast<int>(e), t, y, z);
+    const bool watch = element.watch_roots(z, horizon_s);
+    if (watch && root_offset_[e] < 0) wanted.push_back(static_cast<int>(e));
+    if (!watch && root_offset_[e] >= 0) {
+      free_blocks_.push_back(root_offset_[e]);
+      root_offset_[e] = -1;
+      --watched_;
+      reassigned = true;
+    }
+  }
+  RootChange change = reassigned ? RootChange::kReassigned : RootChange::kNone;
+  if (wanted.size() > free_blocks_.size()) {
+    // Grow the pool by half as much again as is watched now (blocks keep their places).
+    const int blocks = (root_total_ - fixed_roots_) / block_size_;
+    const int needed = watched_ + static_cast<int>(wanted.size());
+    const int grown = std::max(blocks + 8, needed + needed / 2 + 8);
+    for (int b = grown - 1; b >= blocks; --b)
+      free_blocks_.push_back(fixed_roots_ + b * block_size_);
+    root_total_ = fixed_roots_ + grown * block_size_;
+    change = RootChange::kResized;
+  }
+  std::vector<double> g(block_size_);
+  for (int e : wanted) {
+    root_offset_[e] = free_blocks_.back();
+    free_blocks_.pop_back();
+    ++watched_;
+    if (change == RootChange::kNone) change = RootChange::kReassigned;
+    if (!check) continue;
+    // A newly watched element must not have crossed a root unseen.
+    gather(e, t, y, z);
+    elements_[e]->roots(t, z, g.data());
+    for (int i = 0; i < elements_[e]->root_count(); ++i) {
+      BELTCORE_DEMAND(g[i] > 0.0, "a contact changed mode while its roots were not watched (t = " +
+                                      std::to_string(t) + " s)");
+    }
+  }
+  return change;
 }
 
 void MultibodySystem::body_state(int body, double t, const double* y, double* q, double* u) const {
@@ -168,16 +241,21 @@ void MultibodySystem::differential_ids(double* id) const {
 
 void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, double* g) {
   double z[12];
+  // Free pool slots (and the unused ends of blocks) hold a constant positive value.
+  std::fill(g + fixed_roots_, g + root_total_, 1.0);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (elements_[e]->root_count() == 0) continue;
+    if (elements_[e]->root_count() == 0 || root_offset_[e] < 0) continue;
     gather(static_cast<int>(e), t, y, z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }
 }
 
 void MultibodySystem::root_directions(int* direction) const {
+  std::fill(direction + fixed_roots_, direction + root_total_, 0);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (elements_[e]->root_count() > 0) elements_[e]->root_directions(direction + root_offset_[e]);
+    if (elements_[e]->root_count() > 0 && root_offset_[e] >= 0) {
+      elements_[e]->root_directions(direction + root_offset_[e]);
+    }
   }
 }
 
@@ -188,7 +266,7 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
   double z[12];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int count = elements_[e]->root_count();
-    if (count == 0) continue;
+    if (count == 0 || root_offset_[e] < 0) continue;
     const int* mine = found + root_offset_[e];
     bool any = false;
     for (int i = 0; i < count; ++i) any |= mine[i] != 0;
@@ -206,6 +284,15 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
     gather(static_cast<int>(e), t, y, z);
     elements_[e]->initialise_modes(t, z);
   }
+  if (block_size_ == 0) return;  // every root watched all the time
+  // Watch afresh: the roots of the elements near their partners now.
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (elements_[e]->root_count() > 0 && elements_[e]->windowed_roots()) root_offset_[e] = -1;
+  }
+  free_blocks_.clear();
+  watched_ = 0;
+  root_total_ = fixed_roots_;
+  refresh_roots(t, y, 0.0, false);
 }
 
 double MultibodySystem::kinetic_energy(double t, const double* y) const {

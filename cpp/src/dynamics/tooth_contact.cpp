@@ -65,9 +65,7 @@ template <typename S>
 bool ToothPulleyContact::near(const S* z) const {
   const double dx = value_of(z[0]) - value_of(z[6]);
   const double dy = value_of(z[1]) - value_of(z[7]);
-  const double reach = std::max(pulley_.land_radius_m, pulley_.surface_radius_m) +
-                       element_.pitch_m + element_.tooth_height_m + element_.land_m +
-                       element_.back_m;
+  const double reach = reach_m();
   return dx * dx + dy * dy < reach * reach;
 }
 
@@ -305,6 +303,17 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
     }
   }
   return discontinuous;
+}
+
+bool ToothPulleyContact::watch_roots(const double* z, double horizon_s) const {
+  if (std::any_of(active_.begin(), active_.begin() + point_count_, [](bool a) { return a; })) {
+    return true;
+  }
+  const double dx = z[0] - z[6], dy = z[1] - z[7];
+  const double speed = std::hypot(z[3] - z[9], z[4] - z[10]);
+  const double margin = 2.0 * speed * horizon_s + 1e-3;
+  const double reach = reach_m() + margin;
+  return dx * dx + dy * dy < reach * reach;
 }
 
 bool ToothPulleyContact::inert(const double* z) const {

@@ -323,21 +323,32 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   check(IDASetLinearSolver(mem.get(), solver.get(), matrix.get()), "IDASetLinearSolver", t0);
   check(IDASetJacFn(mem.get(), jacobian_callback), "IDASetJacFn", t0);
   check(IDASetId(mem.get(), id.get()), "IDASetId", t0);
-  if (options.max_step_s > 0.0)
-    check(IDASetMaxStep(mem.get(), options.max_step_s), "IDASetMaxStep", t0);
+  // Watched roots are refreshed at most `refresh` apart; a step is at most that long, so
+  // a step checked for roots ends within `horizon` of the refresh that chose them.
+  const double refresh = system.root_refresh_interval_s();
+  double max_step = options.max_step_s;
+  if (refresh > 0.0) max_step = max_step > 0.0 ? std::min(max_step, refresh) : refresh;
+  const double horizon = refresh + 2.0 * max_step;
+  if (max_step > 0.0) check(IDASetMaxStep(mem.get(), max_step), "IDASetMaxStep", t0);
   if (options.initial_step_s > 0.0) {
     check(IDASetInitStep(mem.get(), options.initial_step_s), "IDASetInitStep", t0);
   }
   check(IDASetMaxNumSteps(mem.get(), options.max_steps_per_sample), "IDASetMaxNumSteps", t0);
   check(IDASetMaxOrd(mem.get(), options.max_order), "IDASetMaxOrd", t0);
-  const int roots = system.root_count();
-  std::vector<int> found(std::max(roots, 1), 0);
-  if (roots > 0) {
-    check(IDARootInit(mem.get(), roots, root_callback), "IDARootInit", t0);
-    std::vector<int> direction(roots, 0);
+  if (refresh > 0.0) system.refresh_roots(t0, N_VGetArrayPointer(y.get()), horizon);
+  int roots = 0;
+  std::vector<int> found(1, 0), direction;
+  // (Re)initialises IDA's root finding for the system's present root functions.
+  auto init_roots = [&](double t) {
+    roots = system.root_count();
+    found.assign(std::max(roots, 1), 0);
+    if (roots == 0) return;
+    check(IDARootInit(mem.get(), roots, root_callback), "IDARootInit", t);
+    direction.assign(roots, 0);
     system.root_directions(direction.data());
-    check(IDASetRootDirection(mem.get(), direction.data()), "IDASetRootDirection", t0);
-  }
+    check(IDASetRootDirection(mem.get(), direction.data()), "IDASetRootDirection", t);
+  };
+  init_roots(t0);
 
   IntegratorStats stats;
   Counters since;  // counters at the start of the current IDA life
@@ -363,6 +374,31 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   };
   consistent_ic(t0, t_first > t0 ? t_first : t0 + dt);
 
+  auto restart = [&](double t) {
+    const Counters now = read_counters(mem.get());
+    accumulate(stats, now, since);
+    check(IDAReInit(mem.get(), t, y.get(), yp.get()), "IDAReInit", t);
+    since = read_counters(mem.get());
+    // The linear solver's counters restart at its initialisation in the next
+    // IDASolve, not here (IDA's own restart at IDAReInit).
+    since.jacobians = since.linear_residuals = 0;
+    ++stats.reinitialisations;
+  };
+  auto refresh_roots_at = [&](double t) {
+    switch (system.refresh_roots(t, N_VGetArrayPointer(y.get()), horizon)) {
+      case DaeSystem::RootChange::kNone:
+        break;
+      case DaeSystem::RootChange::kReassigned:
+        system.root_directions(direction.data());
+        check(IDASetRootDirection(mem.get(), direction.data()), "IDASetRootDirection", t);
+        break;
+      case DaeSystem::RootChange::kResized:
+        restart(t);
+        init_roots(t);
+        break;
+    }
+  };
+
   // March over the exact output grid, handling events on the way.
   double t_now = t0;
   for (long k = 0; k < samples; ++k) {
@@ -371,9 +407,17 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
       int same_time_roots = 0;
       double t_last_root = t_now;
       while (true) {
+        // Watch the roots that may cross before the next refresh (y is the state at
+        // t_now). A resized pool restarts IDA; reassigned slots keep their signs.
+        if (refresh > 0.0) refresh_roots_at(t_now);
         sunrealtype tret = t_now;
-        const int flag = IDASolve(mem.get(), tk, &tret, y.get(), yp.get(), IDA_NORMAL);
+        const double tout = refresh > 0.0 ? std::min(tk, t_now + refresh) : tk;
+        const int flag = IDASolve(mem.get(), tout, &tret, y.get(), yp.get(), IDA_NORMAL);
         rethrow_callback_error();
+        if (flag >= 0 && flag != IDA_ROOT_RETURN && tout < tk) {
+          t_now = tret;
+          continue;
+        }
         if (flag == IDA_ROOT_RETURN) {
           t_now = tret;
           same_time_roots = tret <= t_last_root ? same_time_roots + 1 : 0;
@@ -387,14 +431,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
           ++stats.events;
           if (system.handle_event(tret, found.data(), N_VGetArrayPointer(y.get()),
                                   N_VGetArrayPointer(yp.get()))) {
-            const Counters now = read_counters(mem.get());
-            accumulate(stats, now, since);
-            check(IDAReInit(mem.get(), tret, y.get(), yp.get()), "IDAReInit", tret);
-            since = read_counters(mem.get());
-            // The linear solver's counters restart at its initialisation in the next
-            // IDASolve, not here (IDA's own restart at IDAReInit).
-            since.jacobians = since.linear_residuals = 0;
-            ++stats.reinitialisations;
+            restart(tret);
             consistent_ic(tret, tk);
             // An event on the sample time itself: the re-initialised state is the sample
             // (IDA cannot start a step of zero length).

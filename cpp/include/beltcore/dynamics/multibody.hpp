@@ -75,6 +75,12 @@ class ForceElement {
   virtual void root_directions(int* direction) const {
     for (int i = 0; i < root_count(); ++i) direction[i] = 0;
   }
+  /// Whether the element's roots are watched only while watch_roots says so (a contact
+  /// far from its partner has nothing to report). Default: always watched.
+  virtual bool windowed_roots() const { return false; }
+  /// For a windowed element: whether any of its roots could change sign within
+  /// `horizon_s` of this state. While false, its roots must all be positive.
+  virtual bool watch_roots(const double* /*z*/, double /*horizon_s*/) const { return true; }
   /// Sets the modes from the state (at the start of a run).
   virtual void initialise_modes(double /*t*/, const double* /*z*/) {}
   /// Updates the modes after root crossings; found[i] is +1 / -1 for a rising / falling
@@ -102,6 +108,9 @@ class ForceElementT : public ForceElement {
   }
 };
 
+/// Longest time between two refreshes of the watched roots, s (MultibodySystem).
+inline constexpr double kRootRefreshInterval = 50e-6;
+
 /// The assembled system. Bodies and elements are fixed after construction (frozen
 /// model); the state lives in the integrator's vectors.
 class MultibodySystem : public DaeSystem {
@@ -121,8 +130,18 @@ class MultibodySystem : public DaeSystem {
   void roots(double t, const double* y, const double* yp, double* g) override;
   void root_directions(int* direction) const override;
   bool handle_event(double t, const int* found, double* y, double* yp) override;
+  double root_refresh_interval_s() const override { return root_refresh_interval_s_; }
+  /// Watches the roots of the elements that need it (a pool of slots, each windowed
+  /// element taking a block of it while watched); grows the pool when it is full.
+  RootChange refresh_roots(double t, const double* y, double horizon_s) override;
+  /// Watched windowed elements, for diagnostics.
+  int watched_count() const { return watched_; }
+  /// Watches every root all the time (no pool, no refreshes): the reference the
+  /// windowed roots must reproduce.
+  void watch_all_roots();
 
-  /// Sets every element's modes from the state y at time t (call before integrating).
+  /// Sets every element's modes from the state y at time t (call before integrating),
+  /// and which roots are watched (root_count() is valid from here on).
   void initialise_modes(double t, const double* y);
   /// The elements (for reading forces and modes in outputs).
   const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
@@ -152,6 +171,7 @@ class MultibodySystem : public DaeSystem {
 
  private:
   void gather(int element, double t, const double* y, double* z) const;
+  RootChange refresh_roots(double t, const double* y, double horizon_s, bool check);
   // Visits the Jacobian entries in their fixed order: sink(row, column, value). With
   // y == nullptr only the structure is wanted (values 0).
   template <typename Sink>
@@ -159,9 +179,13 @@ class MultibodySystem : public DaeSystem {
 
   std::vector<Body> bodies_;
   std::vector<std::unique_ptr<ForceElement>> elements_;
-  std::vector<int> index_;        // (3 x bodies) free index or -1
-  std::vector<double> mass_;      // (n) mass or inertia of each free coordinate
-  std::vector<int> root_offset_;  // (elements) first root of each element
+  std::vector<int> index_;    // (3 x bodies) free index or -1
+  std::vector<double> mass_;  // (n) mass or inertia of each free coordinate
+  // Roots: fixed elements' slots first, then the pool of blocks for windowed elements.
+  std::vector<int> root_offset_;  // (elements) first root of each element, -1 unwatched
+  std::vector<int> free_blocks_;  // offsets of the pool's free blocks
+  int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
+  double root_refresh_interval_s_ = 0.0;
   // Cache of the prescribed coordinates at the last time asked (3 x bodies).
   mutable std::vector<double> prescribed_value_, prescribed_rate_;
   mutable double prescribed_time_ = 0.0;

@@ -104,6 +104,10 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   void root_directions(int* direction) const override;
   void initialise_modes(double t, const double* z) override;
   bool update_modes(double t, const int* found, const double* z) override;
+  /// Watched while a point is in contact or the tooth may come within the pulley's reach
+  /// in `horizon_s` at twice its present speed relative to the pulley centre, plus 1 mm.
+  bool windowed_roots() const override { return true; }
+  bool watch_roots(const double* z, double horizon_s) const override;
   /// No point in contact, or the tooth out of the pulley's reach: no force.
   bool inert(const double* z) const override;
   double dissipated_power(double t, const double* z) const override;
@@ -127,6 +131,11 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   // is too far from the pulley for any contact.
   template <typename S>
   struct PointState;
+  /// Distance from the pulley centre within which the element's centre can touch it, m.
+  double reach_m() const {
+    return std::max(pulley_.land_radius_m, pulley_.surface_radius_m) + element_.pitch_m +
+           element_.tooth_height_m + element_.land_m + element_.back_m;
+  }
   template <typename S>
   bool near(const S* z) const;
   template <typename S>

@@ -50,7 +50,8 @@ class DaeSystem {
   /// Writes 1.0 for differential and 0.0 for algebraic components (length n), as IDASetId.
   virtual void differential_ids(double* id) const = 0;
 
-  /// Number of root functions (fixed; an inactive one should keep a constant sign).
+  /// Number of root functions (fixed between refresh_roots calls that return kResized; an
+  /// inactive one should keep a constant sign).
   virtual int root_count() const { return 0; }
 
   /// Root functions g (length root_count()). Events are located where one changes sign.
@@ -60,6 +61,22 @@ class DaeSystem {
   /// only, 0 both. Default: both.
   virtual void root_directions(int* direction) const {
     for (int i = 0; i < root_count(); ++i) direction[i] = 0;
+  }
+
+  /// What refresh_roots changed.
+  enum class RootChange { kNone, kReassigned, kResized };
+
+  /// Interval (s) at which the integrator calls refresh_roots, at most; 0 (default): the
+  /// root functions are fixed and refresh_roots is never called.
+  virtual double root_refresh_interval_s() const { return 0.0; }
+
+  /// Called between IDASolve calls (at most root_refresh_interval_s() apart, and after
+  /// every event) with the state y at t. A system may watch only the root functions that
+  /// can change sign within `horizon_s` of t, keeping every unwatched slot at a constant
+  /// sign: kReassigned if slots changed meaning (the directions must be set again),
+  /// kResized if root_count() changed (the roots must be initialised again).
+  virtual RootChange refresh_roots(double /*t*/, const double* /*y*/, double /*horizon_s*/) {
+    return RootChange::kNone;
   }
 
   /// Called at a located event time t with found[i] = +1 / -1 for roots that crossed
