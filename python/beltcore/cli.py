@@ -12,6 +12,9 @@ import math
 import sys
 import textwrap
 from pathlib import Path
+from typing import Any
+
+import tomllib
 
 from beltcore import __version__
 from beltcore.config import builtin_layouts, load_config, read_config_text, resolve_spec
@@ -367,6 +370,25 @@ def _check_revolutions(args: argparse.Namespace) -> None:
         raise ConfigError("validate", "--jobs", "must be >= 1", args.jobs)
 
 
+def _parse_settings(command: str, items: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` arguments: a dotted configuration key and a TOML value."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(
+                command, "--set", "must be KEY=VALUE (a dotted configuration key)", item
+            )
+        try:
+            out[key] = tomllib.loads(f"value = {text.strip()}")["value"]
+        except tomllib.TOMLDecodeError:
+            raise ConfigError(
+                command, "--set", "VALUE must be a TOML value (quote strings)", item
+            ) from None
+    return out
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     from beltcore.validation.matrix import validate
 
@@ -375,6 +397,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     names = None
     if args.cases:
         names = [n.strip() for part in args.cases for n in part.split(",") if n.strip()]
+    settings = _parse_settings("validate", args.set or [])
     bar, progress = _progress_bar(args.quiet, "validate")
     try:
         tables = validate(
@@ -385,6 +408,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             record_revolutions=args.record_revolutions,
             jobs=args.jobs,
             sensitivity=args.sensitivity,
+            settings=settings,
             progress=progress,
         )
     finally:
@@ -532,6 +556,7 @@ EXAMPLES = {
           beltcore validate -o validation            # all 18 cases, 2 + 2 revolutions each
           beltcore validate --cases L3-350N-2000rpm,L3-350N-1000rpm --jobs 2
           beltcore validate --record-revolutions 0.5 --settle-revolutions 0.5 --sensitivity
+          beltcore validate --set contact.angle_of_applied_force_rad=0.349 -o variant
     """,
     "compare": """
         examples:
@@ -677,6 +702,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record-revolutions", type=float, help="override [simulation]")
     p.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
     p.add_argument("--sensitivity", action="store_true", help="also run the rows of Tables 4 and 5")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="set a configuration key in every case, after its parameter set (repeatable; "
+        "a TOML value), e.g. contact.point_of_applied_force_mm=0",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar and no tables printed")
     p.set_defaults(func=cmd_validate)
 

@@ -165,6 +165,63 @@ def test_validate_bad_input_is_one_line(cli, tmp_path):
     )
 
 
+def test_validate_set_runs_a_model_variant_through_the_matrix(cli, tmp_path):
+    # The flank force along the flank's own normal at the tooth root (the conservative
+    # flank law) on one case: the tables show the values used and name the settings.
+    runs = {}
+    for name, extra in (
+        ("paper", []),
+        ("variant", ["--set", "contact.point_of_applied_force_mm=0", "--set", "belt.teeth = 217"]),
+    ):
+        out = tmp_path / name
+        args = ["validate", "--cases", "L3-350N-1000rpm", "-o", str(out), "--quiet", *extra]
+        # a quarter turn: the teeth take up the backlash and bear on their flanks
+        result = cli(*args, "--settle-revolutions", "0", "--record-revolutions", "0.25")
+        assert result.code == 0, result.err
+        with (out / "table6.csv").open() as f:
+            runs[name] = (next(iter(csv.DictReader(f))), (out / "table6.md").read_text())
+    paper, variant = runs["paper"][0], runs["variant"][0]
+    assert paper["point_of_applied_force_mm"] == "1.44"
+    assert variant["point_of_applied_force_mm"] == "0"
+    assert variant["parameter_set"] == "table6-4 + --set"
+    assert runs["variant"][1].startswith(
+        "# Simulated and measured sound power at the meshing frequency (paper Table 6 analogue)"
+        " (with contact.point_of_applied_force_mm = 0, belt.teeth = 217)\n"
+    )
+    assert variant["simulated_db"] != paper["simulated_db"]  # the setting reached the model
+
+
+def test_validate_set_bad_input_is_one_line(cli, tmp_path):
+    cases = (
+        (
+            ["--set", "contact.x"],
+            "validate: --set: must be KEY=VALUE (a dotted configuration key) (got 'contact.x')",
+        ),
+        (
+            ["--set", "contact.backlash_mm=abc"],
+            "validate: --set: VALUE must be a TOML value "
+            "(quote strings) (got 'contact.backlash_mm=abc')",
+        ),
+        (
+            ["--set", "contact.bogus_mm=1"],
+            "L3-350N-1000rpm (paper-layout-3): contact.bogus_mm: "
+            "unknown key; did you mean 'backlash_mm'?",
+        ),
+        (
+            ["--sensitivity", "--set", "belt.bending_stiffness_nmm_per_deg=10"],
+            "validate: --set: "
+            "cannot set a parameter the sensitivity runs vary (got "
+            "'belt.bending_stiffness_nmm_per_deg')",
+        ),
+    )
+    for extra, message in cases:
+        result = cli(
+            "validate", "--cases", "L3-350N-1000rpm", "-o", str(tmp_path), "--quiet", *extra
+        )
+        assert result.code == 2
+        assert result.err == f"error: {message}\n"
+
+
 def test_sensitivity_runs_each_distinct_row_of_tables_4_and_5_once(data):
     from beltcore.validation.matrix import sensitivity_runs
 

@@ -21,12 +21,13 @@ layout's own radiation keys (the rigid plate beneath the paper's rig). The table
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from beltcore.errors import ConfigError
 from beltcore.sweep import CaseRecord, run_cases, write_csv
 from beltcore.validation import (
     PARAMETER_KEYS,
@@ -361,15 +362,32 @@ def validate(
     record_revolutions: float | None = None,
     jobs: int | None = 1,
     sensitivity: bool = False,
+    settings: Mapping[str, Any] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
     """Runs the matrix (or the named cases), writes the tables into ``out_dir`` and
-    returns their rows by table name."""
+    returns their rows by table name. ``settings`` (dotted configuration keys) apply to
+    every case after its parameter set: a model variant run through the whole matrix;
+    the tables show the values used and name the settings in their titles."""
     data = load_paper_data()
     cases = [data.case(n) for n in case_names] if case_names else data.cases()
     fixed = data.parameter(parameter_set) if parameter_set else None
-    runs = [(case, fixed or data.default_parameters(case)) for case in cases]
-    overrides: dict[str, Any] = {}
+    settings = dict(settings or {})
+    varied = {f"{table}.{field}": key for key, (table, field) in PARAMETER_KEYS.items()}
+    changed = {varied[k]: v for k, v in settings.items() if k in varied}
+    if changed and sensitivity:
+        key = next(k for k in settings if k in varied)
+        raise ConfigError(
+            "validate", "--set", "cannot set a parameter the sensitivity runs vary", key
+        )
+
+    def with_settings(params: ParameterSet) -> ParameterSet:
+        if not changed:
+            return params
+        return params.model_copy(update={**changed, "name": f"{params.name} + --set"})
+
+    runs = [(case, with_settings(fixed or data.default_parameters(case))) for case in cases]
+    overrides: dict[str, Any] = dict(settings)
     if settle_revolutions is not None:
         overrides["simulation.settle_revolutions"] = settle_revolutions
     if record_revolutions is not None:
@@ -394,18 +412,30 @@ def validate(
         "trends": trend_rows(runs, main),
     }
     tables["summary"] = summary_rows(tables["table6"])
+    suffix = ""
+    if settings:
+        suffix = " (with " + ", ".join(f"{k} = {v!r}" for k, v in settings.items()) + ")"
     write_table(
         out,
         "table6",
         TABLE6_COLUMNS,
         tables["table6"],
-        "Simulated and measured sound power at the meshing frequency (paper Table 6 analogue)",
+        "Simulated and measured sound power at the meshing frequency (paper Table 6 analogue)"
+        + suffix,
     )
     write_table(
-        out, "trends", TREND_COLUMNS, tables["trends"], "Trends of the simulated sound power"
+        out,
+        "trends",
+        TREND_COLUMNS,
+        tables["trends"],
+        "Trends of the simulated sound power" + suffix,
     )
     write_table(
-        out, "summary", SUMMARY_COLUMNS, tables["summary"], "Bias and RMS error vs measurements"
+        out,
+        "summary",
+        SUMMARY_COLUMNS,
+        tables["summary"],
+        "Bias and RMS error vs measurements" + suffix,
     )
     if sensitivity:
         tables["sensitivity"] = sensitivity_rows(data, sens_runs, sens)
@@ -414,6 +444,6 @@ def validate(
             "sensitivity",
             SENSITIVITY_COLUMNS,
             tables["sensitivity"],
-            "Sensitivity to the parameters of paper Tables 4 and 5",
+            "Sensitivity to the parameters of paper Tables 4 and 5" + suffix,
         )
     return tables
