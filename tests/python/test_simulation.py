@@ -235,19 +235,24 @@ def test_ctrl_c_stops_a_run_promptly(write_toml, tmp_path):
     import subprocess
     import sys
     import time
-    from pathlib import Path
 
     # Interrupted while still settling: no sample yet, the integrator polls on its own.
     long_run = SMALL.replace("settle_revolutions = 0.25", "settle_revolutions = 20.0")
-    exe = Path(sys.executable).with_name("beltcore")
     out = tmp_path / "out"
+    # The console script's own code path (beltcore.cli.main), told to say when its
+    # imports are done, so that the signal lands in the run on a slow machine too.
+    script = (
+        "import sys; from beltcore.cli import main; print('imported', flush=True); "
+        "sys.exit(main(sys.argv[1:]))"
+    )
     proc = subprocess.Popen(
-        [str(exe), "run", write_toml(long_run), "-o", str(out), "--quiet"],
+        [sys.executable, "-c", script, "run", write_toml(long_run), "-o", str(out), "--quiet"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(2.0)
+    assert proc.stdout.readline() == "imported\n"
+    time.sleep(1.0)
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
