@@ -355,10 +355,13 @@ class SimulationConfig(_Strict):
     max_step_us: float = Field(
         50.0,
         gt=0,
+        le=50,
         description="Longest integration step, microseconds. Where no contact event keeps "
         "the steps short (a belt at rest, slow drives) the error control alone lets BDF "
         "steps grow until span vibrations lose 1-4 % in frequency; 50 us keeps the first "
-        "three modes of a 300 mm span (82-246 Hz) at their converged frequencies.",
+        "three modes of a 300 mm span (82-246 Hz) at their converged frequencies. "
+        "At most 50: the contact roots IDA watches are chosen afresh every 50 us of "
+        "simulated time, and a longer step could carry a tooth into contact unwatched.",
     )
 
 

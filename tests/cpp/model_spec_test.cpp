@@ -60,6 +60,9 @@ TEST(ModelSpec, InvariantMessages) {
   j["pulley"][1]["load_torque_n_m"] = 0.0;
   EXPECT_EQ(message_of(j), "pulley: exactly one pulley must have a drive (speed) (got 2 driven)");
   j = spec_to_json(two_pulley());
+  j["simulation"]["max_step_s"] = 1e-4;  // longer than the watched roots' refresh interval
+  EXPECT_EQ(message_of(j), "simulation.max_step_s: must be in (0, 5e-05] (got 0.0001)");
+  j = spec_to_json(two_pulley());
   j["pulley"][1]["name"] = "crank";
   EXPECT_EQ(message_of(j), "pulley[1].name: must be unique (got 'crank')");
   j = spec_to_json(two_pulley());
