@@ -624,6 +624,8 @@ def _describe(error: dict[str, Any]) -> tuple[str, bool]:
         return f"must be >= {show_value(ctx.get('ge'))}", True
     if kind == "less_than":
         return f"must be < {show_value(ctx.get('lt'))}", True
+    if kind == "less_than_equal":
+        return f"must be <= {show_value(ctx.get('le'))}", True
     if kind in ("too_short", "too_long"):
         if error["loc"] and error["loc"][-1] in ("pulley",):
             return f"needs at least {ctx.get('min_length')} entries", False

@@ -134,6 +134,10 @@ def test_tension_without_adjust_is_only_compared():
             ("speed_rpm = 2000.0", "speed_rpm = 0.0"),
             "pulley[0].drive.speed_rpm: must be > 0 (got 0)",
         ),
+        (
+            ("[preload]", "[simulation]\nmax_step_us = 100.0\n\n[preload]"),
+            "simulation.max_step_us: must be <= 50 (got 100)",
+        ),
     ],
 )
 def test_validation_errors_name_key_rule_and_value(edit, message):
