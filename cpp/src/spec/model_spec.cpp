@@ -292,7 +292,8 @@ void validate(const ModelSpec& spec) {
   require_positive("simulation.absolute_tolerance_m", sim.absolute_tolerance_m);
   require_positive("simulation.velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s);
   if (!(sim.max_step_s > 0.0 && sim.max_step_s <= kMaxStepLimit)) {
-    throw InputError("simulation.max_step_s", "must be in (0, 5e-05]",
+    throw InputError("simulation.max_step_s",
+                     "must be in (0, " + format_number(kMaxStepLimit) + "]",
                      format_number(sim.max_step_s));
   }
   if (sim.max_order < 1 || sim.max_order > 5) {

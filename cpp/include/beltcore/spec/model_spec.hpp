@@ -106,11 +106,11 @@ struct ContactSpec {
   double tip_clearance_m = 0.0;  ///< groove depth minus tooth height, m
 };
 
-/// Integration and output. JSON object "simulation".
 /// Longest integration step a spec may ask for, s: the contact roots IDA watches are
 /// chosen afresh this often (kRootRefreshInterval of dynamics/multibody.hpp).
 inline constexpr double kMaxStepLimit = 50e-6;
 
+/// Integration and output. JSON object "simulation".
 struct SimulationSpec {
   double settle_revolutions = 0.0;          ///< of the driving pulley, discarded transient
   double record_revolutions = 0.0;          ///< of the driving pulley, recorded
