@@ -411,7 +411,11 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         // t_now). A resized pool restarts IDA; reassigned slots keep their signs.
         if (refresh > 0.0) refresh_roots_at(t_now);
         sunrealtype tret = t_now;
-        const double tout = refresh > 0.0 ? std::min(tk, t_now + refresh) : tk;
+        // The next sample itself when it is due within the refresh interval (give or take
+        // rounding: t_now + refresh may fall an ulp short of the sample time, which would
+        // make IDA check the roots over other subintervals than with every root watched).
+        const bool sample_due = refresh <= 0.0 || tk - t_now <= refresh * (1.0 + 1e-9);
+        const double tout = sample_due ? tk : t_now + refresh;
         const int flag = IDASolve(mem.get(), tout, &tret, y.get(), yp.get(), IDA_NORMAL);
         rethrow_callback_error();
         if (flag >= 0 && flag != IDA_ROOT_RETURN && tout < tk) {
