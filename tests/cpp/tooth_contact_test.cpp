@@ -107,6 +107,44 @@ TEST(ToothContact, FlankForceOpposesTheOffset) {
   EXPECT_GT(f[5], 0.0);  // the tooth drives the pulley forward (counter-clockwise)
 }
 
+// The force never pulls, yet a contact stays until its gap opens. A land point 20 um deep
+// moving out at 50 mm/s (the damper would pull: -k g - c g' = 20 N - 50 N) exerts no force
+// but stays in contact, its separation root the gap (negated); turned back at the same
+// depth, it pushes with -k g - c g' at once. (Released at F = 0 instead, it would have no
+// force until its gap opened and closed again, however deep it went meanwhile.)
+TEST(ToothContact, PenetratingPointPushesAgainWhenItTurnsBack) {
+  Fixture fx;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  const double lift = -20e-6, speed = 0.05;
+  const double ry = fx.Rc * std::cos(fx.psi) - fx.element.land_m + lift;
+  const double r_land = std::hypot(fx.Rc * std::sin(fx.psi), ry);
+  const double gap = r_land - fx.pulley.land_radius_m;
+  const double rate = ry / r_land * speed;  // land gap rate moving out at `speed`
+  ASSERT_LT(gap, -19e-6);
+  double out[12], in[12], g[10], f[6];
+  fx.seated(0.0, lift, out);
+  fx.seated(0.0, lift, in);
+  out[3] = speed, in[3] = -speed;  // the element's centre moves along x, radially
+  ASSERT_LT(-1e6 * gap - 1000.0 * rate, -25.0);
+  contact.initialise_modes(0.0, out);
+  EXPECT_TRUE(contact.active(0));
+  EXPECT_TRUE(contact.active(1));
+  EXPECT_FALSE(contact.active(2));  // the tip is clear of the groove bottom
+  contact.forces(0.0, out, f);
+  EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
+  contact.roots(0.0, out, g);
+  EXPECT_NEAR(g[0], -gap, 1e-12);
+  EXPECT_NEAR(g[2], -gap, 1e-12);
+  // Both lands push along their normals, each -k g - c g' (the modes unchanged).
+  const double push = -1e6 * gap + 1000.0 * rate;
+  contact.forces(0.0, in, f);
+  EXPECT_NEAR(f[0], 2.0 * push * ry / r_land, 1e-6 * push);
+  double normal[5];
+  contact.normal_forces(in, normal);
+  EXPECT_NEAR(normal[0], push, 1e-9 * push);
+  EXPECT_NEAR(normal[1], push, 1e-9 * push);
+}
+
 // Value and automatic derivatives agree with central finite differences.
 TEST(ToothContact, DerivativesMatchFiniteDifferences) {
   Fixture fx;

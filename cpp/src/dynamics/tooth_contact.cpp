@@ -172,6 +172,14 @@ S ToothPulleyContact::normal_force(const PointState<S>& st) const {
 }
 
 template <typename S>
+S ToothPulleyContact::contact_force(const PointState<S>& st) const {
+  // The force never pulls: where the damper would (a point moving out faster than the
+  // spring relaxes, g' > -k g / c) the point stays in contact with no force.
+  const S normal = normal_force(st);
+  return value_of(normal) > 0.0 ? normal : S(0.0);
+}
+
+template <typename S>
 S ToothPulleyContact::stick_stretch(int i, const PointState<S>& st, const S* z) const {
   // From the anchor, a material point of the pulley fixed at the last stick onset, to
   // the tooth point, along the slip direction.
@@ -194,7 +202,7 @@ void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
     const PointState<S> st = point_state(i, z);
-    const S normal = normal_force(st);
+    const S normal = contact_force(st);
     S tangential = S(0.0);
     if (friction) {
       tangential = friction_mode_[i] == 0
@@ -228,9 +236,11 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
       gi[0] = st.gate + kOnsetDepth;  // onset: the gap falls through -kOnsetDepth
       continue;
     }
-    const double normal = normal_force(st);
-    gi[0] = normal;  // separation: the force falls through 0
+    // Separation: the gap opens (a flank's own gap: leaving the groove does not release
+    // a loaded flank).
+    gi[0] = -value_of(st.gap);
     if (!friction) continue;
+    const double normal = contact_force(st);
     if (friction_mode_[i] == 0) {
       // Stick until the tangential force reaches the Coulomb limit.
       gi[1] = law_.friction_coefficient * normal - std::abs(stick_force(i, st, z));
@@ -271,8 +281,9 @@ void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
 
 bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const double* z) {
   // Only an onset makes the force jump (the damper's -c g' appears at g = 0, unless it
-  // ramps in): it needs a re-initialisation. Separation (F = 0) and the stick-slip changes
-  // keep the force continuous, so the new mode takes over without restarting the integrator.
+  // ramps in): it needs a re-initialisation. Separation (g = 0, where the force is
+  // max(0, -c g') = 0) and the stick-slip changes keep the force continuous, so the new
+  // mode takes over without restarting the integrator.
   bool discontinuous = false;
   const bool reach = near(z);
   for (int i = 0; i < point_count_; ++i) {
@@ -290,7 +301,7 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
     }
     if (!active_[i] || fi[1] == 0 || !reach) continue;
     const PointState<double> st = point_state(i, z);
-    const double normal = normal_force(st);
+    const double normal = contact_force(st);
     if (friction_mode_[i] == 0) {
       // Stick to slip: the slip opposes the tangential force.
       friction_mode_[i] = stick_force(i, st, z) > 0.0 ? -1 : 1;
@@ -327,7 +338,7 @@ void ToothPulleyContact::normal_forces(const double* z, double* out) const {
     out[i] = 0.0;
     if (!active_[i] || !reach) continue;
     const PointState<double> st = point_state(i, z);
-    out[i] = std::max(0.0, normal_force(st));
+    out[i] = contact_force(st);
   }
 }
 
@@ -352,11 +363,11 @@ double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
     const PointState<double> st = point_state(i, z);
-    const double depth = -st.gap, ramp = law_.damping_ramp_m;
-    const double share = ramp > 0.0 ? std::clamp(depth / ramp, 0.0, 1.0) : 1.0;
-    power += share * st.damping * st.gap_rate * st.gap_rate;
+    const double normal = contact_force(st);
+    // What the spring loses and the bodies do not gain: c g'^2 (times the ramp's share),
+    // or, while the damper would pull and the force is 0, the spring's whole -k g g'.
+    power += -(st.stiffness * value_of(st.gap) + normal) * value_of(st.gap_rate);
     if (law_.friction_coefficient > 0.0 && friction_mode_[i] != 0) {
-      const double normal = normal_force(st);
       power += law_.friction_coefficient * normal * std::abs(st.slip);
     } else if (law_.friction_coefficient > 0.0) {
       power += law_.stick_damping_n_s_per_m * st.slip * st.slip;

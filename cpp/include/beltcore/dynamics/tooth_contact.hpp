@@ -22,8 +22,12 @@
 ///     atan(2 d / 3 R) over the engaged depth jams it.)
 /// - plain pulley wrapped by the teeth: the tooth tip on the pulley surface;
 /// - any pulley wrapped by the back: the back at the two fulcrums (y = -back).
-/// Normal law: linear spring-damper F = -k g - c g', active between onset (g falls
-/// through 0) and separation (F falls through 0), so the force never pulls. Friction:
+/// Normal law: linear spring-damper on the penetration, F = max(0, -k g - c g'), active
+/// between onset (g falls through 0) and separation (g rises through 0 again). The force
+/// never pulls: a point moving out faster than the damped spring relaxes (g' > -k g / c)
+/// stays in contact with no force, and pushes again as soon as it turns back. (Separating
+/// at F = 0 instead would leave such a point penetrating with no force until its gap
+/// opened, however deep it was pushed back in meanwhile.) Friction:
 /// Coulomb with an elastic stick phase: while sticking, a tangential spring-damper (the
 /// contact's own stiffness and damping) holds the tooth point to an anchor on the pulley;
 /// it slips when the tangential force reaches mu F and sticks again when the slip stops,
@@ -140,8 +144,11 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   bool near(const S* z) const;
   template <typename S>
   PointState<S> point_state(int i, const S* z) const;
+  // The spring-damper law (may be negative) and the force it exerts (never pulling).
   template <typename S>
   S normal_force(const PointState<S>& st) const;
+  template <typename S>
+  S contact_force(const PointState<S>& st) const;
   template <typename S>
   S stick_stretch(int i, const PointState<S>& st, const S* z) const;
   template <typename S>
