@@ -240,9 +240,12 @@ def test_ctrl_c_stops_a_run_promptly(write_toml, tmp_path):
     long_run = SMALL.replace("settle_revolutions = 0.25", "settle_revolutions = 20.0")
     out = tmp_path / "out"
     # The console script's own code path (beltcore.cli.main), told to say when its
-    # imports are done, so that the signal lands in the run on a slow machine too.
+    # imports are done, so that the signal lands in the run on a slow machine too. With
+    # Ctrl-C's handling of a terminal's foreground process: a test run started in the
+    # background by a non-interactive shell inherits SIGINT ignored, and so would the run.
     script = (
-        "import sys; from beltcore.cli import main; print('imported', flush=True); "
+        "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        "from beltcore.cli import main; print('imported', flush=True); "
         "sys.exit(main(sys.argv[1:]))"
     )
     proc = subprocess.Popen(
