@@ -343,11 +343,12 @@ class SimulationConfig(_Strict):
         1.0e-5, gt=0, description="IDA absolute tolerance on positions, mm."
     )
     velocity_tolerance_mm_per_s: float = Field(
-        0.1,
+        1.0,
         gt=0,
-        description="IDA absolute tolerance on velocities, mm/s. Tighter values make the "
-        "integrator follow the belt's 10-30 kHz cord oscillations step by step; 1 mm/s lets "
-        "the cam's torsional oscillation grow over revolutions (a numerical instability).",
+        description="IDA absolute tolerance on velocities, mm/s. The error control follows "
+        "the teeth's 60-75 kHz cord and joint oscillations (sub-nanometre amplitudes) to "
+        "this tolerance: 0.1 takes about twice the steps of 1 for sound powers within "
+        "0.2 dB on paper-layout-3 (measured over 2 + 2 and 8 + 2 revolutions).",
     )
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."
