@@ -145,6 +145,39 @@ TEST(ToothContact, PenetratingPointPushesAgainWhenItTurnsBack) {
   EXPECT_NEAR(normal[1], push, 1e-9 * push);
 }
 
+// A point in contact with no normal force (the damper would pull) has no friction: it
+// slips at once, and when its slip stops it slips on the other way instead of sticking
+// (a stick spring would hold it with no normal force to bound it).
+TEST(ToothContact, NoFrictionWithoutNormalForce) {
+  Fixture fx;
+  fx.law.stick_damping_n_s_per_m = 100.0;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  double z[12], g[10], f[6];
+  fx.seated(0.0, -20e-6, z);
+  z[3] = 0.05;  // moving out: the lands' force is clamped at 0
+  z[4] = 0.01;  // and sliding along the pulley (the belt's running direction, +y)
+  contact.initialise_modes(0.0, z);
+  ASSERT_TRUE(contact.active(0));
+  contact.roots(0.0, z, g);
+  EXPECT_LT(g[1], 0.0);  // stick limits mu F - |F_t| = -c_stick |slip| < 0: slip
+  EXPECT_LT(g[3], 0.0);
+  int found[10] = {0};
+  found[1] = found[3] = -1;  // both lands' stick limits
+  contact.update_modes(0.0, found, z);
+  contact.roots(0.0, z, g);
+  const double slipping = g[1], slipping_front = g[3];  // mode x slip > 0
+  EXPECT_GT(slipping, 0.0);
+  EXPECT_GT(slipping_front, 0.0);
+  contact.forces(0.0, z, f);
+  EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
+  contact.update_modes(0.0, found, z);  // the slip "stops"
+  contact.roots(0.0, z, g);
+  EXPECT_EQ(g[1], -slipping);  // slipping the other way, not sticking
+  EXPECT_EQ(g[3], -slipping_front);
+  contact.forces(0.0, z, f);
+  EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
+}
+
 // Value and automatic derivatives agree with central finite differences.
 TEST(ToothContact, DerivativesMatchFiniteDifferences) {
   Fixture fx;

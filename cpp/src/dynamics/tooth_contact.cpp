@@ -307,7 +307,13 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
       friction_mode_[i] = stick_force(i, st, z) > 0.0 ? -1 : 1;
     } else {
       // Slip to stick, anchored so that the tangential force carries on continuously.
+      // With no normal force (the damper would pull) there is nothing to stick with: the
+      // point slips on the other way, still with no friction force.
       const int direction = friction_mode_[i];
+      if (!(normal > 0.0)) {
+        friction_mode_[i] = -direction;
+        continue;
+      }
       friction_mode_[i] = 0;
       const double stretch = law_.friction_coefficient * normal * direction / st.stiffness;
       anchor_at(i, z, stretch, st);
