@@ -347,8 +347,8 @@ class SimulationConfig(_Strict):
         gt=0,
         description="IDA absolute tolerance on velocities, mm/s. The error control follows "
         "the teeth's 60-75 kHz cord and joint oscillations (sub-nanometre amplitudes) to "
-        "this tolerance: 0.1 takes about twice the steps of 1 for sound powers within "
-        "0.2 dB on paper-layout-3 (measured over 2 + 2 and 8 + 2 revolutions).",
+        "this tolerance: 0.1 takes about twice the steps of 1, for sound powers within "
+        "0.4 dB over the paper's 18 test cases (2 + 2 revolutions).",
     )
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."

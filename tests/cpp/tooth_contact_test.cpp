@@ -56,6 +56,13 @@ struct Fixture {
     z[2] = theta;
     for (int k = 3; k < 12; ++k) z[k] = 0.0;
   }
+
+  // Seated 20 um deep (lifted by -20 um), the centre moving radially at `speed` (m/s,
+  // positive out): the lands' damper pulls (F = 20 N - 1000 N s/m x speed) above 20 mm/s.
+  void penetrating(double speed, double* z) const {
+    seated(0.0, -20e-6, z);
+    z[3] = speed;  // the element's centre moves along x, radially
+  }
 };
 
 // The flank gaps are backlash/2 -+ s cos(b) + u sin(b), s = r delta the circumferential
@@ -115,16 +122,15 @@ TEST(ToothContact, FlankForceOpposesTheOffset) {
 TEST(ToothContact, PenetratingPointPushesAgainWhenItTurnsBack) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  const double lift = -20e-6, speed = 0.05;
+  const double lift = -20e-6, speed = 0.05;  // as in Fixture::penetrating
   const double ry = fx.Rc * std::cos(fx.psi) - fx.element.land_m + lift;
   const double r_land = std::hypot(fx.Rc * std::sin(fx.psi), ry);
   const double gap = r_land - fx.pulley.land_radius_m;
   const double rate = ry / r_land * speed;  // land gap rate moving out at `speed`
   ASSERT_LT(gap, -19e-6);
   double out[12], in[12], g[10], f[6];
-  fx.seated(0.0, lift, out);
-  fx.seated(0.0, lift, in);
-  out[3] = speed, in[3] = -speed;  // the element's centre moves along x, radially
+  fx.penetrating(speed, out);
+  fx.penetrating(-speed, in);
   ASSERT_LT(-1e6 * gap - 1000.0 * rate, -25.0);
   contact.initialise_modes(0.0, out);
   EXPECT_TRUE(contact.active(0));
@@ -153,9 +159,8 @@ TEST(ToothContact, NoFrictionWithoutNormalForce) {
   fx.law.stick_damping_n_s_per_m = 100.0;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
   double z[12], g[10], f[6];
-  fx.seated(0.0, -20e-6, z);
-  z[3] = 0.05;  // moving out: the lands' force is clamped at 0
-  z[4] = 0.01;  // and sliding along the pulley (the belt's running direction, +y)
+  fx.penetrating(0.05, z);  // moving out: the lands' force is clamped at 0
+  z[4] = 0.01;              // and sliding along the pulley (the belt's running direction, +y)
   contact.initialise_modes(0.0, z);
   ASSERT_TRUE(contact.active(0));
   contact.roots(0.0, z, g);

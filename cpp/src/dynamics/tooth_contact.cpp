@@ -238,7 +238,7 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
     }
     // Separation: the gap opens (a flank's own gap: leaving the groove does not release
     // a loaded flank).
-    gi[0] = -value_of(st.gap);
+    gi[0] = -st.gap;
     if (!friction) continue;
     const double normal = contact_force(st);
     if (friction_mode_[i] == 0) {
@@ -372,7 +372,7 @@ double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const
     const double normal = contact_force(st);
     // What the spring loses and the bodies do not gain: c g'^2 (times the ramp's share),
     // or, while the damper would pull and the force is 0, the spring's whole -k g g'.
-    power += -(st.stiffness * value_of(st.gap) + normal) * value_of(st.gap_rate);
+    power += -(st.stiffness * st.gap + normal) * st.gap_rate;
     if (law_.friction_coefficient > 0.0 && friction_mode_[i] != 0) {
       power += law_.friction_coefficient * normal * std::abs(st.slip);
     } else if (law_.friction_coefficient > 0.0) {

@@ -30,8 +30,9 @@
 /// opened, however deep it was pushed back in meanwhile.) Friction:
 /// Coulomb with an elastic stick phase: while sticking, a tangential spring-damper (the
 /// contact's own stiffness and damping) holds the tooth point to an anchor on the pulley;
-/// it slips when the tangential force reaches mu F and sticks again when the slip stops,
-/// re-anchored so the force stays continuous. Both changes are root functions. (A speed
+/// it slips when the tangential force reaches mu F and sticks again when the slip stops
+/// (unless F is 0: it then slips on the other way), re-anchored so the force stays
+/// continuous. Both changes are root functions. (A speed
 /// regularisation lets a loaded tooth creep at about the regularisation speed; on a
 /// flank that creep walks the tooth out of its groove.) Modes are frozen between
 /// events; only an onset, where the damper makes the force jump, restarts IDA.
