@@ -177,7 +177,7 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const ForceElement& element = *elements_[e];
     bool live = false;
-    if (y != nullptr) {
+    if (y != nullptr && !element.dormant()) {
       gather(static_cast<int>(e), t, y, z);
       live = !element.inert(z);
     }
@@ -332,6 +332,7 @@ void MultibodySystem::generalized_forces(double t, const double* y, double* f_to
   double z[12];
   double f[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (elements_[e]->dormant()) continue;
     gather(static_cast<int>(e), t, y, z);
     if (elements_[e]->inert(z)) continue;
     elements_[e]->forces(t, z, f);

@@ -36,6 +36,25 @@ struct ToothPulleyContact::PointState {
   S slip;                         // tooth point velocity relative to the pulley surface, m/s
 };
 
+template <typename S>
+struct ToothPulleyContact::Frames {
+  planar::Rotation<S> tooth;   // the element's rotation
+  planar::Rotation<S> pulley;  // the pulley's rotation
+  // Groove frame at the tooth root, shared by both flanks (filled at the first flank).
+  bool groove = false;
+  planar::Vec<S> er, et;  // radial and circumferential unit vectors at the root
+  S s, u;                 // circumferential offset from the groove centre, lift (m)
+  S s_rate, r_rate;       // their rates (m/s): of s, and of the root's radius
+};
+
+template <typename S>
+ToothPulleyContact::Frames<S> ToothPulleyContact::frames(const S* z) const {
+  Frames<S> f;
+  f.tooth = planar::rotation(z[2]);
+  f.pulley = planar::rotation(z[8]);
+  return f;
+}
+
 ToothPulleyContact::ToothPulleyContact(int tooth_body, int pulley_body,
                                        const ElementGeometry& element,
                                        const PulleyContactGeometry& pulley, const ContactLaw& law)
@@ -70,7 +89,8 @@ bool ToothPulleyContact::near(const S* z) const {
 }
 
 template <typename S>
-ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S* z) const {
+ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S* z,
+                                                                  Frames<S>& frames) const {
   using planar::Vec;
   const ElementGeometry& e = element_;
   const double cy = e.centroid_offset_m;
@@ -103,7 +123,7 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
         ey = -e.back_m, radius = pulley_.surface_radius_m;
         break;
     }
-    const auto m = planar::point_motion(z, z + 3, ex, ey - cy);
+    const auto m = planar::point_motion(z, z + 3, frames.tooth, ex, ey - cy);
     const Vec<S> rel = m.position - center;
     const S r = sqrt(planar::dot(rel, rel));
     st.normal = {rel.x / r, rel.y / r};
@@ -122,21 +142,30 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
   }
 
   // Flanks, in the frame of the groove nearest to the tooth root.
-  const auto root = planar::point_motion(z, z + 3, 0.0, e.land_m - cy);
-  const Vec<S> rel = root.position - center;
-  const S r = sqrt(planar::dot(rel, rel));
-  const Vec<S> er{rel.x / r, rel.y / r};
-  const Vec<S> et = planar::perp(er);
-  const S bearing = atan2(rel.y, rel.x);
-  const double groove_angle = 2.0 * M_PI / pulley_.teeth;
-  const double k = std::round((value_of(bearing) - value_of(z[8])) / groove_angle);
-  const S delta = bearing - z[8] - k * groove_angle;  // rad, offset from the groove centre
-  const S s = r * delta;                              // m, along the circumference
-  const S u = r - pulley_.flank_radius_m;             // m, lift above the seated position
-  const Vec<S> vrel = root.velocity - center_velocity;
-  const S r_rate = planar::dot(er, vrel);
-  const S delta_rate = planar::dot(et, vrel) / r - omega;
-  const S s_rate = r_rate * delta + r * delta_rate;
+  if (!frames.groove) {
+    const auto root = planar::point_motion(z, z + 3, frames.tooth, 0.0, e.land_m - cy);
+    const Vec<S> rel = root.position - center;
+    const S r = sqrt(planar::dot(rel, rel));
+    frames.er = {rel.x / r, rel.y / r};
+    frames.et = planar::perp(frames.er);
+    const S bearing = atan2(rel.y, rel.x);
+    const double groove_angle = 2.0 * M_PI / pulley_.teeth;
+    const double k = std::round((value_of(bearing) - value_of(z[8])) / groove_angle);
+    const S delta = bearing - z[8] - k * groove_angle;  // rad, offset from the groove centre
+    frames.s = r * delta;                               // m, along the circumference
+    frames.u = r - pulley_.flank_radius_m;              // m, lift above the seated position
+    const Vec<S> vrel = root.velocity - center_velocity;
+    frames.r_rate = planar::dot(frames.er, vrel);
+    const S delta_rate = planar::dot(frames.et, vrel) / r - omega;
+    frames.s_rate = frames.r_rate * delta + r * delta_rate;
+    frames.groove = true;
+  }
+  const Vec<S>& er = frames.er;
+  const Vec<S>& et = frames.et;
+  const S& s = frames.s;
+  const S& u = frames.u;
+  const S& s_rate = frames.s_rate;
+  const S& r_rate = frames.r_rate;
   const double ca = std::cos(law_.force_angle_rad), sa = std::sin(law_.force_angle_rad);
   const double cb = std::cos(law_.flank_angle_rad), sb = std::sin(law_.flank_angle_rad);
   const double side = kind == ContactPoint::kFlankFront ? 1.0 : -1.0;
@@ -146,7 +175,7 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
   st.gate = std::max(value_of(st.gap), value_of(u) - e.tooth_height_m);
   const double h = std::clamp(law_.force_height_m, 0.0, e.tooth_height_m);
   const double half_width = 0.5 * e.tooth_width_m * std::sqrt(1.0 - h / e.tooth_height_m);
-  const auto m = planar::point_motion(z, z + 3, side * half_width, e.land_m + h - cy);
+  const auto m = planar::point_motion(z, z + 3, frames.tooth, side * half_width, e.land_m + h - cy);
   st.position = m.position;
   st.arm = m.arm;
   st.slip_direction = planar::perp(st.normal);
@@ -180,18 +209,20 @@ S ToothPulleyContact::contact_force(const PointState<S>& st) const {
 }
 
 template <typename S>
-S ToothPulleyContact::stick_stretch(int i, const PointState<S>& st, const S* z) const {
+S ToothPulleyContact::stick_stretch(int i, const PointState<S>& st, const S* z,
+                                    const Frames<S>& frames) const {
   // From the anchor, a material point of the pulley fixed at the last stick onset, to
   // the tooth point, along the slip direction.
-  const planar::Vec<S> r = planar::rotate(z[8], anchor_[i].x(), anchor_[i].y());
+  const planar::Vec<S> r = planar::rotate(frames.pulley, anchor_[i].x(), anchor_[i].y());
   const planar::Vec<S> anchor{z[6] + r.x, z[7] + r.y};
   return planar::dot(st.slip_direction, st.position - anchor);
 }
 
 template <typename S>
-S ToothPulleyContact::stick_force(int i, const PointState<S>& st, const S* z) const {
+S ToothPulleyContact::stick_force(int i, const PointState<S>& st, const S* z,
+                                  const Frames<S>& frames) const {
   // Tangential spring-damper between the tooth point and its anchor.
-  return -st.stiffness * stick_stretch(i, st, z) - law_.stick_damping_n_s_per_m * st.slip;
+  return -st.stiffness * stick_stretch(i, st, z, frames) - law_.stick_damping_n_s_per_m * st.slip;
 }
 
 template <typename S>
@@ -199,14 +230,15 @@ void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
   for (int j = 0; j < 6; ++j) f[j] = S(0.0);
   if (!near(z)) return;
   const bool friction = law_.friction_coefficient > 0.0;
+  Frames<S> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
-    const PointState<S> st = point_state(i, z);
+    const PointState<S> st = point_state(i, z, fr);
     const S normal = contact_force(st);
     S tangential = S(0.0);
     if (friction) {
       tangential = friction_mode_[i] == 0
-                       ? stick_force(i, st, z)
+                       ? stick_force(i, st, z, fr)
                        : S(-law_.friction_coefficient * friction_mode_[i] * normal);
     }
     const planar::Vec<S> force{normal * st.normal.x + tangential * st.slip_direction.x,
@@ -229,8 +261,9 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
     return;
   }
   const bool friction = law_.friction_coefficient > 0.0;
+  Frames<double> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
-    const PointState<double> st = point_state(i, z);
+    const PointState<double> st = point_state(i, z, fr);
     double* gi = g + kRootsPerPoint * i;
     if (!active_[i]) {
       gi[0] = st.gate + kOnsetDepth;  // onset: the gap falls through -kOnsetDepth
@@ -243,7 +276,7 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
     const double normal = contact_force(st);
     if (friction_mode_[i] == 0) {
       // Stick until the tangential force reaches the Coulomb limit.
-      gi[1] = law_.friction_coefficient * normal - std::abs(stick_force(i, st, z));
+      gi[1] = law_.friction_coefficient * normal - std::abs(stick_force(i, st, z, fr));
     } else {
       // Slip until the slip velocity stops (or reverses).
       gi[1] = friction_mode_[i] * st.slip;
@@ -259,23 +292,24 @@ void ToothPulleyContact::root_directions(int* direction) const {
 }
 
 void ToothPulleyContact::anchor_at(int i, const double* z, double stretch,
-                                   const PointState<double>& st) {
+                                   const PointState<double>& st, const Frames<double>& frames) {
   // Anchor on the pulley `stretch` behind the tooth point along the slip direction.
   const double ax = st.position.x - stretch * st.slip_direction.x - z[6];
   const double ay = st.position.y - stretch * st.slip_direction.y - z[7];
-  const double c = std::cos(z[8]), s = std::sin(z[8]);
+  const double c = frames.pulley.c, s = frames.pulley.s;
   anchor_[i] = Eigen::Vector2d(c * ax + s * ay, -s * ax + c * ay);
 }
 
 void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
   const bool reach = near(z);
+  Frames<double> fr = frames(z);
   for (int i = 0; i < kMaxPoints; ++i) {
     active_[i] = false;
     friction_mode_[i] = 0;
     if (i >= point_count_ || !reach) continue;
-    const PointState<double> st = point_state(i, z);
+    const PointState<double> st = point_state(i, z, fr);
     active_[i] = st.gate + kOnsetDepth < 0.0;
-    anchor_at(i, z, 0.0, st);  // stick with no tangential force
+    anchor_at(i, z, 0.0, st, fr);  // stick with no tangential force
   }
 }
 
@@ -286,13 +320,14 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
   // mode takes over without restarting the integrator.
   bool discontinuous = false;
   const bool reach = near(z);
+  Frames<double> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
     const int* fi = found + kRootsPerPoint * i;
     if (fi[0] != 0) {
       active_[i] = !active_[i];
       if (active_[i] && reach) {
         friction_mode_[i] = 0;
-        anchor_at(i, z, 0.0, point_state(i, z));
+        anchor_at(i, z, 0.0, point_state(i, z, fr), fr);
         // Even undamped (force continuous, its slope not) a restart keeps the step
         // across the kink accurate: without it the energy test drifts 2.5x more.
         discontinuous |= !(law_.damping_ramp_m > 0.0);
@@ -300,11 +335,11 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
       continue;
     }
     if (!active_[i] || fi[1] == 0 || !reach) continue;
-    const PointState<double> st = point_state(i, z);
+    const PointState<double> st = point_state(i, z, fr);
     const double normal = contact_force(st);
     if (friction_mode_[i] == 0) {
       // Stick to slip: the slip opposes the tangential force.
-      friction_mode_[i] = stick_force(i, st, z) > 0.0 ? -1 : 1;
+      friction_mode_[i] = stick_force(i, st, z, fr) > 0.0 ? -1 : 1;
     } else {
       // Slip to stick, anchored so that the tangential force carries on continuously.
       // With no normal force (the damper would pull) there is nothing to stick with: the
@@ -316,7 +351,7 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
       }
       friction_mode_[i] = 0;
       const double stretch = law_.friction_coefficient * normal * direction / st.stiffness;
-      anchor_at(i, z, stretch, st);
+      anchor_at(i, z, stretch, st, fr);
     }
   }
   return discontinuous;
@@ -333,17 +368,19 @@ bool ToothPulleyContact::watch_roots(const double* z, double horizon_s) const {
   return dx * dx + dy * dy < reach * reach;
 }
 
-bool ToothPulleyContact::inert(const double* z) const {
-  return std::none_of(active_.begin(), active_.begin() + point_count_, [](bool a) { return a; }) ||
-         !near(z);
+bool ToothPulleyContact::dormant() const {
+  return std::none_of(active_.begin(), active_.begin() + point_count_, [](bool a) { return a; });
 }
+
+bool ToothPulleyContact::inert(const double* z) const { return dormant() || !near(z); }
 
 void ToothPulleyContact::normal_forces(const double* z, double* out) const {
   const bool reach = near(z);
+  Frames<double> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
     out[i] = 0.0;
     if (!active_[i] || !reach) continue;
-    const PointState<double> st = point_state(i, z);
+    const PointState<double> st = point_state(i, z, fr);
     out[i] = contact_force(st);
   }
 }
@@ -351,12 +388,13 @@ void ToothPulleyContact::normal_forces(const double* z, double* out) const {
 double ToothPulleyContact::potential_energy(const double* z) const {
   if (!near(z)) return 0.0;
   double energy = 0.0;
+  Frames<double> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
-    const PointState<double> st = point_state(i, z);
+    const PointState<double> st = point_state(i, z, fr);
     energy += 0.5 * st.stiffness * st.gap * st.gap;
     if (law_.friction_coefficient > 0.0 && friction_mode_[i] == 0) {
-      const double stretch = stick_stretch(i, st, z);
+      const double stretch = stick_stretch(i, st, z, fr);
       energy += 0.5 * st.stiffness * stretch * stretch;
     }
   }
@@ -366,9 +404,10 @@ double ToothPulleyContact::potential_energy(const double* z) const {
 double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const {
   if (!near(z)) return 0.0;
   double power = 0.0;
+  Frames<double> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
     if (!active_[i]) continue;
-    const PointState<double> st = point_state(i, z);
+    const PointState<double> st = point_state(i, z, fr);
     const double normal = contact_force(st);
     // What the spring loses and the bodies do not gain: c g'^2 (times the ramp's share),
     // or, while the damper would pull and the force is 0, the spring's whole -k g g'.
@@ -385,6 +424,6 @@ double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const
 template void ToothPulleyContact::compute<double>(double, const double*, double*) const;
 template void ToothPulleyContact::compute<ElementAd>(double, const ElementAd*, ElementAd*) const;
 template double ToothPulleyContact::stick_force<double>(int, const PointState<double>&,
-                                                        const double*) const;
+                                                        const double*, const Frames<double>&) const;
 
 }  // namespace beltcore

@@ -282,6 +282,9 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   check(SUNContext_PushErrHandler(ctx.get(), error_handler, &log), "SUNContext_PushErrHandler", t0);
 #endif
   VectorPtr y(check_created(N_VNew_Serial(n, ctx.get()), "state vector"));
+  // Fused vector operations (one pass over memory for IDA's linear combinations of its
+  // history in prediction and interpolation); IDA's own vectors are cloned from y.
+  check(N_VEnableFusedOps_Serial(y.get(), SUNTRUE), "N_VEnableFusedOps_Serial", t0);
   VectorPtr yp(check_created(N_VNew_Serial(n, ctx.get()), "derivative vector"));
   VectorPtr id(check_created(N_VNew_Serial(n, ctx.get()), "id vector"));
   std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y.get()));

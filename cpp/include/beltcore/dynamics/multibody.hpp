@@ -58,6 +58,9 @@ class ForceElement {
   /// True when the element certainly exerts no force at inputs z in its current modes
   /// (its Jacobian block is then zero and is not differentiated).
   virtual bool inert(const double* /*z*/) const { return false; }
+  /// True when the element exerts no force whatever the state, in its current modes (a
+  /// contact with no point in contact): its inputs need not even be gathered.
+  virtual bool dormant() const { return false; }
   /// Potential energy stored in the element, J (0 for non-conservative elements).
   virtual double potential_energy(const double* /*z*/) const { return 0.0; }
   /// Power dissipated by the element at this state, W (>= 0 for passive elements).

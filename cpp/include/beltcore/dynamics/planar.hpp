@@ -44,14 +44,29 @@ Vec<S> perp(const Vec<S>& a) {
   return {-a.y, a.x};
 }
 
-/// Body-fixed vector (local, in the body frame) rotated into the global frame.
+/// The cosine and sine of a body's rotation, computed once for all its points.
 template <typename S>
-Vec<S> rotate(const S& theta, double local_x, double local_y) {
+struct Rotation {
+  S c;
+  S s;
+};
+
+template <typename S>
+Rotation<S> rotation(const S& theta) {
   using std::cos;
   using std::sin;
-  const S c = cos(theta);
-  const S s = sin(theta);
-  return {c * local_x - s * local_y, s * local_x + c * local_y};
+  return {cos(theta), sin(theta)};
+}
+
+/// Body-fixed vector (local, in the body frame) rotated into the global frame.
+template <typename S>
+Vec<S> rotate(const Rotation<S>& r, double local_x, double local_y) {
+  return {r.c * local_x - r.s * local_y, r.s * local_x + r.c * local_y};
+}
+
+template <typename S>
+Vec<S> rotate(const S& theta, double local_x, double local_y) {
+  return rotate(rotation(theta), local_x, local_y);
 }
 
 /// Position and velocity of a body-fixed point.
@@ -63,15 +78,21 @@ struct PointMotion {
 };
 
 /// Motion of the body point with local coordinates (lx, ly), for coordinates q and
-/// velocities u (each 3 long).
+/// velocities u (each 3 long), with the body's rotation r = rotation(q[2]).
 template <typename S>
-PointMotion<S> point_motion(const S* q, const S* u, double lx, double ly) {
+PointMotion<S> point_motion(const S* q, const S* u, const Rotation<S>& r, double lx, double ly) {
   PointMotion<S> m;
-  m.arm = rotate(q[2], lx, ly);
+  m.arm = rotate(r, lx, ly);
   m.position = {q[0] + m.arm.x, q[1] + m.arm.y};
   const Vec<S> swirl = perp(m.arm);
   m.velocity = {u[0] + u[2] * swirl.x, u[1] + u[2] * swirl.y};
   return m;
+}
+
+/// The same computing the rotation.
+template <typename S>
+PointMotion<S> point_motion(const S* q, const S* u, double lx, double ly) {
+  return point_motion(q, u, rotation(q[2]), lx, ly);
 }
 
 }  // namespace beltcore::planar

@@ -115,6 +115,7 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   bool watch_roots(const double* z, double horizon_s) const override;
   /// No point in contact, or the tooth out of the pulley's reach: no force.
   bool inert(const double* z) const override;
+  bool dormant() const override;
   double dissipated_power(double t, const double* z) const override;
   /// Elastic energy of the active points (1/2 k gap^2) and of sticking points' tangential
   /// springs, J. The radial, tip and back forces derive from it; the flank force does not
@@ -136,6 +137,10 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   // is too far from the pulley for any contact.
   template <typename S>
   struct PointState;
+  // The rotations of both bodies and the groove frame at the tooth root, computed once
+  // per evaluation for all the points.
+  template <typename S>
+  struct Frames;
   /// Distance from the pulley centre within which the element's centre can touch it, m.
   double reach_m() const {
     return std::max(pulley_.land_radius_m, pulley_.surface_radius_m) + element_.pitch_m +
@@ -144,17 +149,20 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   template <typename S>
   bool near(const S* z) const;
   template <typename S>
-  PointState<S> point_state(int i, const S* z) const;
+  Frames<S> frames(const S* z) const;
+  template <typename S>
+  PointState<S> point_state(int i, const S* z, Frames<S>& frames) const;
   // The spring-damper law (may be negative) and the force it exerts (never pulling).
   template <typename S>
   S normal_force(const PointState<S>& st) const;
   template <typename S>
   S contact_force(const PointState<S>& st) const;
   template <typename S>
-  S stick_stretch(int i, const PointState<S>& st, const S* z) const;
+  S stick_stretch(int i, const PointState<S>& st, const S* z, const Frames<S>& frames) const;
   template <typename S>
-  S stick_force(int i, const PointState<S>& st, const S* z) const;
-  void anchor_at(int i, const double* z, double stretch, const PointState<double>& st);
+  S stick_force(int i, const PointState<S>& st, const S* z, const Frames<S>& frames) const;
+  void anchor_at(int i, const double* z, double stretch, const PointState<double>& st,
+                 const Frames<double>& frames);
 
   ElementGeometry element_;
   PulleyContactGeometry pulley_;
