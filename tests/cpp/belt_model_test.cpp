@@ -341,17 +341,18 @@ double peak_frequency_hz(const std::vector<double>& x, double fs, double f_lo, d
   return at;
 }
 
-// Verification 4 (span vibration). The 305 mm span of a belt at rest (crank at 1 r/min,
-// no bending stiffness, no bending damping: the paper's damps mode 3 out within the
-// record), given the transverse velocity 5 sin(pi s/L) + 3 sin(2 pi s/L) +
-// 2 sin(3 pi s/L) mm/s, rings at the lumped beaded-string frequencies
-// f_n = n/(2L) sqrt(T/rho) sin(x)/x, x = n pi p / (2 L), within 2 % for modes 1-3. The
-// rest of the difference is the chain's (pin-jointed rigid links are 0.02-0.34 % stiffer
-// than beads) and the wrap entries'. Measured at a probe at 0.23 L (no mode's node).
-TEST(BeltModel, SpanRingsAtTheBeadedStringFrequencies) {
-  ModelSpec spec = crank_cam(1.0, 300.0, 0.0);
-  spec.belt.bending_stiffness_n_m_per_rad = 0.0;
-  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+// A span of the drive `spec`, given at t = 0 the transverse velocity 5 sin(pi s/L) +
+// 3 sin(2 pi s/L) + 2 sin(3 pi s/L) mm/s (its elements turning with the slope), then
+// sampled at 20 kHz from `settle_s`: the normal velocity at a fixed probe at 0.23 L (no
+// mode's node) and the mean span tension over the record.
+constexpr double kRingRateHz = 20000.0;
+struct RingingSpan {
+  double length_m = 0.0;
+  double tension_n = 0.0;
+  double speed_m_per_s = 0.0;  // the belt's
+  std::vector<double> velocity_m_per_s;
+};
+RingingSpan ring_span(const ModelSpec& spec, double settle_s, long samples) {
   auto m = assemble(spec);
   MultibodySystem& sys = *m->system;
   const int n = sys.free_count();
@@ -374,27 +375,70 @@ TEST(BeltModel, SpanRingsAtTheBeadedStringFrequencies) {
     m->y0[n + sys.free_index(i, 2)] += slope_rate;
   }
   m->yp0 = sys.consistent_derivatives(0.0, m->y0.data());
-  const double fs = 20000.0;
-  const SimulationResult r = simulate_window(*m, 0.0, 1.0 / fs, 6001);
+  const SimulationResult r = simulate_window(*m, settle_s, 1.0 / kRingRateHz, samples);
   const std::vector<SpanProbes> spans = sample_spans(*m, r);
   const SpanProbes& probes = spans[0];
   const long P = probes.probes(), j = static_cast<long>(0.23 * P);
-  std::vector<double> velocity(r.time_s.size());
-  for (std::size_t k = 0; k < velocity.size(); ++k)
-    velocity[k] = probes.velocity_m_per_s[k * P + j];
-  double tension = 0.0;
+  RingingSpan out;
+  out.length_m = L;
+  out.speed_m_per_s = m->chain_speed_m_per_s;
+  out.velocity_m_per_s.resize(r.time_s.size());
+  for (std::size_t k = 0; k < r.time_s.size(); ++k)
+    out.velocity_m_per_s[k] = probes.velocity_m_per_s[k * P + j];
   for (std::size_t k = 0; k < r.time_s.size(); k += 100) {
-    tension += span_tension(*m, r, static_cast<long>(k)).mean / (r.time_s.size() / 100 + 1);
+    out.tension_n += span_tension(*m, r, static_cast<long>(k)).mean / (r.time_s.size() / 100 + 1);
   }
-  const double c = std::sqrt(tension / spec.belt.mass_per_length_kg_per_m);
+  return out;
+}
+
+// Checks that the span rings at f_n (1 - v^2/c^2) sin(x)/x, f_n = n/(2L) c the still
+// string's, c = sqrt(T / rho) at the measured tension, x = n pi p / (2 L), within 2 %
+// for modes 1-3 (peaks searched within 20 % of it).
+void expect_string_modes(const RingingSpan& span, double rho, const std::string& name) {
+  const double L = span.length_m, v = span.speed_m_per_s;
+  const double c = std::sqrt(span.tension_n / rho);
   for (int mode = 1; mode <= 3; ++mode) {
     const double x = mode * M_PI * kPitch / (2.0 * L);
-    const double expected = mode / (2.0 * L) * c * std::sin(x) / x;
-    const double measured = peak_frequency_hz(velocity, fs, 0.8 * expected, 1.2 * expected);
-    EXPECT_NEAR(measured, expected, 0.02 * expected) << "mode " << mode;
-    RecordProperty("mode" + std::to_string(mode) + "_expected_hz_measured_hz",
-                   std::to_string(expected) + " " + std::to_string(measured));
+    const double expected = mode / (2.0 * L) * c * std::sin(x) / x * (1.0 - v * v / (c * c));
+    const double measured =
+        peak_frequency_hz(span.velocity_m_per_s, kRingRateHz, 0.8 * expected, 1.2 * expected);
+    EXPECT_NEAR(measured, expected, 0.02 * expected) << name << " mode " << mode;
+    ::testing::Test::RecordProperty("mode" + std::to_string(mode) + "_expected_hz_measured_hz",
+                                    std::to_string(expected) + " " + std::to_string(measured));
   }
+  ::testing::Test::RecordProperty("tension_n", std::to_string(span.tension_n));
+  ::testing::Test::RecordProperty("v2_over_c2", std::to_string(v * v / (c * c)));
+}
+
+// Verification 4 (span vibration), at rest. The 305 mm span of a belt at rest (crank at
+// 1 r/min, no bending stiffness, no bending damping: the paper's damps mode 3 out within
+// the record) rings at the lumped beaded-string frequencies within 2 % for modes 1-3.
+// The rest of the difference is the chain's (pin-jointed rigid links are 0.02-0.34 %
+// stiffer than beads) and the wrap entries'. Measured: +0.34 / +0.74 / +1.04 %.
+TEST(BeltModel, SpanRingsAtTheBeadedStringFrequencies) {
+  ModelSpec spec = crank_cam(1.0, 300.0, 0.0);
+  spec.belt.bending_stiffness_n_m_per_rad = 0.0;
+  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  expect_string_modes(ring_span(spec, 0.0, 6001), spec.belt.mass_per_length_kg_per_m, "still");
+}
+
+// Verification 4, moving. The same span with the belt running at 7.0 m/s (crank at
+// 2000 r/min, the cam free and unloaded) and made heavy (0.6 kg/m) so that transport
+// matters: v^2/c^2 = 0.21, the still string's modes 26 % above the moving one's (outside
+// the 20 % search band). Given the same velocity at t = 0 and sampled over 0.1-0.6 s at
+// the configuration's velocity tolerance (1 mm/s), it rings at the axially moving string
+// frequencies of physics.md within 2 %, c from the running span tension measured over the
+// record (142 N: with fixed centres the chain model's running tension is not the 100 N
+// preload that physics.md's centrifugal note expects; see the engine notes). No bending,
+// as at rest (with the paper's, its damping takes modes 2 and 3 out within the record).
+// Measured: -0.11 / +0.67 / +0.86 % (90 s of wall time).
+TEST(BeltModel, SpanRingsAtTheMovingStringFrequencies) {
+  ModelSpec spec = crank_cam(2000.0, 100.0, 0.0);
+  spec.belt.mass_per_length_kg_per_m = 0.6;
+  spec.belt.bending_stiffness_n_m_per_rad = 0.0;
+  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  spec.simulation.velocity_tolerance_m_per_s = 1e-3;
+  expect_string_modes(ring_span(spec, 0.1, 10001), 0.6, "moving");
 }
 
 }  // namespace
