@@ -60,6 +60,13 @@ ToothPulleyContact::ToothPulleyContact(int tooth_body, int pulley_body,
                                        const PulleyContactGeometry& pulley, const ContactLaw& law)
     : ForceElementT(tooth_body, pulley_body), element_(element), pulley_(pulley), law_(law) {
   BELTCORE_DEMAND(pulley_body >= 0, "a tooth contact needs a pulley body");
+  force_cos_ = std::cos(law_.force_angle_rad), force_sin_ = std::sin(law_.force_angle_rad);
+  flank_cos_ = std::cos(law_.flank_angle_rad), flank_sin_ = std::sin(law_.flank_angle_rad);
+  if (element_.tooth_height_m > 0.0) {
+    flank_height_m_ = std::clamp(law_.force_height_m, 0.0, element_.tooth_height_m);
+    flank_half_width_m_ =
+        0.5 * element_.tooth_width_m * std::sqrt(1.0 - flank_height_m_ / element_.tooth_height_m);
+  }
   switch (pulley_.kind) {
     case ContactKind::kToothedTeeth:
       kinds_ = {ContactPoint::kLandRear, ContactPoint::kLandFront, ContactPoint::kTip,
@@ -88,6 +95,73 @@ bool ToothPulleyContact::near(const S* z) const {
   return dx * dx + dy * dy < reach * reach;
 }
 
+void ToothPulleyContact::radial_point(int i, double* ex, double* ey, double* radius) const {
+  const ElementGeometry& e = element_;
+  const double rear = -0.5 * e.pitch_m + e.fulcrum_offset_m;
+  const double front = 0.5 * e.pitch_m + e.fulcrum_offset_m;
+  switch (kinds_[i]) {
+    case ContactPoint::kLandRear:
+      *ex = rear, *ey = e.land_m, *radius = pulley_.land_radius_m;
+      break;
+    case ContactPoint::kLandFront:
+      *ex = front, *ey = e.land_m, *radius = pulley_.land_radius_m;
+      break;
+    case ContactPoint::kTip:
+      *ex = 0.0, *ey = e.land_m + e.tooth_height_m, *radius = pulley_.root_radius_m;
+      break;
+    case ContactPoint::kPlainTip:
+      *ex = 0.0, *ey = e.land_m + e.tooth_height_m, *radius = pulley_.surface_radius_m;
+      break;
+    default:  // back points: rear and front fulcrum
+      *ex = i == 0 ? rear : front;
+      *ey = -e.back_m, *radius = pulley_.surface_radius_m;
+      break;
+  }
+}
+
+template <typename S>
+void ToothPulleyContact::groove_frame(const S* z, Frames<S>& frames) const {
+  if (frames.groove) return;
+  using planar::Vec;
+  const Vec<S> center{z[6], z[7]};
+  const Vec<S> center_velocity{z[9], z[10]};
+  const auto root = planar::point_motion(z, z + 3, frames.tooth, 0.0,
+                                         element_.land_m - element_.centroid_offset_m);
+  const Vec<S> rel = root.position - center;
+  const S r = sqrt(planar::dot(rel, rel));
+  frames.er = {rel.x / r, rel.y / r};
+  frames.et = planar::perp(frames.er);
+  const S bearing = atan2(rel.y, rel.x);
+  const double groove_angle = 2.0 * M_PI / pulley_.teeth;
+  const double k = std::round((value_of(bearing) - value_of(z[8])) / groove_angle);
+  const S delta = bearing - z[8] - k * groove_angle;  // rad, offset from the groove centre
+  frames.s = r * delta;                               // m, along the circumference
+  frames.u = r - pulley_.flank_radius_m;              // m, lift above the seated position
+  const Vec<S> vrel = root.velocity - center_velocity;
+  frames.r_rate = planar::dot(frames.er, vrel);
+  const S delta_rate = planar::dot(frames.et, vrel) / r - z[11];
+  frames.s_rate = frames.r_rate * delta + r * delta_rate;
+  frames.groove = true;
+}
+
+double ToothPulleyContact::gate(int i, const double* z, Frames<double>& frames) const {
+  // The same arithmetic as point_state's gap and gate, without the rates and directions.
+  const ContactPoint kind = kinds_[i];
+  if (kind != ContactPoint::kFlankFront && kind != ContactPoint::kFlankRear) {
+    double ex = 0.0, ey = 0.0, radius = 0.0;
+    radial_point(i, &ex, &ey, &radius);
+    const planar::Vec<double> arm =
+        planar::rotate(frames.tooth, ex, ey - element_.centroid_offset_m);
+    const planar::Vec<double> rel{z[0] + arm.x - z[6], z[1] + arm.y - z[7]};
+    return std::sqrt(planar::dot(rel, rel)) - radius;
+  }
+  groove_frame(z, frames);
+  const double side = kind == ContactPoint::kFlankFront ? 1.0 : -1.0;
+  const double gap =
+      0.5 * pulley_.backlash_m - side * flank_cos_ * frames.s + flank_sin_ * frames.u;
+  return std::max(gap, frames.u - element_.tooth_height_m);
+}
+
 template <typename S>
 ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S* z,
                                                                   Frames<S>& frames) const {
@@ -103,26 +177,7 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
   // Radial contacts: a point of the element against a circle of the pulley.
   if (kind != ContactPoint::kFlankFront && kind != ContactPoint::kFlankRear) {
     double ex = 0.0, ey = 0.0, radius = 0.0;
-    const double rear = -0.5 * e.pitch_m + e.fulcrum_offset_m;
-    const double front = 0.5 * e.pitch_m + e.fulcrum_offset_m;
-    switch (kind) {
-      case ContactPoint::kLandRear:
-        ex = rear, ey = e.land_m, radius = pulley_.land_radius_m;
-        break;
-      case ContactPoint::kLandFront:
-        ex = front, ey = e.land_m, radius = pulley_.land_radius_m;
-        break;
-      case ContactPoint::kTip:
-        ex = 0.0, ey = e.land_m + e.tooth_height_m, radius = pulley_.root_radius_m;
-        break;
-      case ContactPoint::kPlainTip:
-        ex = 0.0, ey = e.land_m + e.tooth_height_m, radius = pulley_.surface_radius_m;
-        break;
-      default:  // back points: rear and front fulcrum
-        ex = i == 0 ? rear : front;
-        ey = -e.back_m, radius = pulley_.surface_radius_m;
-        break;
-    }
+    radial_point(i, &ex, &ey, &radius);
     const auto m = planar::point_motion(z, z + 3, frames.tooth, ex, ey - cy);
     const Vec<S> rel = m.position - center;
     const S r = sqrt(planar::dot(rel, rel));
@@ -142,40 +197,21 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
   }
 
   // Flanks, in the frame of the groove nearest to the tooth root.
-  if (!frames.groove) {
-    const auto root = planar::point_motion(z, z + 3, frames.tooth, 0.0, e.land_m - cy);
-    const Vec<S> rel = root.position - center;
-    const S r = sqrt(planar::dot(rel, rel));
-    frames.er = {rel.x / r, rel.y / r};
-    frames.et = planar::perp(frames.er);
-    const S bearing = atan2(rel.y, rel.x);
-    const double groove_angle = 2.0 * M_PI / pulley_.teeth;
-    const double k = std::round((value_of(bearing) - value_of(z[8])) / groove_angle);
-    const S delta = bearing - z[8] - k * groove_angle;  // rad, offset from the groove centre
-    frames.s = r * delta;                               // m, along the circumference
-    frames.u = r - pulley_.flank_radius_m;              // m, lift above the seated position
-    const Vec<S> vrel = root.velocity - center_velocity;
-    frames.r_rate = planar::dot(frames.er, vrel);
-    const S delta_rate = planar::dot(frames.et, vrel) / r - omega;
-    frames.s_rate = frames.r_rate * delta + r * delta_rate;
-    frames.groove = true;
-  }
+  groove_frame(z, frames);
   const Vec<S>& er = frames.er;
   const Vec<S>& et = frames.et;
   const S& s = frames.s;
   const S& u = frames.u;
   const S& s_rate = frames.s_rate;
   const S& r_rate = frames.r_rate;
-  const double ca = std::cos(law_.force_angle_rad), sa = std::sin(law_.force_angle_rad);
-  const double cb = std::cos(law_.flank_angle_rad), sb = std::sin(law_.flank_angle_rad);
+  const double ca = force_cos_, sa = force_sin_, cb = flank_cos_, sb = flank_sin_;
   const double side = kind == ContactPoint::kFlankFront ? 1.0 : -1.0;
   st.gap = 0.5 * pulley_.backlash_m - side * cb * s + sb * u;
   st.gap_rate = -side * cb * s_rate + sb * r_rate;
   st.normal = {-side * ca * et.x + sa * er.x, -side * ca * et.y + sa * er.y};
   st.gate = std::max(value_of(st.gap), value_of(u) - e.tooth_height_m);
-  const double h = std::clamp(law_.force_height_m, 0.0, e.tooth_height_m);
-  const double half_width = 0.5 * e.tooth_width_m * std::sqrt(1.0 - h / e.tooth_height_m);
-  const auto m = planar::point_motion(z, z + 3, frames.tooth, side * half_width, e.land_m + h - cy);
+  const auto m = planar::point_motion(z, z + 3, frames.tooth, side * flank_half_width_m_,
+                                      e.land_m + flank_height_m_ - cy);
   st.position = m.position;
   st.arm = m.arm;
   st.slip_direction = planar::perp(st.normal);
@@ -263,12 +299,12 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
   const bool friction = law_.friction_coefficient > 0.0;
   Frames<double> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
-    const PointState<double> st = point_state(i, z, fr);
     double* gi = g + kRootsPerPoint * i;
     if (!active_[i]) {
-      gi[0] = st.gate + kOnsetDepth;  // onset: the gap falls through -kOnsetDepth
+      gi[0] = gate(i, z, fr) + kOnsetDepth;  // onset: the gap falls through -kOnsetDepth
       continue;
     }
+    const PointState<double> st = point_state(i, z, fr);
     // Separation: the gap opens (a flank's own gap: leaving the groove does not release
     // a loaded flank).
     gi[0] = -st.gap;

@@ -152,6 +152,14 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   Frames<S> frames(const S* z) const;
   template <typename S>
   PointState<S> point_state(int i, const S* z, Frames<S>& frames) const;
+  // Radial point i: its place in the element frame (ex, ey: y from the pitch line) and
+  // the pulley circle it meets, m.
+  void radial_point(int i, double* ex, double* ey, double* radius) const;
+  // Fills frames' groove frame at the tooth root (once per evaluation).
+  template <typename S>
+  void groove_frame(const S* z, Frames<S>& frames) const;
+  // Onset root value of an inactive point: point_state(i).gate, computing only that.
+  double gate(int i, const double* z, Frames<double>& frames) const;
   // The spring-damper law (may be negative) and the force it exerts (never pulling).
   template <typename S>
   S normal_force(const PointState<S>& st) const;
@@ -172,6 +180,10 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   std::array<bool, kMaxPoints> active_{};
   std::array<int, kMaxPoints> friction_mode_{};       // 0 stick, +1 / -1 slipping that way
   std::array<Eigen::Vector2d, kMaxPoints> anchor_{};  // stick anchors, pulley frame (m)
+  // Flank constants: cosines and sines of the force and flank angles, and the flank
+  // force's point (half width at the point of applied force, its height h above the land).
+  double force_cos_ = 1.0, force_sin_ = 0.0, flank_cos_ = 1.0, flank_sin_ = 0.0;
+  double flank_half_width_m_ = 0.0, flank_height_m_ = 0.0;
 };
 
 }  // namespace beltcore
