@@ -34,9 +34,13 @@ Outputs (units in the names): ``meshing_frequency_hz``, ``belt_speed_m_per_s``,
 the meshing frequency), and per span ``span[FROM->TO].length_mm``, ``.tension_n``,
 ``.f1_hz``, ``.f1_moving_hz``, ``.separation_pct``; with ``outputs = "simulation"`` also
 ``span[..].tension_mean_n``, ``.tension_p2p_n``, ``.sound_power_db`` (at the first analysis
-frequency), ``total_sound_power_db``, ``total_linear_db``, ``total_a_weighted_db``,
-``peak_tooth_load_n`` and the solver's ``solver.steps``, ``solver.events``,
-``solver.wall_s``, ... (all deterministic except the wall-clock ``solver.wall_s``).
+frequency), ``.f1_running_hz`` (the axially moving string's first mode at the running
+tension ``tension_mean_n``) and ``.running_mode_offset`` (how far the meshing frequency
+lies from the nearest mode n f1_running, in mode spacings: 0 on a mode, 0.5 midway),
+``min_running_mode_offset`` (the smallest over the spans), ``total_sound_power_db``,
+``total_linear_db``, ``total_a_weighted_db``, ``peak_tooth_load_n`` and the solver's
+``solver.steps``, ``solver.events``, ``solver.wall_s``, ... (all deterministic except the
+wall-clock ``solver.wall_s``).
 """
 
 from __future__ import annotations
@@ -62,7 +66,7 @@ from beltcore.config import DriveFile, read_config_text, resolve_spec, validate_
 from beltcore.errors import ConfigError
 from beltcore.files import atomic_path, read_toml_model, write_text_atomically
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: the running-tension span modes
 OutputKind = Literal["layout", "simulation"]
 
 
@@ -95,6 +99,24 @@ def layout_outputs(report: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def running_span_mode(
+    length_m: float, tension_n: float, rho_kg_per_m: float, speed_m_per_s: float, forcing_hz: float
+) -> tuple[float | None, float | None]:
+    """First mode of the axially moving string at the running tension (Hz) and the forcing
+    frequency's distance from the nearest mode n f1, in mode spacings (0 to 0.5); None for
+    both where the span has no such mode (tension not positive, belt at its critical speed)
+    or there is no forcing."""
+    from beltcore import _core
+
+    if not (tension_n > 0.0 and speed_m_per_s**2 < tension_n / rho_kg_per_m):
+        return None, None
+    f1 = _core.moving_string_frequency_hz(1, length_m, tension_n, rho_kg_per_m, speed_m_per_s)
+    if not (forcing_hz > 0.0 and f1 > 0.0):
+        return f1, None
+    ratio = forcing_hz / f1
+    return f1, abs(ratio - round(ratio))
+
+
 def evaluate(config: DriveFile, outputs: OutputKind = "simulation", source: str = "") -> dict:
     """The outputs of one drive: layout stage, and with ``outputs="simulation"`` the
     dynamics, span tensions, solver statistics and sound power (with the configuration's
@@ -113,10 +135,23 @@ def evaluate(config: DriveFile, outputs: OutputKind = "simulation", source: str 
 
     result = simulate(config)
     summary = summarize(result, report)
+    offsets = []
     for s in summary["spans"]:
         prefix = f"span[{s['from']}->{s['to']}]"
         out[f"{prefix}.tension_mean_n"] = s["tension_mean_n"]
         out[f"{prefix}.tension_p2p_n"] = s["tension_p2p_n"]
+        f1, offset = running_span_mode(
+            out[f"{prefix}.length_mm"] * 1e-3,
+            s["tension_mean_n"],
+            config.belt.mass_per_length_kg_per_m,
+            out["belt_speed_m_per_s"],
+            out["meshing_frequency_hz"],
+        )
+        out[f"{prefix}.f1_running_hz"] = f1
+        out[f"{prefix}.running_mode_offset"] = offset
+        if offset is not None:
+            offsets.append(offset)
+    out["min_running_mode_offset"] = min(offsets) if offsets else None
     out["peak_tooth_load_n"] = summary["peak_tooth_load_n"]
     for key, value in summary["solver"].items():
         if isinstance(value, (int, float)):

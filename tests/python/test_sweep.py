@@ -126,6 +126,21 @@ def test_pool_and_dask_give_identical_results(sweep_file, tmp_path):
         assert r.outputs["static_tension_n"] == pytest.approx(
             r.inputs["preload.tension_n"], rel=1e-6
         )
+        # the running-tension span modes: the moving string's closed form on the run's own
+        # span tension (TINY: 0.12 kg/m)
+        offsets = []
+        for span in ("crank->cam", "cam->crank"):
+            length = r.outputs[f"span[{span}].length_mm"] * 1e-3
+            c = math.sqrt(r.outputs[f"span[{span}].tension_mean_n"] / 0.12)
+            v = r.outputs["belt_speed_m_per_s"]
+            f1 = c / (2.0 * length) * (1.0 - v * v / (c * c))
+            assert r.outputs[f"span[{span}].f1_running_hz"] == pytest.approx(f1, rel=1e-12)
+            ratio = r.outputs["meshing_frequency_hz"] / f1
+            offsets.append(abs(ratio - round(ratio)))
+            assert r.outputs[f"span[{span}].running_mode_offset"] == pytest.approx(
+                offsets[-1], rel=1e-9, abs=1e-12
+            )
+        assert r.outputs["min_running_mode_offset"] == pytest.approx(min(offsets), abs=1e-12)
     rows = _rows(tmp_path / "pool" / "sweep.csv")
     assert len(rows) == 24
     assert rows[0]["status"] == "ok" and rows[-1]["status"] == "failed"

@@ -89,8 +89,12 @@ def test_bad_data_file_names_the_key():
         load_paper_data(bad)
 
 
-def _record(db: float, sep: float | None = None) -> CaseRecord:
-    outputs = {"total_sound_power_db": db, "min_abs_separation_pct": sep}
+def _record(db: float, sep: float | None = None, offset: float | None = None) -> CaseRecord:
+    outputs = {
+        "total_sound_power_db": db,
+        "min_abs_separation_pct": sep,
+        "min_running_mode_offset": offset,
+    }
     return CaseRecord(index=0, inputs={}, hash="x", outputs=outputs)
 
 
@@ -107,6 +111,28 @@ def test_speed_trend_is_the_least_squares_slope_per_doubling(data):
     assert speed[0]["value_db"] == pytest.approx(5.0, abs=1e-12)
     resonance = [r for r in rows if r["trend"] == "resonance"]
     assert [r["crank_speed_rpm"] for r in resonance] == [2000.0, 1500.0, 1000.0]  # loudest first
+
+
+def test_resonance_ranks_at_static_and_running_tensions(data):
+    # louder the nearer the running-tension mode (offset falls as dB rises: rank
+    # correlation -1); the static separations rise with the level instead (+1)
+    runs, records = [], []
+    for k, n in enumerate((1000.0, 1500.0, 2000.0)):
+        case = data.case(f"L3-350N-{n:g}rpm")
+        runs.append((case, data.default_parameters(case)))
+        records.append(_record(60.0 + k, sep=1.0 + k, offset=0.4 - 0.1 * k))
+    rows = {r["trend"]: r for r in trend_rows(runs, records)}
+    assert rows["resonance_rank_correlation"]["detail"].endswith(
+        "dB with absolute separation (static tensions): 1.00"
+    )
+    assert rows["running_resonance_rank_correlation"]["detail"].endswith(
+        "distance from a span mode at the running tensions: -1.00"
+    )
+    loudest = next(r for r in trend_rows(runs, records) if r["trend"] == "resonance")
+    assert loudest["detail"] == (
+        "smallest absolute separation of a span mode 3.0 % (static tensions); "
+        "at the running tensions 0.20 mode spacings"
+    )
 
 
 def test_summary_is_mean_bias_and_rms_of_the_differences(data):

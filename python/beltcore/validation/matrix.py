@@ -11,7 +11,10 @@ layout's own radiation keys (the rigid plate beneath the paper's rig). The table
   on log2 of the speed; the paper measured +4 to +6 dB), the effect of the preload at each
   layout and speed, and each case's smallest separation of a span mode from the meshing
   frequency (the paper: the loudest cases are those where the meshing frequency meets a
-  span mode);
+  span mode), at the layout stage's static span tensions and, as the run's own span
+  tensions move the modes (5-50 % above the static tension in the 18 cases), as the
+  meshing frequency's distance from the nearest mode at the running tensions in mode
+  spacings, each with its Spearman rank correlation with the level;
 - ``summary.csv/.md``: mean bias and RMS error against the measurements, ours and the
   paper's own model's (12-18 dB high);
 - with ``sensitivity``: ``sensitivity.csv/.md``, each distinct row of Tables 4 and 5 on
@@ -187,13 +190,19 @@ def trend_rows(
                 "detail": f"dB at {high:g} N minus dB at {low:g} N",
             }
         )
-    # resonance: loudness against the smallest mode separation from the meshing frequency
+    # resonance: loudness against the smallest mode separation from the meshing frequency,
+    # at the layout stage's static span tensions and at the run's own span tensions
     loud = [
-        (case, _db(record), record.outputs.get("min_abs_separation_pct"))
+        (
+            case,
+            _db(record),
+            record.outputs.get("min_abs_separation_pct"),
+            record.outputs.get("min_running_mode_offset"),
+        )
         for case, record in by_key.values()
         if _db(record) is not None
     ]
-    for case, db, sep in sorted(loud, key=lambda item: -item[1]):
+    for case, db, sep, offset in sorted(loud, key=lambda item: -item[1]):
         rows.append(
             {
                 "trend": "resonance",
@@ -202,24 +211,31 @@ def trend_rows(
                 "crank_speed_rpm": case.crank_speed_rpm,
                 "value_db": db,
                 "paper": "loudest where the meshing frequency meets a span mode",
-                "detail": f"smallest absolute separation of a span mode {_fmt(sep)} %",
+                "detail": f"smallest absolute separation of a span mode {_fmt(sep)} % "
+                f"(static tensions); at the running tensions {_fmt(offset, 2)} mode spacings",
             }
         )
-    if len(loud) >= 3:
+    for column, what in (
+        (2, "dB with absolute separation (static tensions)"),
+        (3, "dB with the meshing frequency's distance from a span mode at the running tensions"),
+    ):
+        pairs = [(item[1], item[column]) for item in loud if item[column] is not None]
+        if len(pairs) < 3:
+            continue
         from scipy.stats import spearmanr
 
-        levels = [db for _, db, sep in loud if sep is not None]
-        seps = [sep for _, _, sep in loud if sep is not None]
-        rho = float(spearmanr(levels, seps).statistic) if len(levels) >= 3 else None
+        rho = float(spearmanr([p[0] for p in pairs], [p[1] for p in pairs]).statistic)
         rows.append(
             {
-                "trend": "resonance_rank_correlation",
+                "trend": "resonance_rank_correlation"
+                if column == 2
+                else "running_resonance_rank_correlation",
                 "layout": None,
                 "preload_n": None,
                 "crank_speed_rpm": None,
                 "value_db": None,
                 "paper": "negative expected (louder nearer a mode)",
-                "detail": f"Spearman rank correlation, dB with absolute separation: {_fmt(rho, 2)}",
+                "detail": f"Spearman rank correlation, {what}: {_fmt(rho, 2)}",
             }
         )
     return rows
