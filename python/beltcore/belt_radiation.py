@@ -402,7 +402,8 @@ class SoundPower:
         return float(level_db((self.total_power_w * weights).sum()))
 
     def summary(self) -> dict:
-        """The run summary's ``acoustics`` object (dB; None for a level of -inf)."""
+        """The run summary's ``acoustics`` object (dB; None where a level is not defined:
+        a span's share of the total that is not positive)."""
 
         def db(values) -> list:
             return [float(v) if np.isfinite(v) else None for v in np.atleast_1d(values)]
