@@ -3,7 +3,8 @@
 Runs each case in its own process (so the peak memory is the case's), a short window
 after no settling, and prints one JSON line per case and a table. With --peer, also runs
 the peer benchmark of ../shared/peers/ (an Exudyn model of the same 217-tooth chain) in
-the same session and reports the ratio measured there.
+the same session, once after each repeat of the 217-tooth case, and reports the median
+of those paired ratios.
 
     .venv/bin/python benchmarks/bench_engine.py [--window-s 0.005] [--repeat 3] [--peer PYTHON]
 """
@@ -98,7 +99,17 @@ def main() -> int:
         print(json.dumps(run_case(args.child, args.window_s)))
         return 0
 
-    rows = []
+    def run_peer() -> dict:
+        peer_args = ["--solver", "GA", "--h", "2e-5", "--tend", "0.06", "--vreg", "0.1"]
+        out = subprocess.run(
+            [args.peer, str(PEER), *peer_args], capture_output=True, text=True, check=True
+        )
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    # The peer runs right after each repeat of the 217-tooth case, so that each ratio
+    # pairs two runs made in the same state of a machine whose speed drifts.
+    with_peer = bool(args.peer) and PEER.exists()
+    rows, peers, ratios = [], [], []
     for name, source in CASES.items():
         runs = []
         for _ in range(args.repeat):
@@ -109,31 +120,14 @@ def main() -> int:
                 check=True,
             )
             runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+            if with_peer and source == "paper-layout-3":
+                peers.append(run_peer())
+                print(json.dumps({"peer": peers[-1]}))
+                ratios.append(runs[-1]["wall_per_simulated_s"] / peers[-1]["wall_per_sim_s"])
         median = statistics.median(r["wall_per_simulated_s"] for r in runs)
         row = dict(runs[0], case=name, wall_per_simulated_s=median, repeats=len(runs))
         print(json.dumps(row))
         rows.append(row)
-    peer = None
-    if args.peer and PEER.exists():
-        out = subprocess.run(
-            [
-                args.peer,
-                str(PEER),
-                "--solver",
-                "GA",
-                "--h",
-                "2e-5",
-                "--tend",
-                "0.06",
-                "--vreg",
-                "0.1",
-            ],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        peer = json.loads(out.stdout.strip().splitlines()[-1])
-        print(json.dumps({"peer": peer}))
     print(
         textwrap.dedent("""
         | case | teeth | wall per simulated s | steps | events | restarts | peak memory |
@@ -144,11 +138,12 @@ def main() -> int:
             f"| {r['case']} | {r['teeth']} | {r['wall_per_simulated_s']:.0f} s | {r['steps']} | "
             f"{r['events']} | {r['reinitialisations']} | {r['peak_rss_mb']:.0f} MB |"
         )
-    if peer:
-        ratio = rows[1]["wall_per_simulated_s"] / peer["wall_per_sim_s"]
+    if ratios:
+        peer_median = statistics.median(p["wall_per_sim_s"] for p in peers)
         print(
-            f"\npeer (Exudyn GA, vreg 0.1 m/s): {peer['wall_per_sim_s']:.0f} s per simulated s; "
-            f"beltcore / peer = {ratio:.2f}"
+            f"\npeer (Exudyn GA, vreg 0.1 m/s): {peer_median:.0f} s per simulated s (median of "
+            f"{len(peers)}); beltcore / peer = {statistics.median(ratios):.2f} (median of the "
+            f"paired runs' ratios, {min(ratios):.2f} to {max(ratios):.2f})"
         )
     return 0
 
