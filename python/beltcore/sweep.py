@@ -108,10 +108,13 @@ def running_span_mode(
     or there is no forcing."""
     from beltcore import _core
 
-    if not (tension_n > 0.0 and speed_m_per_s**2 < tension_n / rho_kg_per_m):
+    if not tension_n > 0.0:
         return None, None
+    # 0 at or above the critical speed
     f1 = _core.moving_string_frequency_hz(1, length_m, tension_n, rho_kg_per_m, speed_m_per_s)
-    if not (forcing_hz > 0.0 and f1 > 0.0):
+    if not f1 > 0.0:
+        return None, None
+    if not forcing_hz > 0.0:
         return f1, None
     ratio = forcing_hz / f1
     return f1, abs(ratio - round(ratio))

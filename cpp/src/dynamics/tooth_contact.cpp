@@ -144,6 +144,11 @@ void ToothPulleyContact::groove_frame(const S* z, Frames<S>& frames) const {
   frames.groove = true;
 }
 
+template <typename S>
+S ToothPulleyContact::flank_gap(double side, const Frames<S>& frames) const {
+  return 0.5 * pulley_.backlash_m - side * flank_cos_ * frames.s + flank_sin_ * frames.u;
+}
+
 double ToothPulleyContact::gate(int i, const double* z, Frames<double>& frames) const {
   // The same arithmetic as point_state's gap and gate, without the rates and directions.
   const ContactPoint kind = kinds_[i];
@@ -156,9 +161,7 @@ double ToothPulleyContact::gate(int i, const double* z, Frames<double>& frames) 
     return std::sqrt(planar::dot(rel, rel)) - radius;
   }
   groove_frame(z, frames);
-  const double side = kind == ContactPoint::kFlankFront ? 1.0 : -1.0;
-  const double gap =
-      0.5 * pulley_.backlash_m - side * flank_cos_ * frames.s + flank_sin_ * frames.u;
+  const double gap = flank_gap(kind == ContactPoint::kFlankFront ? 1.0 : -1.0, frames);
   return std::max(gap, frames.u - element_.tooth_height_m);
 }
 
@@ -200,13 +203,12 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
   groove_frame(z, frames);
   const Vec<S>& er = frames.er;
   const Vec<S>& et = frames.et;
-  const S& s = frames.s;
   const S& u = frames.u;
   const S& s_rate = frames.s_rate;
   const S& r_rate = frames.r_rate;
   const double ca = force_cos_, sa = force_sin_, cb = flank_cos_, sb = flank_sin_;
   const double side = kind == ContactPoint::kFlankFront ? 1.0 : -1.0;
-  st.gap = 0.5 * pulley_.backlash_m - side * cb * s + sb * u;
+  st.gap = flank_gap(side, frames);
   st.gap_rate = -side * cb * s_rate + sb * r_rate;
   st.normal = {-side * ca * et.x + sa * er.x, -side * ca * et.y + sa * er.y};
   st.gate = std::max(value_of(st.gap), value_of(u) - e.tooth_height_m);

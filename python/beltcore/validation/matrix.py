@@ -215,9 +215,13 @@ def trend_rows(
                 f"(static tensions); at the running tensions {_fmt(offset, 2)} mode spacings",
             }
         )
-    for column, what in (
-        (2, "dB with absolute separation (static tensions)"),
-        (3, "dB with the meshing frequency's distance from a span mode at the running tensions"),
+    for trend, column, what in (
+        ("resonance_rank_correlation", 2, "dB with absolute separation (static tensions)"),
+        (
+            "running_resonance_rank_correlation",
+            3,
+            "dB with the meshing frequency's distance from a span mode at the running tensions",
+        ),
     ):
         pairs = [(item[1], item[column]) for item in loud if item[column] is not None]
         if len(pairs) < 3:
@@ -227,9 +231,7 @@ def trend_rows(
         rho = float(spearmanr([p[0] for p in pairs], [p[1] for p in pairs]).statistic)
         rows.append(
             {
-                "trend": "resonance_rank_correlation"
-                if column == 2
-                else "running_resonance_rank_correlation",
+                "trend": trend,
                 "layout": None,
                 "preload_n": None,
                 "crank_speed_rpm": None,

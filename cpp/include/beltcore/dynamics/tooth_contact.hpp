@@ -160,6 +160,9 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   void groove_frame(const S* z, Frames<S>& frames) const;
   // Onset root value of an inactive point: point_state(i).gate, computing only that.
   double gate(int i, const double* z, Frames<double>& frames) const;
+  // Gap of the front (side +1) or rear (-1) flank in the groove frame, m.
+  template <typename S>
+  S flank_gap(double side, const Frames<S>& frames) const;
   // The spring-damper law (may be negative) and the force it exerts (never pulling).
   template <typename S>
   S normal_force(const PointState<S>& st) const;
