@@ -17,6 +17,7 @@
 
 #include "beltcore/common/error.hpp"
 #include "klu_solver.hpp"
+#include "serial_vector_ops.hpp"
 
 namespace beltcore {
 
@@ -281,12 +282,17 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   check(SUNContext_ClearErrHandlers(ctx.get()), "SUNContext_ClearErrHandlers", t0);
   check(SUNContext_PushErrHandler(ctx.get(), error_handler, &log), "SUNContext_PushErrHandler", t0);
 #endif
-  VectorPtr y(check_created(N_VNew_Serial(n, ctx.get()), "state vector"));
-  // Fused vector operations (one pass over memory for IDA's linear combinations of its
-  // history in prediction and interpolation); IDA's own vectors are cloned from y.
-  check(N_VEnableFusedOps_Serial(y.get(), SUNTRUE), "N_VEnableFusedOps_Serial", t0);
-  VectorPtr yp(check_created(N_VNew_Serial(n, ctx.get()), "derivative vector"));
-  VectorPtr id(check_created(N_VNew_Serial(n, ctx.get()), "id vector"));
+  // Compiled vector kernels with fused operations (one pass over memory for IDA's
+  // linear combinations of its history in prediction and interpolation); IDA's own
+  // vectors are cloned from y and inherit them.
+  auto new_vector = [&](const char* what) {
+    VectorPtr v(check_created(N_VNew_Serial(n, ctx.get()), what));
+    check(install_serial_vector_kernels(v.get()), "N_VEnableFusedOps_Serial", t0);
+    return v;
+  };
+  VectorPtr y = new_vector("state vector");
+  VectorPtr yp = new_vector("derivative vector");
+  VectorPtr id = new_vector("id vector");
   std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y.get()));
   std::copy(yp0.begin(), yp0.end(), N_VGetArrayPointer(yp.get()));
   system.differential_ids(N_VGetArrayPointer(id.get()));
@@ -307,7 +313,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
     check(IDASStolerances(mem.get(), options.relative_tolerance, options.absolute_tolerance),
           "IDASStolerances", t0);
   } else {
-    atol.reset(check_created(N_VNew_Serial(n, ctx.get()), "tolerance vector"));
+    atol = new_vector("tolerance vector");
     std::copy(options.absolute_tolerances.begin(), options.absolute_tolerances.end(),
               N_VGetArrayPointer(atol.get()));
     check(IDASVtolerances(mem.get(), options.relative_tolerance, atol.get()), "IDASVtolerances",
@@ -322,6 +328,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
                  : std::max(system.jacobian_capacity(), n);
   MatrixPtr matrix(
       check_created(SUNSparseMatrix(n, n, capacity, CSC_MAT, ctx.get()), "sparse Jacobian"));
+  install_sparse_matrix_kernels(matrix.get());
   SolverPtr solver(check_created(make_klu_solver(ctx.get()), "KLU solver"));
   check(IDASetLinearSolver(mem.get(), solver.get(), matrix.get()), "IDASetLinearSolver", t0);
   check(IDASetJacFn(mem.get(), jacobian_callback), "IDASetJacFn", t0);
