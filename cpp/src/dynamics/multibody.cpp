@@ -41,6 +41,7 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   }
   root_total_ = fixed_roots_;
   if (block_size_ > 0) root_refresh_interval_s_ = kRootRefreshInterval;
+  list_watched();
 }
 
 void MultibodySystem::watch_all_roots() {
@@ -53,6 +54,7 @@ void MultibodySystem::watch_all_roots() {
   block_size_ = watched_ = 0;
   free_blocks_.clear();
   root_refresh_interval_s_ = 0.0;
+  list_watched();
 }
 
 MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const double* y,
@@ -63,6 +65,13 @@ MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const doubl
 MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const double* y,
                                                            double horizon_s, bool check) {
   if (block_size_ == 0) return RootChange::kNone;
+  const RootChange change = assign_roots(t, y, horizon_s, check);
+  if (change != RootChange::kNone) list_watched();
+  return change;
+}
+
+MultibodySystem::RootChange MultibodySystem::assign_roots(double t, const double* y,
+                                                          double horizon_s, bool check) {
   double z[12];
   // Which windowed elements must be watched; release the others' blocks first.
   std::vector<int> wanted;
@@ -239,13 +248,21 @@ void MultibodySystem::differential_ids(double* id) const {
   for (int i = 0; i < 2 * free_count_; ++i) id[i] = 1.0;
 }
 
+void MultibodySystem::list_watched() {
+  watched_elements_.clear();
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (elements_[e]->root_count() > 0 && root_offset_[e] >= 0) {
+      watched_elements_.push_back(static_cast<int>(e));
+    }
+  }
+}
+
 void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, double* g) {
   double z[12];
   // Free pool slots (and the unused ends of blocks) hold a constant positive value.
   std::fill(g + fixed_roots_, g + root_total_, 1.0);
-  for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (elements_[e]->root_count() == 0 || root_offset_[e] < 0) continue;
-    gather(static_cast<int>(e), t, y, z);
+  for (const int e : watched_elements_) {
+    gather(e, t, y, z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }
 }
@@ -284,7 +301,10 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
     gather(static_cast<int>(e), t, y, z);
     elements_[e]->initialise_modes(t, z);
   }
-  if (block_size_ == 0) return;  // every root watched all the time
+  if (block_size_ == 0) {  // every root watched all the time
+    list_watched();
+    return;
+  }
   // Watch afresh: the roots of the elements near their partners now.
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (elements_[e]->root_count() > 0 && elements_[e]->windowed_roots()) root_offset_[e] = -1;
@@ -292,7 +312,8 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
   free_blocks_.clear();
   watched_ = 0;
   root_total_ = fixed_roots_;
-  refresh_roots(t, y, 0.0, false);
+  assign_roots(t, y, 0.0, false);
+  list_watched();
 }
 
 double MultibodySystem::kinetic_energy(double t, const double* y) const {

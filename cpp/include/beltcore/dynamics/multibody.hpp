@@ -175,6 +175,10 @@ class MultibodySystem : public DaeSystem {
  private:
   void gather(int element, double t, const double* y, double* z) const;
   RootChange refresh_roots(double t, const double* y, double horizon_s, bool check);
+  // refresh_roots' work: (re)assigns pool blocks to the elements to watch.
+  RootChange assign_roots(double t, const double* y, double horizon_s, bool check);
+  // Lists the elements whose roots are watched now (after any change of root_offset_).
+  void list_watched();
   // Visits the Jacobian entries in their fixed order: sink(row, column, value). With
   // y == nullptr only the structure is wanted (values 0).
   template <typename Sink>
@@ -185,8 +189,9 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> index_;    // (3 x bodies) free index or -1
   std::vector<double> mass_;  // (n) mass or inertia of each free coordinate
   // Roots: fixed elements' slots first, then the pool of blocks for windowed elements.
-  std::vector<int> root_offset_;  // (elements) first root of each element, -1 unwatched
-  std::vector<int> free_blocks_;  // offsets of the pool's free blocks
+  std::vector<int> root_offset_;       // (elements) first root of each element, -1 unwatched
+  std::vector<int> free_blocks_;       // offsets of the pool's free blocks
+  std::vector<int> watched_elements_;  // elements with roots in slots now, in order
   int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
   double root_refresh_interval_s_ = 0.0;
   // Cache of the prescribed coordinates at the last time asked (3 x bodies).
