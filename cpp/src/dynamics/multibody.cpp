@@ -269,11 +269,7 @@ void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, dou
 
 void MultibodySystem::root_directions(int* direction) const {
   std::fill(direction + fixed_roots_, direction + root_total_, 0);
-  for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (elements_[e]->root_count() > 0 && root_offset_[e] >= 0) {
-      elements_[e]->root_directions(direction + root_offset_[e]);
-    }
-  }
+  for (const int e : watched_elements_) elements_[e]->root_directions(direction + root_offset_[e]);
 }
 
 bool MultibodySystem::handle_event(double t, const int* found, double* y, double* /*yp*/) {
@@ -281,14 +277,13 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
   // restarts IDA on the new (smooth) force law.
   bool changed = false;
   double z[12];
-  for (std::size_t e = 0; e < elements_.size(); ++e) {
+  for (const int e : watched_elements_) {
     const int count = elements_[e]->root_count();
-    if (count == 0 || root_offset_[e] < 0) continue;
     const int* mine = found + root_offset_[e];
     bool any = false;
     for (int i = 0; i < count; ++i) any |= mine[i] != 0;
     if (!any) continue;
-    gather(static_cast<int>(e), t, y, z);
+    gather(e, t, y, z);
     changed |= elements_[e]->update_modes(t, mine, z);
   }
   return changed;
@@ -301,10 +296,7 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
     gather(static_cast<int>(e), t, y, z);
     elements_[e]->initialise_modes(t, z);
   }
-  if (block_size_ == 0) {  // every root watched all the time
-    list_watched();
-    return;
-  }
+  if (block_size_ == 0) return;  // every root watched all the time
   // Watch afresh: the roots of the elements near their partners now.
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (elements_[e]->root_count() > 0 && elements_[e]->windowed_roots()) root_offset_[e] = -1;
