@@ -36,41 +36,38 @@ void linear_sum(double a, N_Vector x, double b, N_Vector y, N_Vector z) {
 
 void constant(double c, N_Vector z) { std::fill(data(z), data(z) + length(z), c); }
 
+// z_i = f(x_i) and z_i = f(x_i, y_i), element by element (z may be x or y).
+template <typename F>
+void map(N_Vector x, N_Vector z, F f) {
+  const double* xd = data(x);
+  double* zd = data(z);
+  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = f(xd[i]);
+}
+template <typename F>
+void map(N_Vector x, N_Vector y, N_Vector z, F f) {
+  const double *xd = data(x), *yd = data(y);
+  double* zd = data(z);
+  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = f(xd[i], yd[i]);
+}
+
 void product(N_Vector x, N_Vector y, N_Vector z) {
-  const double *xd = data(x), *yd = data(y);
-  double* zd = data(z);
-  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] * yd[i];
+  map(x, y, z, [](double a, double b) { return a * b; });
 }
-
 void quotient(N_Vector x, N_Vector y, N_Vector z) {
-  const double *xd = data(x), *yd = data(y);
-  double* zd = data(z);
-  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] / yd[i];
+  map(x, y, z, [](double a, double b) { return a / b; });
 }
-
 // z = c x (SUNDIALS' copy and negation for c = +-1 are the same bits).
 void scale(double c, N_Vector x, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = c * xd[i];
+  map(x, z, [c](double a) { return c * a; });
 }
-
 void absolute(N_Vector x, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = std::abs(xd[i]);
+  map(x, z, [](double a) { return std::abs(a); });
 }
-
 void inverse(N_Vector x, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = 1.0 / xd[i];
+  map(x, z, [](double a) { return 1.0 / a; });
 }
-
 void add_constant(N_Vector x, double b, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  for (sunindextype i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] + b;
+  map(x, z, [b](double a) { return a + b; });
 }
 
 double max_norm(N_Vector x) {
