@@ -428,16 +428,21 @@ TEST(BeltModel, SpanRingsAtTheBeadedStringFrequencies) {
 // the 20 % search band). Given the same velocity at t = 0 and sampled over 0.1-0.6 s at
 // the configuration's velocity tolerance (1 mm/s), it rings at the axially moving string
 // frequencies of physics.md within 2 %, c from the running span tension measured over the
-// record (142 N: with fixed centres the chain model's running tension is not the 100 N
+// record (131 N: with fixed centres the chain model's running tension is not the 100 N
 // preload that physics.md's centrifugal note expects; see the engine notes). No bending,
 // as at rest (with the paper's, its damping takes modes 2 and 3 out within the record).
-// Measured: -0.11 / +0.67 / +0.86 % (90 s of wall time).
+// No friction: with it the running tension depends on where teeth happened to stick, and
+// event times differing by femtoseconds (root-finding tolerances) moved it between 141
+// and 146 N, the expected frequencies by 1.7 % with it; without, 130.90-131.05 N.
+// Measured: -0.50 / +0.45 / +0.85 % (mode 3 varies by 0.8 % between such runs: its
+// spectral peak in the 0.5 s record is that noisy).
 TEST(BeltModel, SpanRingsAtTheMovingStringFrequencies) {
   ModelSpec spec = crank_cam(2000.0, 100.0, 0.0);
   spec.belt.mass_per_length_kg_per_m = 0.6;
   spec.belt.bending_stiffness_n_m_per_rad = 0.0;
   spec.belt.bending_damping_n_m_s_per_rad = 0.0;
   spec.simulation.velocity_tolerance_m_per_s = 1e-3;
+  spec.contact.friction_coefficient = 0.0;
   expect_string_modes(ring_span(spec, 0.1, 10001), 0.6, "moving");
 }
 

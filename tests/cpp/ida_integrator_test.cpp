@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -161,6 +162,75 @@ TEST(IdaIntegrator, EventsAtClosedFormTimes) {
   }
   EXPECT_EQ(stats.events, expected);
   EXPECT_EQ(stats.reinitialisations, expected);
+}
+
+// A clock y = t with four roots: t - 0.25 (rising), 0.5 - t (falling), t - (0.5 + 1e-6)
+// (either way) and t - 0.75 watched for falling crossings only (never reported). Events
+// come without a re-initialisation, so IDA's steps span several of them; the location
+// evaluates only the roots that crossed (roots_of), and each event is reported once, at
+// its time, on the crossed side.
+class Clock : public DaeSystem {
+ public:
+  int size() const override { return 1; }
+  ResidualStatus residual(double, const double*, const double* yp, double* r) override {
+    r[0] = yp[0] - 1.0;
+    return ResidualStatus::kOk;
+  }
+  void jacobian(double, double cj, const double*, const double*,
+                std::vector<Eigen::Triplet<double>>& out) override {
+    out.emplace_back(0, 0, cj);
+  }
+  int jacobian_capacity() const override { return 1; }
+  void differential_ids(double* id) const override { id[0] = 1.0; }
+  int root_count() const override { return 4; }
+  void roots(double, const double* y, const double*, double* g) override {
+    ++full;
+    g[0] = y[0] - 0.25;
+    g[1] = 0.5 - y[0];
+    g[2] = y[0] - (0.5 + 1e-6);
+    g[3] = y[0] - 0.75;
+  }
+  void roots_of(double t, const double* y, const double* yp, const std::vector<int>& slots,
+                double* g) override {
+    double all[4];
+    roots(t, y, yp, all);
+    --full;
+    for (const int i : slots) g[i] = all[i], ++partial;
+  }
+  void root_directions(int* d) const override { d[0] = 1, d[1] = -1, d[2] = 0, d[3] = -1; }
+  bool handle_event(double t, const int* found, double* y, double*) override {
+    times.push_back(t);
+    states.push_back(y[0]);
+    found_.push_back({found[0], found[1], found[2], found[3]});
+    return false;
+  }
+  long full = 0, partial = 0;
+  std::vector<double> times, states;
+  std::vector<std::array<int, 4>> found_;
+};
+
+TEST(IdaIntegrator, DirectedEventsLocatedOnTheCrossedRootsAlone) {
+  Clock clock;
+  std::vector<double> y{0.0}, yp{1.0};
+  IntegratorOptions options;
+  const IntegratorStats stats =
+      integrate(clock, 0.0, y, yp, 0.0, 0.5, 3, options, [](long, double, auto, auto) {});
+  ASSERT_EQ(clock.times.size(), 3u);
+  EXPECT_EQ(stats.events, 3);
+  EXPECT_EQ(stats.reinitialisations, 0);
+  const double at[3] = {0.25, 0.5, 0.5 + 1e-6};
+  const std::array<int, 4> found[3] = {{1, 0, 0, 0}, {0, -1, 0, 0}, {0, 0, 1, 0}};
+  for (int e = 0; e < 3; ++e) {
+    // On the crossed side, within the event time tolerance (1e-9 of the step searched).
+    EXPECT_GE(clock.states[e], at[e]);
+    EXPECT_NEAR(clock.times[e], at[e], 1e-9);
+    EXPECT_EQ(clock.found_[e], found[e]) << "event " << e;
+  }
+  EXPECT_NEAR(y[0], 1.0, 1e-12);
+  // Full evaluations: one at the start, one per step end or sample, one before and one
+  // after each event; the iterates of the location evaluate the crossed root alone.
+  EXPECT_LE(clock.full, 1 + stats.steps + 3 + 2 * stats.events);
+  EXPECT_GT(clock.partial, 0);
 }
 
 TEST(IdaIntegrator, CallbackExceptionsAreRethrownUnchanged) {

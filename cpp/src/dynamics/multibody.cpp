@@ -250,9 +250,12 @@ void MultibodySystem::differential_ids(double* id) const {
 
 void MultibodySystem::list_watched() {
   watched_elements_.clear();
+  slot_owner_.assign(root_total_, -1);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (elements_[e]->root_count() > 0 && root_offset_[e] >= 0) {
       watched_elements_.push_back(static_cast<int>(e));
+      std::fill_n(slot_owner_.begin() + root_offset_[e], elements_[e]->root_count(),
+                  static_cast<int>(e));
     }
   }
 }
@@ -262,6 +265,19 @@ void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, dou
   // Free pool slots (and the unused ends of blocks) hold a constant positive value.
   std::fill(g + fixed_roots_, g + root_total_, 1.0);
   for (const int e : watched_elements_) {
+    gather(e, t, y, z);
+    elements_[e]->roots(t, z, g + root_offset_[e]);
+  }
+}
+
+void MultibodySystem::roots_of(double t, const double* y, const double* /*yp*/,
+                               const std::vector<int>& slots, double* g) {
+  double z[12];
+  int last = -1;  // an element's slots are adjacent: evaluate it once for all of them
+  for (const int slot : slots) {
+    const int e = slot_owner_[slot];
+    if (e < 0 || e == last) continue;
+    last = e;
     gather(e, t, y, z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <limits>
 #include <memory>
 
 #include "beltcore/common/error.hpp"
@@ -124,17 +125,6 @@ int residual_callback(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* 
     }
     return static_cast<int>(data->system->residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                                    N_VGetArrayPointer(r)));
-  } catch (...) {
-    data->error = std::current_exception();
-    return -1;
-  }
-}
-
-int root_callback(sunrealtype t, N_Vector y, N_Vector yp, sunrealtype* g, void* user) {
-  auto* data = static_cast<CallbackData*>(user);
-  try {
-    data->system->roots(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), g);
-    return 0;
   } catch (...) {
     data->error = std::current_exception();
     return -1;
@@ -343,22 +333,18 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   if (options.initial_step_s > 0.0) {
     check(IDASetInitStep(mem.get(), options.initial_step_s), "IDASetInitStep", t0);
   }
-  check(IDASetMaxNumSteps(mem.get(), options.max_steps_per_sample), "IDASetMaxNumSteps", t0);
   check(IDASetMaxOrd(mem.get(), options.max_order), "IDASetMaxOrd", t0);
-  if (refresh > 0.0) system.refresh_roots(t0, N_VGetArrayPointer(y.get()), horizon);
-  int roots = 0;
-  std::vector<int> found(1, 0), direction;
-  // (Re)initialises IDA's root finding for the system's present root functions.
-  auto init_roots = [&](double t) {
-    roots = system.root_count();
-    found.assign(std::max(roots, 1), 0);
-    if (roots == 0) return;
-    check(IDARootInit(mem.get(), roots, root_callback), "IDARootInit", t);
-    direction.assign(roots, 0);
-    system.root_directions(direction.data());
-    check(IDASetRootDirection(mem.get(), direction.data()), "IDASetRootDirection", t);
-  };
-  init_roots(t0);
+
+  // The state where the march stands (events located and handled up to t_cur), the end
+  // of the interval being checked for roots, and a point inside it while locating.
+  VectorPtr y_cur = new_vector("state at the march");
+  VectorPtr yp_cur = new_vector("derivative at the march");
+  VectorPtr y_hi = new_vector("state at the interval end");
+  VectorPtr yp_hi = new_vector("derivative at the interval end");
+  VectorPtr y_mid = new_vector("state inside the interval");
+  VectorPtr yp_mid = new_vector("derivative inside the interval");
+  N_VScale(1.0, y.get(), y_cur.get());
+  N_VScale(1.0, yp.get(), yp_cur.get());
 
   IntegratorStats stats;
   Counters since;  // counters at the start of the current IDA life
@@ -373,92 +359,216 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
       std::rethrow_exception(error);
     }
   };
-  // Consistent initial conditions, at t0 or after a re-initialisation at t.
+  // Roots: evaluated by the system's callbacks outside IDA (any exception propagates).
+  auto evaluate_roots = [&](double t, N_Vector ys, N_Vector yps, double* g) {
+    system.roots(t, N_VGetArrayPointer(ys), N_VGetArrayPointer(yps), g);
+  };
+  // Consistent initial conditions, at t0 or after a re-initialisation at t (y_cur, yp_cur).
   auto consistent_ic = [&](double t, double toward) {
     if (!options.compute_initial_conditions || !has_algebraic) return;
     const double tout1 = toward > t ? toward : t + (dt > 0 ? dt : 1e-6);
     const int flag = IDACalcIC(mem.get(), IDA_YA_YDP_INIT, tout1);
     rethrow_callback_error();
     check(flag, "IDACalcIC", t);
-    check(IDAGetConsistentIC(mem.get(), y.get(), yp.get()), "IDAGetConsistentIC", t);
+    check(IDAGetConsistentIC(mem.get(), y_cur.get(), yp_cur.get()), "IDAGetConsistentIC", t);
   };
   consistent_ic(t0, t_first > t0 ? t_first : t0 + dt);
 
   auto restart = [&](double t) {
     const Counters now = read_counters(mem.get());
     accumulate(stats, now, since);
-    check(IDAReInit(mem.get(), t, y.get(), yp.get()), "IDAReInit", t);
+    check(IDAReInit(mem.get(), t, y_cur.get(), yp_cur.get()), "IDAReInit", t);
     since = read_counters(mem.get());
     // The linear solver's counters restart at its initialisation in the next
     // IDASolve, not here (IDA's own restart at IDAReInit).
     since.jacobians = since.linear_residuals = 0;
     ++stats.reinitialisations;
   };
+
+  // Events are located here, not by IDA's root finding: IDA takes one step at a time and
+  // every step's interval is checked for sign changes of the roots at its end; a crossing
+  // is located on IDA's interpolant by the Illinois method over the roots that crossed
+  // alone (IDA's own search evaluates every root at every iterate, over a pool of a
+  // thousand slots, and iterates down to 100 ulp of t). The roots that cross within
+  // kEventTimeTolerance of the first crossing are reported together, at the end of that
+  // bracket (on the crossed side of every one of them).
+  constexpr double kEventTimeTolerance = 1e-9;  // of the interval searched, and 100 ulp of t
+  int roots = 0;
+  std::vector<int> direction, found(1, 0), crossed;
+  std::vector<double> g_lo, g_hi, g_mid;
+  auto size_roots = [&] {
+    roots = system.root_count();
+    direction.assign(roots, 0);
+    if (roots > 0) system.root_directions(direction.data());
+    g_lo.assign(roots, 1.0);
+    g_hi = g_mid = g_lo;
+    found.assign(std::max(roots, 1), 0);
+  };
+  // A crossing from a to b that the root's direction reports (a start at 0 is none).
+  auto crosses = [&](int i, double a, double b) {
+    return (a < 0.0 && b >= 0.0 && direction[i] >= 0) || (a > 0.0 && b <= 0.0 && direction[i] <= 0);
+  };
+  // Watched roots are refreshed at most `refresh` apart (and after every event), before
+  // the next interval is checked; an interval is at most a step long, so it ends within
+  // `horizon` of the refresh that chose its roots.
+  double last_refresh = t0;
   auto refresh_roots_at = [&](double t) {
-    switch (system.refresh_roots(t, N_VGetArrayPointer(y.get()), horizon)) {
-      case DaeSystem::RootChange::kNone:
-        break;
-      case DaeSystem::RootChange::kReassigned:
-        system.root_directions(direction.data());
-        check(IDASetRootDirection(mem.get(), direction.data()), "IDASetRootDirection", t);
-        break;
-      case DaeSystem::RootChange::kResized:
-        restart(t);
-        init_roots(t);
-        break;
+    last_refresh = t;
+    if (refresh <= 0.0) return;
+    const DaeSystem::RootChange change =
+        system.refresh_roots(t, N_VGetArrayPointer(y_cur.get()), horizon);
+    if (change == DaeSystem::RootChange::kNone) return;
+    if (change == DaeSystem::RootChange::kResized) {
+      size_roots();
+    } else {
+      system.root_directions(direction.data());
     }
+    evaluate_roots(t, y_cur.get(), yp_cur.get(), g_lo.data());
+  };
+  size_roots();
+  refresh_roots_at(t0);
+  if (roots > 0) evaluate_roots(t0, y_cur.get(), yp_cur.get(), g_lo.data());
+  bool refresh_due = false;
+
+  // The state on IDA's interpolant at t (within its last step).
+  auto interpolate = [&](double t, N_Vector ys, N_Vector yps) {
+    check(IDAGetDky(mem.get(), t, 0, ys), "IDAGetDky", t);
+    check(IDAGetDky(mem.get(), t, 1, yps), "IDAGetDky", t);
+  };
+  // Locates the first crossing in (t_lo, t_hi] of the roots in `crossed` (each crossing
+  // between g_lo and g_hi), narrowing the bracket [t_lo, t_hi] until shorter than the
+  // tolerance. On return t_hi, g_hi and y_hi, yp_hi are the event and its state, and
+  // `crossed` lists the roots crossing in the final bracket.
+  auto locate = [&](double t_lo, double& t_hi) {
+    const double tolerance =
+        std::max(kEventTimeTolerance * (t_hi - t_lo),
+                 100.0 * std::numeric_limits<double>::epsilon() * (std::abs(t_hi) + (t_hi - t_lo)));
+    double weight = 1.0;  // Illinois: the weight of a bracket end kept twice in a row
+    int side = 0;
+    while (t_hi - t_lo > tolerance) {
+      // The secant estimate of the earliest crossing.
+      double fraction = 0.0;
+      for (const int i : crossed) {
+        if (!crosses(i, g_lo[i], g_hi[i])) continue;
+        fraction = std::max(fraction, g_hi[i] / (g_hi[i] - weight * g_lo[i]));
+      }
+      double t_mid = t_hi - (t_hi - t_lo) * fraction;
+      t_mid = std::min(std::max(t_mid, t_lo + 0.5 * tolerance), t_hi - 0.5 * tolerance);
+      interpolate(t_mid, y_mid.get(), yp_mid.get());
+      system.roots_of(t_mid, N_VGetArrayPointer(y_mid.get()), N_VGetArrayPointer(yp_mid.get()),
+                      crossed, g_mid.data());
+      bool before = false;
+      for (const int i : crossed) before |= crosses(i, g_lo[i], g_mid[i]);
+      const int now = before ? 1 : 2;
+      weight = now != side ? 1.0 : (now == 1 ? 0.5 * weight : 2.0 * weight);
+      side = now;
+      if (before) {
+        t_hi = t_mid;
+        for (const int i : crossed) g_hi[i] = g_mid[i];
+        std::swap(y_hi, y_mid);
+        std::swap(yp_hi, yp_mid);
+      } else {
+        t_lo = t_mid;
+        for (const int i : crossed) g_lo[i] = g_mid[i];
+      }
+    }
+    crossed.erase(std::remove_if(crossed.begin(), crossed.end(),
+                                 [&](int i) { return !crosses(i, g_lo[i], g_hi[i]); }),
+                  crossed.end());
   };
 
   // March over the exact output grid, handling events on the way.
-  double t_now = t0;
+  double t_cur = t0;  // events located and handled up to here; the state y_cur, yp_cur
+  double t_ida = t0;  // the end of IDA's last step
   for (long k = 0; k < samples; ++k) {
     const double tk = t_first + static_cast<double>(k) * dt;
-    if (tk > t_now) {
-      int same_time_roots = 0;
-      double t_last_root = t_now;
-      while (true) {
-        // Watch the roots that may cross before the next refresh (y is the state at
-        // t_now). A resized pool restarts IDA; reassigned slots keep their signs.
-        if (refresh > 0.0) refresh_roots_at(t_now);
-        sunrealtype tret = t_now;
-        // The next sample itself when it is due within the refresh interval (give or take
-        // rounding: t_now + refresh may fall an ulp short of the sample time, which would
-        // make IDA check the roots over other subintervals than with every root watched).
-        const bool sample_due = refresh <= 0.0 || tk - t_now <= refresh * (1.0 + 1e-9);
-        const double tout = sample_due ? tk : t_now + refresh;
-        const int flag = IDASolve(mem.get(), tout, &tret, y.get(), yp.get(), IDA_NORMAL);
-        rethrow_callback_error();
-        if (flag >= 0 && flag != IDA_ROOT_RETURN && tout < tk) {
-          t_now = tret;
-          continue;
-        }
-        if (flag == IDA_ROOT_RETURN) {
-          t_now = tret;
-          same_time_roots = tret <= t_last_root ? same_time_roots + 1 : 0;
-          t_last_root = tret;
-          if (same_time_roots > 1000) {
-            throw IntegrationError(
-                "more than 1000 events at t = " + format_number(tret) + " s without time advancing",
-                tret, flag);
-          }
-          check(IDAGetRootInfo(mem.get(), found.data()), "IDAGetRootInfo", tret);
-          ++stats.events;
-          if (system.handle_event(tret, found.data(), N_VGetArrayPointer(y.get()),
-                                  N_VGetArrayPointer(yp.get()))) {
-            restart(tret);
-            consistent_ic(tret, tk);
-            // An event on the sample time itself: the re-initialised state is the sample
-            // (IDA cannot start a step of zero length).
-            if (tk - tret <= 1e-12 * std::max(1.0, std::abs(tk))) break;
-          }
-          continue;
-        }
-        check(flag, "IDASolve", tret);
-        break;
+    long steps = 0;
+    int same_time_events = 0;
+    double t_last_event = t_cur;
+    while (t_cur < tk) {
+      if (refresh_due || (refresh > 0.0 && t_cur - last_refresh >= refresh)) {
+        refresh_roots_at(t_cur);
+        refresh_due = false;
       }
-      t_now = tk;
+      if (t_ida <= t_cur) {
+        sunrealtype tret = t_cur;
+        // (The output time only sizes IDA's first step after an initialisation; at least a
+        // longest step ahead, so that an event just before a sample does not make it tiny.)
+        const double tout = std::max(tk, t_cur + (max_step > 0.0 ? max_step : dt));
+        const int flag = IDASolve(mem.get(), tout, &tret, y.get(), yp.get(), IDA_ONE_STEP);
+        rethrow_callback_error();
+        check(flag, "IDASolve", tret);
+        t_ida = tret;
+        if (++steps > options.max_steps_per_sample) {
+          throw IntegrationError("more than " + std::to_string(options.max_steps_per_sample) +
+                                     " steps before the output time " + format_number(tk) +
+                                     " s (at t = " + format_number(t_ida) + " s)",
+                                 t_ida, IDA_TOO_MUCH_WORK);
+        }
+      }
+      // The interval (t_cur, t_hi]: to the end of IDA's step, or to the sample inside it.
+      double t_hi = std::min(t_ida, tk);
+      if (t_hi < t_ida) {
+        interpolate(t_hi, y_hi.get(), yp_hi.get());
+      } else {
+        N_VScale(1.0, y.get(), y_hi.get());
+        N_VScale(1.0, yp.get(), yp_hi.get());
+      }
+      crossed.clear();
+      if (roots > 0) {
+        evaluate_roots(t_hi, y_hi.get(), yp_hi.get(), g_hi.data());
+        for (int i = 0; i < roots; ++i) {
+          if (crosses(i, g_lo[i], g_hi[i])) crossed.push_back(i);
+        }
+      }
+      if (crossed.empty()) {
+        t_cur = t_hi;
+        std::swap(y_cur, y_hi);
+        std::swap(yp_cur, yp_hi);
+        std::swap(g_lo, g_hi);
+        continue;
+      }
+      // An event: the first crossing, and any root that crossed before it unseen (out and
+      // back within the interval: checked on all the roots at the event).
+      while (true) {
+        locate(t_cur, t_hi);
+        evaluate_roots(t_hi, y_hi.get(), yp_hi.get(), g_mid.data());
+        bool more = false;
+        for (int i = 0; i < roots; ++i) {
+          if (crosses(i, g_lo[i], g_mid[i]) &&
+              std::find(crossed.begin(), crossed.end(), i) == crossed.end()) {
+            crossed.push_back(i);
+            more = true;
+          }
+        }
+        if (!more) break;
+        std::sort(crossed.begin(), crossed.end());
+        std::copy(g_mid.begin(), g_mid.end(), g_hi.begin());
+      }
+      same_time_events = t_hi <= t_last_event ? same_time_events + 1 : 0;
+      t_last_event = t_hi;
+      if (same_time_events > 1000) {
+        throw IntegrationError(
+            "more than 1000 events at t = " + format_number(t_hi) + " s without time advancing",
+            t_hi, 0);
+      }
+      std::fill(found.begin(), found.end(), 0);
+      for (const int i : crossed) found[i] = g_hi[i] > g_lo[i] ? 1 : -1;
+      ++stats.events;
+      t_cur = t_hi;
+      std::swap(y_cur, y_hi);
+      std::swap(yp_cur, yp_hi);
+      if (system.handle_event(t_cur, found.data(), N_VGetArrayPointer(y_cur.get()),
+                              N_VGetArrayPointer(yp_cur.get()))) {
+        restart(t_cur);
+        consistent_ic(t_cur, tk);
+        t_ida = t_cur;
+      }
+      // The roots under the new modes (the slots chosen afresh before the next interval).
+      evaluate_roots(t_cur, y_cur.get(), yp_cur.get(), g_lo.data());
+      refresh_due = true;
     }
-    observer(k, tk, N_VGetArrayPointer(y.get()), N_VGetArrayPointer(yp.get()));
+    observer(k, tk, N_VGetArrayPointer(y_cur.get()), N_VGetArrayPointer(yp_cur.get()));
     if (interrupted && interrupted(tk)) {
       throw IntegrationError("interrupted at t = " + format_number(tk) + " s", tk, 0);
     }
@@ -468,8 +578,8 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   accumulate(stats, read_counters(mem.get()), since);
   sunrealtype last = 0.0;
   if (IDAGetLastStep(mem.get(), &last) == IDA_SUCCESS) stats.last_step_s = last;
-  std::copy(N_VGetArrayPointer(y.get()), N_VGetArrayPointer(y.get()) + n, y0.begin());
-  std::copy(N_VGetArrayPointer(yp.get()), N_VGetArrayPointer(yp.get()) + n, yp0.begin());
+  std::copy(N_VGetArrayPointer(y_cur.get()), N_VGetArrayPointer(y_cur.get()) + n, y0.begin());
+  std::copy(N_VGetArrayPointer(yp_cur.get()), N_VGetArrayPointer(yp_cur.get()) + n, yp0.begin());
   stats.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return stats;

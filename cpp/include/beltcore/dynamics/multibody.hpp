@@ -131,6 +131,8 @@ class MultibodySystem : public DaeSystem {
   void differential_ids(double* id) const override;
   int root_count() const override { return root_total_; }
   void roots(double t, const double* y, const double* yp, double* g) override;
+  void roots_of(double t, const double* y, const double* yp, const std::vector<int>& slots,
+                double* g) override;
   void root_directions(int* direction) const override;
   bool handle_event(double t, const int* found, double* y, double* yp) override;
   double root_refresh_interval_s() const override { return root_refresh_interval_s_; }
@@ -192,6 +194,7 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> root_offset_;       // (elements) first root of each element, -1 unwatched
   std::vector<int> free_blocks_;       // offsets of the pool's free blocks
   std::vector<int> watched_elements_;  // elements with roots in slots now, in order
+  std::vector<int> slot_owner_;        // (root_count()) element of each slot, -1 free
   int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
   double root_refresh_interval_s_ = 0.0;
   // Cache of the prescribed coordinates at the last time asked (3 x bodies).

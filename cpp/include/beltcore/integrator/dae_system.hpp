@@ -56,6 +56,13 @@ class DaeSystem {
 
   /// Root functions g (length root_count()). Events are located where one changes sign.
   virtual void roots(double /*t*/, const double* /*y*/, const double* /*yp*/, double* /*g*/) {}
+  /// The root functions of the listed slots (ascending) only, each into its place in g
+  /// (length root_count()); the other entries may be left as they are. The integrator
+  /// locates a crossing on these alone. Default: all of them (roots()).
+  virtual void roots_of(double t, const double* y, const double* yp,
+                        const std::vector<int>& /*slots*/, double* g) {
+    roots(t, y, yp, g);
+  }
 
   /// Direction of each root to report (length root_count()): +1 rising only, -1 falling
   /// only, 0 both. Default: both.
@@ -70,11 +77,11 @@ class DaeSystem {
   /// root functions are fixed and refresh_roots is never called.
   virtual double root_refresh_interval_s() const { return 0.0; }
 
-  /// Called between IDASolve calls (at most root_refresh_interval_s() apart, and after
-  /// every event) with the state y at t. A system may watch only the root functions that
-  /// can change sign within `horizon_s` of t, keeping every unwatched slot at a constant
-  /// sign: kReassigned if slots changed meaning (the directions must be set again),
-  /// kResized if root_count() changed (the roots must be initialised again).
+  /// Called by the integrator (at most root_refresh_interval_s() apart, and after every
+  /// event) with the state y at t, before it checks the roots over the next interval. A system may
+  /// watch only the root functions that can change sign within `horizon_s` of t, keeping every
+  /// unwatched slot at a constant sign: kReassigned if slots changed meaning (the directions must
+  /// be set again), kResized if root_count() changed.
   virtual RootChange refresh_roots(double /*t*/, const double* /*y*/, double /*horizon_s*/) {
     return RootChange::kNone;
   }

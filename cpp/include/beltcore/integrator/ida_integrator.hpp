@@ -1,8 +1,11 @@
 #pragma once
 /// SUNDIALS IDA driver: variable-order BDF on a DaeSystem with a sparse direct linear
-/// solver (KLU), root-finding events with re-initialisation, and output on an exact
-/// uniform grid t_k = t_first + k dt (computed from k, never accumulated) by IDA's dense
-/// output (IDA_NORMAL with a stop time past the grid point, as in the SUNDIALS examples).
+/// solver (KLU), events with re-initialisation, and output on an exact uniform grid
+/// t_k = t_first + k dt (computed from k, never accumulated) by IDA's dense output.
+/// IDA takes one step at a time (IDA_ONE_STEP); the driver checks each step's interval
+/// for sign changes of the system's roots and locates the first crossing on IDA's
+/// interpolant (Illinois, on the roots that crossed alone), in place of IDA's own root
+/// finding.
 
 #include <functional>
 #include <string>
@@ -20,7 +23,7 @@ struct IntegratorOptions {
   std::vector<double> absolute_tolerances;
   double max_step_s = 0.0;             ///< 0: no limit
   double initial_step_s = 0.0;         ///< 0: IDA chooses
-  long max_steps_per_sample = 100000;  ///< IDA mxstep between two output times
+  long max_steps_per_sample = 100000;  ///< IDA steps between two output times, at most
   int max_order = 5;                   ///< BDF order limit, 1..5
   /// Compute consistent algebraic components and y' at t0 (IDACalcIC, IDA_YA_YDP_INIT)
   /// before integrating. Off: y0, y'0 must be consistent already.
