@@ -20,6 +20,8 @@ beltcore_test(ida_integrator_test LIBS beltcore_integrator)
 beltcore_test(serial_vector_ops_test LIBS beltcore_integrator)
 # The kernels are internal to the integrator module.
 target_include_directories(serial_vector_ops_test PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src/integrator)
+beltcore_test(klu_solver_test LIBS beltcore_integrator)
+target_include_directories(klu_solver_test PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src/integrator)
 beltcore_test(multibody_test LIBS beltcore_dynamics)
 beltcore_test(tooth_contact_test LIBS beltcore_dynamics)
 beltcore_test(belt_model_test LIBS beltcore_sampling)

@@ -19,12 +19,25 @@ static_assert(sizeof(sunindextype) == sizeof(SuiteSparse_long),
 // pivot order) is replaced by a factorisation with fresh partial pivoting.
 constexpr double kRefactorRcond = 1e-10;
 
+// The reduction of a second-order iteration matrix J = [[D, E], [A, B]] (D, E diagonal,
+// n = 2h) to its Schur complement S = B - A D^-1 E, of half the size: J x = b is
+// D x1 + E x2 = b1, A x1 + B x2 = b2, so S x2 = b2 - A D^-1 b1 and x1 = D^-1 (b1 - E x2).
+struct SecondOrder {
+  sunindextype h = 0;
+  std::vector<sunindextype> diagonal, coupling;  // (h) entry of D_ii and of E_ii in J
+  std::vector<sunindextype> slot;                // (nnz J) entry of S it adds to, -1: D, E
+  std::vector<sunindextype> pointers, indices;   // S, compressed columns
+  std::vector<double> values, d, e, work;        // S's values, D, E, a right-hand side
+};
+
 struct KluContent {
   klu_l_common common{};
   klu_l_symbolic* symbolic = nullptr;
   klu_l_numeric* numeric = nullptr;
-  std::vector<sunindextype> pointers;  // pattern of the analysis
+  std::vector<sunindextype> pointers;  // pattern of the analysis (of J)
   std::vector<sunindextype> indices;
+  bool reduced = false;  // factorising S (J has the second-order form) rather than J
+  SecondOrder schur;
   sunindextype last_flag = 0;
 
   void clear_numeric() {
@@ -35,6 +48,62 @@ struct KluContent {
     if (symbolic != nullptr) klu_l_free_symbolic(&symbolic, &common);
   }
 };
+
+// Whether the pattern p, i (n columns) has the second-order form, and if so S's pattern
+// and the slots of J's entries in it.
+bool second_order_form(sunindextype n, const sunindextype* p, const sunindextype* i,
+                       SecondOrder& r) {
+  if (n < 2 || n % 2 != 0) return false;
+  const sunindextype h = n / 2;
+  r.h = h;
+  r.diagonal.assign(h, -1);
+  r.coupling.assign(h, -1);
+  r.slot.assign(p[n], -1);
+  // Each of the first h rows holds D_jj in column j and E_jj in column h + j, nothing else
+  // (rows sorted within a column: the top block comes first).
+  for (sunindextype c = 0; c < n; ++c) {
+    const sunindextype j = c < h ? c : c - h;
+    sunindextype k = p[c];
+    if (k == p[c + 1] || i[k] != j) return false;
+    if (k + 1 < p[c + 1] && i[k + 1] < h) return false;
+    (c < h ? r.diagonal : r.coupling)[j] = k;
+  }
+  // S's column j: the rows of J's columns j and h + j below the top block, merged.
+  r.pointers.assign(h + 1, 0);
+  r.indices.clear();
+  for (sunindextype j = 0; j < h; ++j) {
+    sunindextype a = p[j] + 1, b = p[h + j] + 1;
+    const sunindextype a_end = p[j + 1], b_end = p[h + j + 1];
+    while (a < a_end || b < b_end) {
+      const sunindextype row = std::min(a < a_end ? i[a] : n, b < b_end ? i[b] : n);
+      const auto here = static_cast<sunindextype>(r.indices.size());
+      r.indices.push_back(row - h);
+      if (a < a_end && i[a] == row) r.slot[a++] = here;
+      if (b < b_end && i[b] == row) r.slot[b++] = here;
+    }
+    r.pointers[j + 1] = static_cast<sunindextype>(r.indices.size());
+  }
+  r.values.assign(r.indices.size(), 0.0);
+  r.d.assign(h, 0.0);
+  r.e.assign(h, 0.0);
+  r.work.assign(h, 0.0);
+  return true;
+}
+
+// S's values from J's (x); false if D has a zero.
+bool reduce(const sunindextype* p, const double* x, SecondOrder& r) {
+  const sunindextype h = r.h;
+  std::fill(r.values.begin(), r.values.end(), 0.0);
+  for (sunindextype j = 0; j < h; ++j) {
+    r.d[j] = x[r.diagonal[j]];
+    r.e[j] = x[r.coupling[j]];
+    if (r.d[j] == 0.0) return false;
+    const double scale = -r.e[j] / r.d[j];
+    for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) r.values[r.slot[k]] += x[k] * scale;
+    for (sunindextype k = p[h + j] + 1; k < p[h + j + 1]; ++k) r.values[r.slot[k]] += x[k];
+  }
+  return true;
+}
 
 KluContent* content(SUNLinearSolver s) { return static_cast<KluContent*>(s->content); }
 
@@ -62,17 +131,30 @@ int setup(SUNLinearSolver s, SUNMatrix a) {
   double* x = SUNSparseMatrix_Data(a);
   if (!same_pattern(c, n, p, i)) {
     c.clear();
-    c.symbolic = klu_l_analyze(n, p, i, &c.common);
+    c.reduced = second_order_form(n, p, i, c.schur);
+    c.symbolic = c.reduced ? klu_l_analyze(c.schur.h, c.schur.pointers.data(),
+                                           c.schur.indices.data(), &c.common)
+                           : klu_l_analyze(n, p, i, &c.common);
     if (c.symbolic == nullptr) return c.last_flag = SUNLS_PACKAGE_FAIL_UNREC;
     c.pointers.assign(p, p + n + 1);
     c.indices.assign(i, i + p[n]);
   }
-  if (c.numeric != nullptr && klu_l_refactor(p, i, x, c.symbolic, c.numeric, &c.common) &&
+  // The matrix factorised: S or J itself.
+  sunindextype* fp = p;
+  sunindextype* fi = i;
+  double* fx = x;
+  if (c.reduced) {
+    if (!reduce(p, x, c.schur)) return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
+    fp = c.schur.pointers.data();
+    fi = c.schur.indices.data();
+    fx = c.schur.values.data();
+  }
+  if (c.numeric != nullptr && klu_l_refactor(fp, fi, fx, c.symbolic, c.numeric, &c.common) &&
       klu_l_rcond(c.symbolic, c.numeric, &c.common) && c.common.rcond >= kRefactorRcond) {
     return c.last_flag = 0;
   }
   c.clear_numeric();
-  c.numeric = klu_l_factor(p, i, x, c.symbolic, &c.common);
+  c.numeric = klu_l_factor(fp, fi, fx, c.symbolic, &c.common);
   if (c.numeric == nullptr) {
     // A singular iteration matrix: IDA may recover with a smaller step.
     return c.last_flag =
@@ -87,10 +169,30 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*
   const sunindextype n = SUNSparseMatrix_Columns(a);
   double* xd = N_VGetArrayPointer(x);
   const double* bd = N_VGetArrayPointer(b);
-  if (xd != bd) std::copy(bd, bd + n, xd);
-  if (!klu_l_solve(c.symbolic, c.numeric, n, 1, xd, &c.common)) {
+  if (!c.reduced) {
+    if (xd != bd) std::copy(bd, bd + n, xd);
+    if (!klu_l_solve(c.symbolic, c.numeric, n, 1, xd, &c.common)) {
+      return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
+    }
+    return c.last_flag = 0;
+  }
+  // S x2 = b2 - A D^-1 b1 (A's values are J's of the last setup), x1 = D^-1 (b1 - E x2).
+  SecondOrder& r = c.schur;
+  const sunindextype h = r.h;
+  const sunindextype* p = SUNSparseMatrix_IndexPointers(a);
+  const sunindextype* i = SUNSparseMatrix_IndexValues(a);
+  const double* ax = SUNSparseMatrix_Data(a);
+  double* rhs = r.work.data();
+  std::copy(bd + h, bd + n, rhs);
+  for (sunindextype j = 0; j < h; ++j) {
+    const double w = bd[j] / r.d[j];
+    for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) rhs[i[k] - h] -= ax[k] * w;
+  }
+  if (!klu_l_solve(c.symbolic, c.numeric, h, 1, rhs, &c.common)) {
     return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
   }
+  for (sunindextype j = 0; j < h; ++j) xd[j] = (bd[j] - r.e[j] * rhs[j]) / r.d[j];
+  std::copy(rhs, rhs + h, xd + h);
   return c.last_flag = 0;
 }
 
@@ -108,6 +210,8 @@ int free_solver(SUNLinearSolver s) {
 }
 
 }  // namespace
+
+bool klu_solver_reduced(SUNLinearSolver s) { return content(s)->reduced; }
 
 SUNLinearSolver make_klu_solver(SUNContext ctx) {
   SUNLinearSolver s = SUNLinSolNewEmpty(ctx);

@@ -8,6 +8,12 @@
 /// dominate the run. Here an unchanged pattern is only refactorised; a changed pattern is
 /// analysed again, and a refactorisation whose pivots degrade (KLU's reciprocal pivot
 /// estimate below 1e-10) is redone with fresh partial pivoting.
+///
+/// An iteration matrix of second-order form, J = [[D, E], [A, B]] with D and E diagonal
+/// (IDA's on a mechanical system y = [q, u], F = [q' - u, M u' - f]: D = cj I, E = -I,
+/// A = -df/dq, B = cj M - df/du), is not factorised whole: J x = b is solved exactly
+/// through its Schur complement S = B - A D^-1 E = cj M - df/du - df/dq / cj, of half the
+/// size and about half the non-zeros: S x2 = b2 - A D^-1 b1, x1 = D^-1 (b1 - E x2).
 
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
@@ -17,5 +23,9 @@ namespace beltcore {
 /// Creates the solver (owned by the caller: free with SUNLinSolFree). Returns nullptr if
 /// out of memory.
 SUNLinearSolver make_klu_solver(SUNContext ctx);
+
+/// Whether the solver's last setup factorised the Schur complement of a second-order
+/// iteration matrix (see above) rather than the matrix itself.
+bool klu_solver_reduced(SUNLinearSolver s);
 
 }  // namespace beltcore
