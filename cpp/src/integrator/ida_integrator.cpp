@@ -408,9 +408,9 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   auto crosses = [&](int i, double a, double b) {
     return (a < 0.0 && b >= 0.0 && direction[i] >= 0) || (a > 0.0 && b <= 0.0 && direction[i] <= 0);
   };
-  // Watched roots are refreshed at most `refresh` apart (and after every event), before
-  // the next interval is checked; an interval is at most a step long, so it ends within
-  // `horizon` of the refresh that chose its roots.
+  // Watched roots are refreshed at most `refresh` apart, before the next interval is
+  // checked; an interval is at most a step long, so it ends within `horizon` of the
+  // refresh that chose its roots.
   double last_refresh = t0;
   auto refresh_roots_at = [&](double t) {
     last_refresh = t;
@@ -428,7 +428,6 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   size_roots();
   refresh_roots_at(t0);
   if (roots > 0) evaluate_roots(t0, y_cur.get(), yp_cur.get(), g_lo.data());
-  bool refresh_due = false;
 
   // The state on IDA's interpolant at t (within its last step).
   auto interpolate = [&](double t, N_Vector ys, N_Vector yps) {
@@ -486,10 +485,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
     int same_time_events = 0;
     double t_last_event = t_cur;
     while (t_cur < tk) {
-      if (refresh_due || (refresh > 0.0 && t_cur - last_refresh >= refresh)) {
-        refresh_roots_at(t_cur);
-        refresh_due = false;
-      }
+      if (refresh > 0.0 && t_cur - last_refresh >= refresh) refresh_roots_at(t_cur);
       if (t_ida <= t_cur) {
         sunrealtype tret = t_cur;
         // (The output time only sizes IDA's first step after an initialisation; at least a
@@ -564,9 +560,8 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         consistent_ic(t_cur, tk);
         t_ida = t_cur;
       }
-      // The roots under the new modes (the slots chosen afresh before the next interval).
+      // The roots under the new modes.
       evaluate_roots(t_cur, y_cur.get(), yp_cur.get(), g_lo.data());
-      refresh_due = true;
     }
     observer(k, tk, N_VGetArrayPointer(y_cur.get()), N_VGetArrayPointer(yp_cur.get()));
     if (interrupted && interrupted(tk)) {

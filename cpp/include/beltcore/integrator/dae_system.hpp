@@ -77,8 +77,9 @@ class DaeSystem {
   /// root functions are fixed and refresh_roots is never called.
   virtual double root_refresh_interval_s() const { return 0.0; }
 
-  /// Called by the integrator (at most root_refresh_interval_s() apart, and after every
-  /// event) with the state y at t, before it checks the roots over the next interval. A system may
+  /// Called by the integrator at most root_refresh_interval_s() apart with the state y at
+  /// t, before it checks the roots over the next interval (not after events: an event
+  /// changes the modes of watched elements only). A system may
   /// watch only the root functions that can change sign within `horizon_s` of t, keeping every
   /// unwatched slot at a constant sign: kReassigned if slots changed meaning (the directions must
   /// be set again), kResized if root_count() changed.
