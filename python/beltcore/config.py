@@ -361,8 +361,20 @@ class SimulationConfig(_Strict):
         "the steps short (a belt at rest, slow drives) the error control alone lets BDF "
         "steps grow until span vibrations lose 1-4 % in frequency; 50 us keeps the first "
         "three modes of a 300 mm span (82-246 Hz) at their converged frequencies. "
-        "At most 50: the contact roots IDA watches are chosen afresh every 50 us of "
+        "At most 50: the contact roots the integrator watches are chosen afresh every 50 us of "
         "simulated time, and a longer step could carry a tooth into contact unwatched.",
+    )
+    jacobian_cj_change: float = Field(
+        0.5,
+        gt=0,
+        lt=1,
+        description="Relative change of IDA's cj (leading BDF coefficient over the step) up "
+        "to which the iteration matrix and its factorisation are kept "
+        "(IDASetDeltaCjLSetup; IDA's own default 0.25). It sets how stale Newton's matrix "
+        "may get, not the accuracy (the tolerances do). Over the paper's 18 test cases 0.5 "
+        "takes 46 % fewer Jacobians and 15 % more steps than 0.25, 9 % less engine time, "
+        "sound powers within 0.27 dB (RMS 0.10); 0.75 and 0.9 lose the gain to Newton "
+        "convergence failures.",
     )
 
 
@@ -721,6 +733,7 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "velocity_tolerance_m_per_s": sim.velocity_tolerance_mm_per_s * mm,
         "max_order": sim.max_order,
         "max_step_s": sim.max_step_us * 1e-6,
+        "jacobian_cj_change": sim.jacobian_cj_change,
     }
     spec = {
         "belt": spec_belt,

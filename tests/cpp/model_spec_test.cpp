@@ -63,6 +63,9 @@ TEST(ModelSpec, InvariantMessages) {
   j["simulation"]["max_step_s"] = 1e-4;  // longer than the watched roots' refresh interval
   EXPECT_EQ(message_of(j), "simulation.max_step_s: must be in (0, 5e-05] (got 0.0001)");
   j = spec_to_json(two_pulley());
+  j["simulation"]["jacobian_cj_change"] = 1.0;
+  EXPECT_EQ(message_of(j), "simulation.jacobian_cj_change: must be in (0, 1) (got 1)");
+  j = spec_to_json(two_pulley());
   j["pulley"][1]["name"] = "crank";
   EXPECT_EQ(message_of(j), "pulley[1].name: must be unique (got 'crank')");
   j = spec_to_json(two_pulley());

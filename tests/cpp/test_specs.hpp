@@ -72,6 +72,7 @@ inline SimulationSpec default_simulation() {
   s.velocity_tolerance_m_per_s = 1e-4;
   s.max_order = 2;
   s.max_step_s = 50e-6;
+  s.jacobian_cj_change = 0.5;
   return s;
 }
 

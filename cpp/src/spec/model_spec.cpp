@@ -299,6 +299,10 @@ void validate(const ModelSpec& spec) {
   if (sim.max_order < 1 || sim.max_order > 5) {
     throw InputError("simulation.max_order", "must be in 1..5", std::to_string(sim.max_order));
   }
+  if (!(sim.jacobian_cj_change > 0.0 && sim.jacobian_cj_change < 1.0)) {
+    throw InputError("simulation.jacobian_cj_change", "must be in (0, 1)",
+                     format_number(sim.jacobian_cj_change));
+  }
 
   require_non_negative("preload.tension_n", spec.preload.tension_n);
   if (!spec.preload.adjust.empty()) {
@@ -405,6 +409,7 @@ ModelSpec spec_from_json(const json& root) {
   sim.velocity_tolerance_m_per_s = simulation.number("velocity_tolerance_m_per_s");
   sim.max_order = simulation.integer("max_order");
   sim.max_step_s = simulation.number("max_step_s");
+  sim.jacobian_cj_change = simulation.number("jacobian_cj_change");
   simulation.finish();
 
   ObjectReader acoustics(top.at("acoustics"), "acoustics");
@@ -491,7 +496,8 @@ json spec_to_json(const ModelSpec& spec) {
                      {"absolute_tolerance_m", sim.absolute_tolerance_m},
                      {"velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s},
                      {"max_order", sim.max_order},
-                     {"max_step_s", sim.max_step_s}};
+                     {"max_step_s", sim.max_step_s},
+                     {"jacobian_cj_change", sim.jacobian_cj_change}};
   return {{"belt", belt},
           {"pulley", pulleys},
           {"contact", contact},

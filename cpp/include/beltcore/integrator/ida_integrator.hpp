@@ -25,6 +25,8 @@ struct IntegratorOptions {
   double initial_step_s = 0.0;         ///< 0: IDA chooses
   long max_steps_per_sample = 100000;  ///< IDA steps between two output times, at most
   int max_order = 5;                   ///< BDF order limit, 1..5
+  /// Relative change of cj up to which IDA keeps the iteration matrix (0.25: IDA's own)
+  double jacobian_cj_change = 0.25;
   /// Compute consistent algebraic components and y' at t0 (IDACalcIC, IDA_YA_YDP_INIT)
   /// before integrating. Off: y0, y'0 must be consistent already.
   bool compute_initial_conditions = false;

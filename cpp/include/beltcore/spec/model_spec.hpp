@@ -106,7 +106,7 @@ struct ContactSpec {
   double tip_clearance_m = 0.0;  ///< groove depth minus tooth height, m
 };
 
-/// Longest integration step a spec may ask for, s: the contact roots IDA watches are
+/// Longest integration step a spec may ask for, s: the contact roots the integrator watches are
 /// chosen afresh this often (kRootRefreshInterval of dynamics/multibody.hpp).
 inline constexpr double kMaxStepLimit = 50e-6;
 
@@ -120,6 +120,9 @@ struct SimulationSpec {
   double velocity_tolerance_m_per_s = 0.0;  ///< IDA atol on velocities, m/s
   int max_order = 2;                        ///< BDF order limit (2: A-stable for the stiff cord)
   double max_step_s = 0.0;                  ///< longest integration step, s
+  /// Relative change of IDA's cj (leading BDF coefficient / step) up to which the
+  /// iteration matrix and its factorisation are kept (IDASetDeltaCjLSetup), in (0, 1)
+  double jacobian_cj_change = 0.5;
 };
 
 /// Span sampling and acoustic analysis. JSON object "acoustics".
