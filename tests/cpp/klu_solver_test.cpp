@@ -60,7 +60,8 @@ double solve_error(const Eigen::SparseMatrix<double, Eigen::ColMajor, sunindexty
 }
 
 // [[cj I, -I], [K, cj M + C]] with a random sparse K, C (a chain's neighbours plus a
-// few long couplings), or with one extra entry in the top block (not of the form).
+// few long couplings, and explicit zeros), or with one extra entry in the top block (not of the
+// form).
 Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> iteration_matrix(int h, double cj,
                                                                             bool second_order) {
   std::mt19937 rng(7);
@@ -77,6 +78,9 @@ Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> iteration_matrix(int 
       t.emplace_back(h + i, h + k, 10.0 * u(rng));
     }
     t.emplace_back(h + i, pick(rng), 1e3 * u(rng));
+    // Entries of the pattern that are zero now (a contact out of touch).
+    t.emplace_back(h + i, (i + h / 2) % h, 0.0);
+    t.emplace_back(h + i, h + (i + h / 2) % h, 0.0);
   }
   if (!second_order) t.emplace_back(0, h + 3, 0.5);
   Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> j(2 * h, 2 * h);

@@ -28,6 +28,9 @@ struct SecondOrder {
   std::vector<sunindextype> slot;                // (nnz J) entry of S it adds to, -1: D, E
   std::vector<sunindextype> pointers, indices;   // S, compressed columns
   std::vector<double> values, d, e, work;        // S's values, D, E, a right-hand side
+  // A D^-1 without its zeros (most of the pattern: contacts out of touch), by columns.
+  std::vector<sunindextype> ad_pointers, ad_rows;
+  std::vector<double> ad_values;
 };
 
 struct KluContent {
@@ -91,15 +94,24 @@ bool second_order_form(sunindextype n, const sunindextype* p, const sunindextype
 }
 
 // S's values from J's (x); false if D has a zero.
-bool reduce(const sunindextype* p, const double* x, SecondOrder& r) {
+bool reduce(const sunindextype* p, const sunindextype* i, const double* x, SecondOrder& r) {
   const sunindextype h = r.h;
   std::fill(r.values.begin(), r.values.end(), 0.0);
+  r.ad_pointers.assign(h + 1, 0);
+  r.ad_rows.clear();
+  r.ad_values.clear();
   for (sunindextype j = 0; j < h; ++j) {
     r.d[j] = x[r.diagonal[j]];
     r.e[j] = x[r.coupling[j]];
     if (r.d[j] == 0.0) return false;
     const double scale = -r.e[j] / r.d[j];
-    for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) r.values[r.slot[k]] += x[k] * scale;
+    for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) {
+      if (x[k] == 0.0) continue;
+      r.values[r.slot[k]] += x[k] * scale;
+      r.ad_rows.push_back(i[k] - h);
+      r.ad_values.push_back(x[k] / r.d[j]);
+    }
+    r.ad_pointers[j + 1] = static_cast<sunindextype>(r.ad_rows.size());
     for (sunindextype k = p[h + j] + 1; k < p[h + j + 1]; ++k) r.values[r.slot[k]] += x[k];
   }
   return true;
@@ -144,7 +156,7 @@ int setup(SUNLinearSolver s, SUNMatrix a) {
   sunindextype* fi = i;
   double* fx = x;
   if (c.reduced) {
-    if (!reduce(p, x, c.schur)) return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
+    if (!reduce(p, i, x, c.schur)) return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
     fp = c.schur.pointers.data();
     fi = c.schur.indices.data();
     fx = c.schur.values.data();
@@ -176,17 +188,16 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*
     }
     return c.last_flag = 0;
   }
-  // S x2 = b2 - A D^-1 b1 (A's values are J's of the last setup), x1 = D^-1 (b1 - E x2).
+  // S x2 = b2 - A D^-1 b1 (A D^-1 of the last setup), x1 = D^-1 (b1 - E x2).
   SecondOrder& r = c.schur;
   const sunindextype h = r.h;
-  const sunindextype* p = SUNSparseMatrix_IndexPointers(a);
-  const sunindextype* i = SUNSparseMatrix_IndexValues(a);
-  const double* ax = SUNSparseMatrix_Data(a);
   double* rhs = r.work.data();
   std::copy(bd + h, bd + n, rhs);
   for (sunindextype j = 0; j < h; ++j) {
-    const double w = bd[j] / r.d[j];
-    for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) rhs[i[k] - h] -= ax[k] * w;
+    const double w = bd[j];
+    for (sunindextype k = r.ad_pointers[j]; k < r.ad_pointers[j + 1]; ++k) {
+      rhs[r.ad_rows[k]] -= r.ad_values[k] * w;
+    }
   }
   if (!klu_l_solve(c.symbolic, c.numeric, h, 1, rhs, &c.common)) {
     return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
