@@ -42,6 +42,28 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   root_total_ = fixed_roots_;
   if (block_size_ > 0) root_refresh_interval_s_ = kRootRefreshInterval;
   list_watched();
+  // Each element's inputs: a free coordinate's place in y, or a prescribed one's in the
+  // cache (a missing body b reads the cache's trailing zero).
+  const int zero = static_cast<int>(6 * bodies_.size());
+  prescribed_state_.assign(6 * bodies_.size() + 1, 0.0);
+  for (int c = 0; c < static_cast<int>(index_.size()); ++c) {
+    if (index_[c] < 0) prescribed_.push_back(c);
+  }
+  gather_map_.resize(elements_.size());
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const int ends[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
+    for (int j = 0; j < 12; ++j) {
+      const int body = ends[j / 6], k = j % 3;
+      const bool velocity = j % 6 >= 3;
+      if (body < 0) {
+        gather_map_[e][j] = -1 - zero;
+        continue;
+      }
+      const int i = index_[3 * body + k];
+      gather_map_[e][j] =
+          i >= 0 ? (velocity ? free_count_ + i : i) : -1 - (6 * body + (velocity ? 3 : 0) + k);
+    }
+  }
 }
 
 void MultibodySystem::watch_all_roots() {
@@ -118,43 +140,32 @@ MultibodySystem::RootChange MultibodySystem::assign_roots(double t, const double
   return change;
 }
 
-void MultibodySystem::body_state(int body, double t, const double* y, double* q, double* u) const {
+void MultibodySystem::evaluate_prescribed(double t) const {
   // Prescribed coordinates are evaluated once per time for all bodies (every element
   // reads them; the motion laws are std::functions with trigonometry inside).
-  if (!prescribed_valid_ || t != prescribed_time_) {
-    prescribed_value_.assign(3 * bodies_.size(), 0.0);
-    prescribed_rate_.assign(3 * bodies_.size(), 0.0);
-    for (std::size_t b = 0; b < bodies_.size(); ++b) {
-      for (int k = 0; k < 3; ++k) {
-        if (index_[3 * b + k] >= 0) continue;
-        prescribed_value_[3 * b + k] = bodies_[b].prescribed[k].value(t);
-        prescribed_rate_[3 * b + k] = bodies_[b].prescribed[k].rate(t);
-      }
-    }
-    prescribed_time_ = t;
-    prescribed_valid_ = true;
+  for (const int c : prescribed_) {
+    const int b = c / 3, k = c % 3;
+    prescribed_state_[6 * b + k] = bodies_[b].prescribed[k].value(t);
+    prescribed_state_[6 * b + 3 + k] = bodies_[b].prescribed[k].rate(t);
   }
+  prescribed_time_ = t;
+  prescribed_valid_ = true;
+}
+
+void MultibodySystem::body_state(int body, double t, const double* y, double* q, double* u) const {
+  update_prescribed(t);
   const int n = free_count_;
   for (int k = 0; k < 3; ++k) {
     const int i = index_[3 * body + k];
-    if (i >= 0) {
-      q[k] = y[i];
-      u[k] = y[n + i];
-    } else {
-      q[k] = prescribed_value_[3 * body + k];
-      u[k] = prescribed_rate_[3 * body + k];
-    }
+    q[k] = i >= 0 ? y[i] : prescribed_state_[6 * body + k];
+    u[k] = i >= 0 ? y[n + i] : prescribed_state_[6 * body + 3 + k];
   }
 }
 
 void MultibodySystem::gather(int element, double t, const double* y, double* z) const {
-  const ForceElement& e = *elements_[element];
-  body_state(e.body_a(), t, y, z, z + 3);
-  if (e.body_b() >= 0) {
-    body_state(e.body_b(), t, y, z + 6, z + 9);
-  } else {
-    for (int j = 6; j < 12; ++j) z[j] = 0.0;
-  }
+  update_prescribed(t);
+  const std::array<int, 12>& from = gather_map_[element];
+  for (int j = 0; j < 12; ++j) z[j] = from[j] >= 0 ? y[from[j]] : prescribed_state_[-1 - from[j]];
 }
 
 ResidualStatus MultibodySystem::residual(double t, const double* y, const double* yp, double* r) {
@@ -236,8 +247,54 @@ bool MultibodySystem::jacobian_structure(std::vector<int>& rows, std::vector<int
 
 void MultibodySystem::jacobian_values(double t, double cj, const double* y, const double* /*yp*/,
                                       double* values) {
-  std::size_t k = 0;
-  visit_jacobian(t, cj, y, [&](int, int, double v) { values[k++] = v; });
+  // visit_jacobian's entries in its order, each element's block written whole: zeros
+  // while inert, else -df/dz on its free rows and columns (listed once, at the first call).
+  const int n = free_count_;
+  if (jacobian_blocks_.empty()) {
+    jacobian_blocks_.resize(elements_.size());
+    for (std::size_t e = 0; e < elements_.size(); ++e) {
+      JacobianBlock& block = jacobian_blocks_[e];
+      for (int j = 0; j < 12; ++j) {
+        if (gather_map_[e][j] >= 0) block.columns[block.column_count++] = j;
+      }
+      for (int o = 0; o < 6; ++o) {
+        if (gather_map_[e][o < 3 ? o : o + 3] >= 0) block.rows[block.row_count++] = o;
+      }
+    }
+  }
+  double* v = values;
+  for (int i = 0; i < n; ++i) {
+    *v++ = cj;
+    *v++ = -1.0;
+    *v++ = cj * mass_[i];
+  }
+  double z[12];
+  ElementAd z_ad[12];
+  ElementAd f_ad[6];
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const ForceElement& element = *elements_[e];
+    const JacobianBlock& block = jacobian_blocks_[e];
+    const int count = block.row_count * block.column_count;
+    bool live = false;
+    if (!element.dormant()) {
+      gather(static_cast<int>(e), t, y, z);
+      live = !element.inert(z);
+    }
+    if (!live) {
+      std::fill_n(v, count, 0.0);
+      v += count;
+      continue;
+    }
+    for (int j = 0; j < 12; ++j) {
+      z_ad[j].value() = z[j];
+      z_ad[j].derivatives() = Eigen::Matrix<double, 12, 1>::Unit(j);
+    }
+    element.forces(t, z_ad, f_ad);
+    for (int r = 0; r < block.row_count; ++r) {
+      const auto& d = f_ad[block.rows[r]].derivatives();
+      for (int c = 0; c < block.column_count; ++c) *v++ = -d[block.columns[c]];
+    }
+  }
 }
 
 int MultibodySystem::jacobian_capacity() const {

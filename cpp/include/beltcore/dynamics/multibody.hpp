@@ -12,6 +12,7 @@
 /// automatic differentiation, Eigen::AutoDiffScalar), never by finite differences.
 
 #include <Eigen/Core>
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
@@ -197,10 +198,27 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> slot_owner_;        // (root_count()) element of each slot, -1 free
   int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
   double root_refresh_interval_s_ = 0.0;
-  // Cache of the prescribed coordinates at the last time asked (3 x bodies).
-  mutable std::vector<double> prescribed_value_, prescribed_rate_;
+  // Cache of the prescribed coordinates and rates at the last time asked: 6 per body
+  // (q then u, zero where free) and a trailing 0.0 (the missing body b of an element).
+  void update_prescribed(double t) const {
+    if (!prescribed_valid_ || t != prescribed_time_) evaluate_prescribed(t);
+  }
+  void evaluate_prescribed(double t) const;
+  std::vector<int> prescribed_;  // 3 b + k of every prescribed coordinate
+  mutable std::vector<double> prescribed_state_;
   mutable double prescribed_time_ = 0.0;
   mutable bool prescribed_valid_ = false;
+  // Where each element's 12 inputs come from: >= 0 an index into y, < 0 the entry
+  // -1 - value of prescribed_state_.
+  std::vector<std::array<int, 12>> gather_map_;
+  // Each element's block of the fixed Jacobian: the forces (0..5) on free coordinates
+  // and the inputs (0..11) that are free, in visit_jacobian's order.
+  struct JacobianBlock {
+    std::array<int, 6> rows{};
+    std::array<int, 12> columns{};
+    int row_count = 0, column_count = 0;
+  };
+  std::vector<JacobianBlock> jacobian_blocks_;
   int free_count_ = 0;
   int root_total_ = 0;
 };
