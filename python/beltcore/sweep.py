@@ -330,6 +330,16 @@ def _cache_file(cache_dir: Path, digest: str) -> Path:
     return cache_dir / f"{digest}.json"
 
 
+def _expected_cost(config: DriveFile) -> float:
+    """A case's relative cost for scheduling: simulated time times belt teeth."""
+    driver = next((p for p in config.pulley if p.drive is not None), None)
+    if driver is None:
+        return 0.0
+    sim = config.simulation
+    revolutions = sim.settle_revolutions + sim.record_revolutions
+    return revolutions * 60.0 / driver.drive.speed_rpm * config.belt.teeth
+
+
 def _pool_submitter(jobs: int | None):
     """A process pool (spawned workers, so no OpenMP state is forked)."""
     workers = jobs or os.cpu_count() or 1
@@ -360,6 +370,7 @@ def run_cases(
     """
     records: list[CaseRecord] = []
     todo: dict[str, tuple[dict[str, Any], str]] = {}
+    cost: dict[str, float] = {}
     for i, values in enumerate(cases):
         case_label = labels[i] if labels is not None else f"{label} case {i}"
         record = CaseRecord(index=i, inputs=dict(values), hash=None)
@@ -380,6 +391,7 @@ def run_cases(
                 record.cached = True
                 continue
         todo.setdefault(record.hash, (case_data, case_label))
+        cost.setdefault(record.hash, _expected_cost(config))
 
     done_results: dict[str, dict[str, Any]] = {}
     total = len(todo)
@@ -396,6 +408,9 @@ def run_cases(
             progress(finished, total)
 
     if total:
+        # The longest cases first, so that workers finish together (results are keyed by
+        # case, so the order changes nothing else).
+        todo = dict(sorted(todo.items(), key=lambda item: -cost[item[0]]))
         if client is not None:
             from distributed import as_completed
 

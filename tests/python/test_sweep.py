@@ -11,6 +11,7 @@ import textwrap
 import pytest
 from drives import TINY
 
+from beltcore.config import validate_config
 from beltcore.errors import ConfigError
 from beltcore.sweep import load_sweep, run_sweep, sweep_cases
 
@@ -254,3 +255,20 @@ def test_sweep_command_line_on_a_scheduler(tmp_path, cli):
     assert result.code == 0, result.err
     rows = _rows(tmp_path / "out" / "sweep.csv")
     assert [float(r["static_tension_n"]) for r in rows] == pytest.approx([150, 350], rel=1e-6)
+
+
+def test_cases_scheduled_longest_first_by_simulated_time_and_teeth():
+    # 2 + 2 revolutions at 2000 r/min of a 217-tooth belt: 0.12 s x 217 teeth; at
+    # 1000 r/min twice that, so it is submitted first.
+    from beltcore import load_config
+    from beltcore.sweep import _expected_cost
+
+    data = load_config("paper-layout-3").model_dump(exclude_none=True)
+    fast = validate_config(data)
+    for pulley in data["pulley"]:
+        if "drive" in pulley:
+            pulley["drive"]["speed_rpm"] = 1000.0
+    slow = validate_config(data)
+    assert fast.belt.teeth == 217
+    assert _expected_cost(fast) == pytest.approx(4 * 60.0 / 2000.0 * 217, rel=1e-12)
+    assert _expected_cost(slow) == pytest.approx(2 * _expected_cost(fast), rel=1e-12)
