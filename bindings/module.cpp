@@ -309,5 +309,20 @@ PYBIND11_MODULE(_core, m) {
             return to_array(std::move(p));
           },
           py::arg("points_m"), py::arg("normal_velocity_m_per_s"), py::arg("surface_pressure_pa"),
-          "Pressure (Pa) at field points (k, 3) m.");
+          "Pressure (Pa) at field points (k, 3) m.")
+      .def(
+          "field_pressures",
+          [](const beltcore::RadiationSolver& s, const Eigen::MatrixXd& points_m,
+             const Eigen::MatrixXcd& normal_velocities_m_per_s,
+             const Eigen::MatrixXcd& surface_pressures_pa) {
+            Eigen::MatrixXcd p;
+            {
+              py::gil_scoped_release release;
+              p = s.field_pressures(points_m, normal_velocities_m_per_s, surface_pressures_pa);
+            }
+            return p;
+          },
+          py::arg("points_m"), py::arg("normal_velocities_m_per_s"),
+          py::arg("surface_pressures_pa"),
+          "Pressures (Pa, k x c) at field points (k, 3) m of c fields (columns, m x c).");
 }

@@ -123,6 +123,11 @@ def _velocity(normal_velocity) -> np.ndarray:
     return array
 
 
+def _points(points) -> np.ndarray:
+    array = np.asarray(points, dtype=np.float64)
+    return array.reshape(1, -1) if array.ndim == 1 else array
+
+
 class RadiationSolver:
     """The boundary element system of one mesh at one frequency, assembled and factorised
     once; every further velocity field costs one solve (two matrix-vector products and a
@@ -237,10 +242,23 @@ class RadiationSolver:
         """(k,) complex pressure, Pa, at field points (k, 3) m in the fluid (above the rigid
         plane, if any), by the Kirchhoff-Helmholtz integral."""
         v, p = self._solve(normal_velocity)
-        point_array = np.asarray(points, dtype=np.float64)
-        if point_array.ndim == 1:
-            point_array = point_array.reshape(1, -1)
-        return self._core.field_pressure(point_array, v, p)
+        return self._core.field_pressure(_points(points), v, p)
+
+    def field_pressures(self, normal_velocities, points) -> np.ndarray:
+        """(c, k) complex pressure, Pa, at field points (k, 3) m for c normal velocity
+        fields (c, m) complex m/s: row i as field_pressure(normal_velocities[i], points)
+        gives it, for about the cost of one (the kernels are integrated once)."""
+        velocities = [_velocity(v) for v in normal_velocities]
+        return self._fields(velocities, [self._solve(v)[1] for v in velocities], points)
+
+    def _fields(self, velocities, pressures, points) -> np.ndarray:
+        # Pressures at the points of the fields (velocities[i], pressures[i]) solved here.
+        point_array = _points(points)
+        if not velocities:
+            return np.zeros((0, len(point_array)), dtype=np.complex128)
+        stacked_v = np.stack(velocities, axis=1)
+        stacked_p = np.stack(pressures, axis=1)
+        return self._core.field_pressures(point_array, stacked_v, stacked_p).T
 
 
 def radiated_power(

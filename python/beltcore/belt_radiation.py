@@ -497,14 +497,16 @@ def radiate(
         )
         points, area = far_field_points(mesh.vertices, solver.wavenumber_per_m, plane_z)
         rows = [np.asarray(a)[k] for a in amplitudes]
-        field = np.zeros((spans, len(points)), dtype=np.complex128)
         surface = np.zeros(mesh.face_count, dtype=np.complex128)  # p conj(v) A, whole belt
         whole = face_velocity(mesh, positions_m, rows, width_phase_rad)
+        velocities, pressures = [], []
         for i in range(spans):
             only = [row if j == i else None for j, row in enumerate(rows)]
-            v = face_velocity(mesh, positions_m, only, width_phase_rad)
-            field[i] = solver.field_pressure(v, points)
-            surface += solver.surface_pressure(v)
+            velocities.append(face_velocity(mesh, positions_m, only, width_phase_rad))
+            pressures.append(solver.surface_pressure(velocities[-1]))
+            surface += pressures[-1]
+        # All spans' far fields in one pass over points and faces.
+        field = solver._fields(velocities, pressures, points)
         total = field.sum(axis=0)
         out["total_power_w"][k] = np.sum(np.abs(total) ** 2) * area / impedance
         out["span_power_w"][k] = np.real(field @ np.conj(total)) * area / impedance

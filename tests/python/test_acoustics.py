@@ -62,6 +62,20 @@ def test_field_pressure_function_matches_the_solver_and_the_closed_form(sphere):
     assert single[0] == p[0]
 
 
+def test_field_pressures_of_several_fields_equal_one_at_a_time(strip):
+    # The batched evaluation integrates the kernels once for all fields; each row is the
+    # same sum in the same order as field_pressure's, so bit for bit the same.
+    solver = acoustics.RadiationSolver(strip.vertices, strip.faces, 540.0)
+    top = np.where(strip.groups == "top", 1e-3, 0.0)
+    edge = np.where(strip.groups == "edge", 2e-3j, 0.0)
+    points = np.array([[0.0, 0.0, 0.5], [0.4, 0.1, 0.2], [-0.3, 0.0, 0.05]])
+    both = solver.field_pressures([top, edge], points)
+    assert both.shape == (2, 3)
+    np.testing.assert_array_equal(both[0], solver.field_pressure(top, points))
+    np.testing.assert_array_equal(both[1], solver.field_pressure(edge, points))
+    assert solver.field_pressures([], points).shape == (0, 3)
+
+
 def test_solver_reuses_one_factorisation(strip):
     solver = acoustics.RadiationSolver(strip.vertices, strip.faces, 540.0)
     top = np.where(strip.groups == "top", 1e-3, 0.0)

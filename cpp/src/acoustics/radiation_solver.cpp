@@ -245,10 +245,27 @@ Eigen::VectorXd RadiationSolver::group_power_w(const Eigen::VectorXcd& normal_ve
 Eigen::VectorXcd RadiationSolver::field_pressure(
     const Eigen::MatrixXd& points_m, const Eigen::VectorXcd& normal_velocity_m_per_s,
     const Eigen::VectorXcd& surface_pressure_pa) const {
-  const Impl& s = *impl_;
   const int m = face_count();
   check_velocity(normal_velocity_m_per_s, m);
   check_pressure(surface_pressure_pa, m);
+  return field_pressures(points_m, normal_velocity_m_per_s, surface_pressure_pa).col(0);
+}
+
+Eigen::MatrixXcd RadiationSolver::field_pressures(
+    const Eigen::MatrixXd& points_m, const Eigen::MatrixXcd& normal_velocities_m_per_s,
+    const Eigen::MatrixXcd& surface_pressures_pa) const {
+  const Impl& s = *impl_;
+  const int m = face_count();
+  if (normal_velocities_m_per_s.cols() != surface_pressures_pa.cols()) {
+    throw InputError("surface_pressure",
+                     "expected one field per velocity field (" +
+                         std::to_string(normal_velocities_m_per_s.cols()) + ")",
+                     std::to_string(surface_pressures_pa.cols()));
+  }
+  for (Eigen::Index c = 0; c < normal_velocities_m_per_s.cols(); ++c) {
+    check_velocity(normal_velocities_m_per_s.col(c), m);
+    check_pressure(surface_pressures_pa.col(c), m);
+  }
   if (points_m.cols() != 3) {
     throw InputError(
         "points", "expected shape (k, 3)",
@@ -266,16 +283,17 @@ Eigen::VectorXcd RadiationSolver::field_pressure(
     }
   }
   const double omega = 2.0 * kPi * s.frequency_hz;
-  const Eigen::VectorXcd q =
-      Complex(0.0, omega * s.options.density_kg_per_m3) * normal_velocity_m_per_s;
+  const Eigen::MatrixXcd q =
+      Complex(0.0, omega * s.options.density_kg_per_m3) * normal_velocities_m_per_s;
   const int n_points = static_cast<int>(points_m.rows());
-  Eigen::VectorXcd p(n_points);
+  const int fields = static_cast<int>(q.cols());
+  Eigen::MatrixXcd p(n_points, fields);
   const Eigen::Vector3d no_normal = Eigen::Vector3d::Zero();
   // p(x) = sum_j [p_j int dG/dn_y - q_j int G], one point per thread, faces in order.
 #pragma omp parallel for schedule(dynamic, 4)
   for (int r = 0; r < n_points; ++r) {
     const Eigen::Vector3d x = points_m.row(r).transpose();
-    Complex sum(0.0, 0.0);
+    Eigen::VectorXcd sum = Eigen::VectorXcd::Zero(fields);
     for (int j = 0; j < m; ++j) {
       KernelIntegrals e = acoustics_detail::regular_integrals(s.sources[j], x, no_normal, s.k,
                                                               KernelSet::kSingleDouble);
@@ -283,9 +301,11 @@ Eigen::VectorXcd RadiationSolver::field_pressure(
         e += acoustics_detail::regular_integrals(s.images[j], x, no_normal, s.k,
                                                  KernelSet::kSingleDouble);
       }
-      sum += surface_pressure_pa[j] * e.dlp - q[j] * e.single;
+      for (int c = 0; c < fields; ++c) {
+        sum[c] += surface_pressures_pa(j, c) * e.dlp - q(j, c) * e.single;
+      }
     }
-    p[r] = sum;
+    p.row(r) = sum.transpose();
   }
   return p;
 }

@@ -118,6 +118,12 @@ class RadiationSolver {
   Eigen::VectorXcd field_pressure(const Eigen::MatrixXd& points_m,
                                   const Eigen::VectorXcd& normal_velocity_m_per_s,
                                   const Eigen::VectorXcd& surface_pressure_pa) const;
+  /// The same for several fields at once, one per column of the velocities and of their
+  /// surface pressures (m x c): k x c, each column as field_pressure would give it. The
+  /// kernels are integrated once per point and face for all the fields.
+  Eigen::MatrixXcd field_pressures(const Eigen::MatrixXd& points_m,
+                                   const Eigen::MatrixXcd& normal_velocities_m_per_s,
+                                   const Eigen::MatrixXcd& surface_pressures_pa) const;
 
  private:
   struct Impl;
