@@ -44,6 +44,8 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   list_watched();
   // Each element's inputs: a free coordinate's place in y, or a prescribed one's in the
   // cache (a missing body b reads the cache's trailing zero).
+  dormant_.resize(elements_.size());
+  for (std::size_t e = 0; e < elements_.size(); ++e) dormant_[e] = elements_[e]->dormant();
   const int zero = static_cast<int>(6 * bodies_.size());
   prescribed_state_.assign(6 * bodies_.size() + 1, 0.0);
   for (int c = 0; c < static_cast<int>(index_.size()); ++c) {
@@ -276,7 +278,7 @@ void MultibodySystem::jacobian_values(double t, double cj, const double* y, cons
     const JacobianBlock& block = jacobian_blocks_[e];
     const int count = block.row_count * block.column_count;
     bool live = false;
-    if (!element.dormant()) {
+    if (!dormant_[e]) {
       gather(static_cast<int>(e), t, y, z);
       live = !element.inert(z);
     }
@@ -358,6 +360,7 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
     if (!any) continue;
     gather(e, t, y, z);
     changed |= elements_[e]->update_modes(t, mine, z);
+    dormant_[e] = elements_[e]->dormant();
   }
   return changed;
 }
@@ -368,6 +371,7 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
     if (elements_[e]->root_count() == 0) continue;
     gather(static_cast<int>(e), t, y, z);
     elements_[e]->initialise_modes(t, z);
+    dormant_[e] = elements_[e]->dormant();
   }
   if (block_size_ == 0) return;  // every root watched all the time
   // Watch afresh: the roots of the elements near their partners now.
@@ -418,7 +422,7 @@ void MultibodySystem::generalized_forces(double t, const double* y, double* f_to
   double z[12];
   double f[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (elements_[e]->dormant()) continue;
+    if (dormant_[e]) continue;
     gather(static_cast<int>(e), t, y, z);
     if (elements_[e]->inert(z)) continue;
     elements_[e]->forces(t, z, f);

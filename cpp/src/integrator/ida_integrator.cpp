@@ -431,10 +431,12 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   if (roots > 0) evaluate_roots(t0, y_cur.get(), yp_cur.get(), g_lo.data());
 
   // The state on IDA's interpolant at t (within its last step).
-  auto interpolate = [&](double t, N_Vector ys, N_Vector yps) {
+  auto interpolate = [&](double t, N_Vector ys, N_Vector yps, bool derivative = true) {
     check(IDAGetDky(mem.get(), t, 0, ys), "IDAGetDky", t);
-    check(IDAGetDky(mem.get(), t, 1, yps), "IDAGetDky", t);
+    if (derivative) check(IDAGetDky(mem.get(), t, 1, yps), "IDAGetDky", t);
   };
+  // Whether the location's iterates need y' (the event's own state gets it either way).
+  const bool roots_need_yp = system.roots_use_derivatives();
   // Locates the first crossing in (t_lo, t_hi] of the roots in `crossed` (each crossing
   // between g_lo and g_hi), narrowing the bracket [t_lo, t_hi] until shorter than the
   // tolerance. On return t_hi, g_hi and y_hi, yp_hi are the event and its state, and
@@ -444,6 +446,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         std::max(kEventTimeTolerance * (t_hi - t_lo),
                  100.0 * std::numeric_limits<double>::epsilon() * (std::abs(t_hi) + (t_hi - t_lo)));
     double weight = 1.0;  // Illinois: the weight of a bracket end kept twice in a row
+    bool moved = false;   // t_hi is an iterate (its y' not interpolated unless needed)
     int side = 0;
     while (t_hi - t_lo > tolerance) {
       // The secant estimate of the earliest crossing.
@@ -454,7 +457,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
       }
       double t_mid = t_hi - (t_hi - t_lo) * fraction;
       t_mid = std::min(std::max(t_mid, t_lo + 0.5 * tolerance), t_hi - 0.5 * tolerance);
-      interpolate(t_mid, y_mid.get(), yp_mid.get());
+      interpolate(t_mid, y_mid.get(), yp_mid.get(), roots_need_yp);
       system.roots_of(t_mid, N_VGetArrayPointer(y_mid.get()), N_VGetArrayPointer(yp_mid.get()),
                       crossed, g_mid.data());
       bool before = false;
@@ -467,11 +470,14 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         for (const int i : crossed) g_hi[i] = g_mid[i];
         std::swap(y_hi, y_mid);
         std::swap(yp_hi, yp_mid);
+        moved = true;
       } else {
         t_lo = t_mid;
         for (const int i : crossed) g_lo[i] = g_mid[i];
       }
     }
+    if (moved && !roots_need_yp)
+      check(IDAGetDky(mem.get(), t_hi, 1, yp_hi.get()), "IDAGetDky", t_hi);
     crossed.erase(std::remove_if(crossed.begin(), crossed.end(),
                                  [&](int i) { return !crosses(i, g_lo[i], g_hi[i]); }),
                   crossed.end());

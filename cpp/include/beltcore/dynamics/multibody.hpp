@@ -134,6 +134,7 @@ class MultibodySystem : public DaeSystem {
   void roots(double t, const double* y, const double* yp, double* g) override;
   void roots_of(double t, const double* y, const double* yp, const std::vector<int>& slots,
                 double* g) override;
+  bool roots_use_derivatives() const override { return false; }
   void root_directions(int* direction) const override;
   bool handle_event(double t, const int* found, double* y, double* yp) override;
   double root_refresh_interval_s() const override { return root_refresh_interval_s_; }
@@ -219,6 +220,9 @@ class MultibodySystem : public DaeSystem {
     int row_count = 0, column_count = 0;
   };
   std::vector<JacobianBlock> jacobian_blocks_;
+  // Each element's dormant(), kept where modes change (construction, initialise_modes,
+  // handle_event): the force loops skip dormant elements without asking each of them.
+  std::vector<char> dormant_;
   int free_count_ = 0;
   int root_total_ = 0;
 };

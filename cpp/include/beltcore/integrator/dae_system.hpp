@@ -64,6 +64,9 @@ class DaeSystem {
     roots(t, y, yp, g);
   }
 
+  /// Whether the root functions read y' (the integrator interpolates it for them only if
+  /// so). Default: true.
+  virtual bool roots_use_derivatives() const { return true; }
   /// Direction of each root to report (length root_count()): +1 rising only, -1 falling
   /// only, 0 both. Default: both.
   virtual void root_directions(int* direction) const {
