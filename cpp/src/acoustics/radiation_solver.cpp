@@ -245,9 +245,6 @@ Eigen::VectorXd RadiationSolver::group_power_w(const Eigen::VectorXcd& normal_ve
 Eigen::VectorXcd RadiationSolver::field_pressure(
     const Eigen::MatrixXd& points_m, const Eigen::VectorXcd& normal_velocity_m_per_s,
     const Eigen::VectorXcd& surface_pressure_pa) const {
-  const int m = face_count();
-  check_velocity(normal_velocity_m_per_s, m);
-  check_pressure(surface_pressure_pa, m);
   return field_pressures(points_m, normal_velocity_m_per_s, surface_pressure_pa).col(0);
 }
 
