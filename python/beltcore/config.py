@@ -298,7 +298,9 @@ class ContactConfig(_Strict):
         ge=0,
         description="Penetration over which the contact damping ramps in from zero, mm. 0 is "
         "the paper's linear spring-damper, whose force jumps at onset and restarts the "
-        "integrator; a small ramp (0.001) makes the force continuous and the run faster.",
+        "integrator; a small ramp makes the force continuous and the run faster: 0.01 took "
+        "30 % fewer steps over the paper's 18 test cases, sound powers within 0.43 dB "
+        "(RMS 0.16).",
     )
     point_of_applied_force_mm: float = Field(
         1.44, ge=0, description="Height of the flank force above the land, mm. Paper: 1.44."
@@ -348,7 +350,8 @@ class SimulationConfig(_Strict):
         description="IDA absolute tolerance on velocities, mm/s. The error control follows "
         "the teeth's 60-75 kHz cord and joint oscillations (sub-nanometre amplitudes) to "
         "this tolerance: 0.1 takes about twice the steps of 1, for sound powers within "
-        "0.4 dB over the paper's 18 test cases (2 + 2 revolutions).",
+        "0.4 dB over the paper's 18 test cases (2 + 2 revolutions); 3 takes 32 % fewer "
+        "steps than 1, sound powers within 0.57 dB (RMS 0.17).",
     )
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."
