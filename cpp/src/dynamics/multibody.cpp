@@ -52,6 +52,7 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
     if (index_[c] < 0) prescribed_.push_back(c);
   }
   gather_map_.resize(elements_.size());
+  jacobian_blocks_.resize(elements_.size());
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int ends[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
     for (int j = 0; j < 12; ++j) {
@@ -64,6 +65,15 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
       const int i = index_[3 * body + k];
       gather_map_[e][j] =
           i >= 0 ? (velocity ? free_count_ + i : i) : -1 - (6 * body + (velocity ? 3 : 0) + k);
+    }
+    // The element's Jacobian block: its forces on free coordinates (0..5: a's, then b's),
+    // by its free inputs (0..11).
+    JacobianBlock& block = jacobian_blocks_[e];
+    for (int j = 0; j < 12; ++j) {
+      if (gather_map_[e][j] >= 0) block.columns[block.column_count++] = j;
+    }
+    for (int o = 0; o < 6; ++o) {
+      if (gather_map_[e][o < 3 ? o : o + 3] >= 0) block.rows[block.row_count++] = o;
     }
   }
 }
@@ -191,15 +201,17 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
     sink(i, n + i, -1.0);
     sink(n + i, n + i, cj * mass_[i]);
   }
-  // Elements: -df/dz by forward automatic differentiation, scattered to free coordinates.
-  // Every element contributes the same entries at every call (zeros while inert).
+  // Elements: -df/dz by forward automatic differentiation on each element's block (its
+  // forces on free coordinates, by its free inputs). Every element contributes the same
+  // entries at every call (zeros while dormant or inert).
   double z[12];
   ElementAd z_ad[12];
   ElementAd f_ad[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const ForceElement& element = *elements_[e];
+    const std::array<int, 12>& from = gather_map_[e];
     bool live = false;
-    if (y != nullptr && !element.dormant()) {
+    if (y != nullptr && !dormant_[e]) {
       gather(static_cast<int>(e), t, y, z);
       live = !element.inert(z);
     }
@@ -210,23 +222,13 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
       }
       element.forces(t, z_ad, f_ad);
     }
-    const int bodies[2] = {element.body_a(), element.body_b()};
-    int columns[12];
-    for (int j = 0; j < 12; ++j) {
-      const int body = bodies[j / 6];
-      const int k = (j % 6) % 3;
-      const bool velocity = (j % 6) >= 3;
-      const int i = body < 0 ? -1 : index_[3 * body + k];
-      columns[j] = i < 0 ? -1 : (velocity ? n + i : i);
-    }
-    for (int o = 0; o < 6; ++o) {
-      const int body = bodies[o / 3];
-      if (body < 0) continue;
-      const int i = index_[3 * body + o % 3];
-      if (i < 0) continue;
-      for (int j = 0; j < 12; ++j) {
-        if (columns[j] < 0) continue;
-        sink(n + i, columns[j], live ? -f_ad[o].derivatives()[j] : 0.0);
+    const JacobianBlock& block = jacobian_blocks_[e];
+    for (int r = 0; r < block.row_count; ++r) {
+      const int o = block.rows[r];
+      const int row = n + from[o < 3 ? o : o + 3];  // the force's coordinate (its position)
+      for (int c = 0; c < block.column_count; ++c) {
+        const int j = block.columns[c];
+        sink(row, from[j], live ? -f_ad[o].derivatives()[j] : 0.0);
       }
     }
   }
@@ -249,54 +251,8 @@ bool MultibodySystem::jacobian_structure(std::vector<int>& rows, std::vector<int
 
 void MultibodySystem::jacobian_values(double t, double cj, const double* y, const double* /*yp*/,
                                       double* values) {
-  // visit_jacobian's entries in its order, each element's block written whole: zeros
-  // while inert, else -df/dz on its free rows and columns (listed once, at the first call).
-  const int n = free_count_;
-  if (jacobian_blocks_.empty()) {
-    jacobian_blocks_.resize(elements_.size());
-    for (std::size_t e = 0; e < elements_.size(); ++e) {
-      JacobianBlock& block = jacobian_blocks_[e];
-      for (int j = 0; j < 12; ++j) {
-        if (gather_map_[e][j] >= 0) block.columns[block.column_count++] = j;
-      }
-      for (int o = 0; o < 6; ++o) {
-        if (gather_map_[e][o < 3 ? o : o + 3] >= 0) block.rows[block.row_count++] = o;
-      }
-    }
-  }
-  double* v = values;
-  for (int i = 0; i < n; ++i) {
-    *v++ = cj;
-    *v++ = -1.0;
-    *v++ = cj * mass_[i];
-  }
-  double z[12];
-  ElementAd z_ad[12];
-  ElementAd f_ad[6];
-  for (std::size_t e = 0; e < elements_.size(); ++e) {
-    const ForceElement& element = *elements_[e];
-    const JacobianBlock& block = jacobian_blocks_[e];
-    const int count = block.row_count * block.column_count;
-    bool live = false;
-    if (!dormant_[e]) {
-      gather(static_cast<int>(e), t, y, z);
-      live = !element.inert(z);
-    }
-    if (!live) {
-      std::fill_n(v, count, 0.0);
-      v += count;
-      continue;
-    }
-    for (int j = 0; j < 12; ++j) {
-      z_ad[j].value() = z[j];
-      z_ad[j].derivatives() = Eigen::Matrix<double, 12, 1>::Unit(j);
-    }
-    element.forces(t, z_ad, f_ad);
-    for (int r = 0; r < block.row_count; ++r) {
-      const auto& d = f_ad[block.rows[r]].derivatives();
-      for (int c = 0; c < block.column_count; ++c) *v++ = -d[block.columns[c]];
-    }
-  }
+  std::size_t k = 0;
+  visit_jacobian(t, cj, y, [&](int, int, double v) { values[k++] = v; });
 }
 
 int MultibodySystem::jacobian_capacity() const {

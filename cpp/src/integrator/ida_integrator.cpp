@@ -390,9 +390,9 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   // every step's interval is checked for sign changes of the roots at its end; a crossing
   // is located on IDA's interpolant by the Illinois method over the roots that crossed
   // alone (IDA's own search evaluates every root at every iterate, over a pool of a
-  // thousand slots, and iterates down to 100 ulp of t). The roots that cross within
-  // kEventTimeTolerance of the first crossing are reported together, at the end of that
-  // bracket (on the crossed side of every one of them).
+  // thousand slots, and iterates down to 100 ulp of t), to a bracket of
+  // kEventTimeTolerance. The roots that crossed within the final bracket are reported
+  // together, at its end (on the crossed side of every one of them).
   constexpr double kEventTimeTolerance = 1e-9;  // of the interval searched, and 100 ulp of t
   int roots = 0;
   std::vector<int> direction, found(1, 0), crossed;

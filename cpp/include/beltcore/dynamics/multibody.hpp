@@ -212,8 +212,8 @@ class MultibodySystem : public DaeSystem {
   // Where each element's 12 inputs come from: >= 0 an index into y, < 0 the entry
   // -1 - value of prescribed_state_.
   std::vector<std::array<int, 12>> gather_map_;
-  // Each element's block of the fixed Jacobian: the forces (0..5) on free coordinates
-  // and the inputs (0..11) that are free, in visit_jacobian's order.
+  // Each element's block of the Jacobian: the forces (0..5) on free coordinates and the
+  // inputs (0..11) that are free; visit_jacobian's order, rows outer.
   struct JacobianBlock {
     std::array<int, 6> rows{};
     std::array<int, 12> columns{};
