@@ -109,6 +109,24 @@ TEST(BeltModel, StaticPreloadIsUniformAndEqualToThePreload) {
   }
 }
 
+// The static relaxation converges with a plain idler held only by friction: points that
+// slipped while the chain settled stick again at rest (their root, the slip velocity, is
+// zero there). Left slipping, their friction turned the idler on for every iteration, a
+// moment without stiffness, and the relaxation ended at its iteration limit: 399
+// iterations, 0.075 N m left on this drive.
+TEST(BeltModel, RelaxationConvergesWithAFrictionHeldIdler) {
+  ModelSpec spec = crank_cam(0.0, 150.0, 0.0);
+  spec.pulleys.push_back(testing::plain_back("idler", 0.04, -0.062, 0.15));
+  auto m = assemble(spec);
+  const RelaxReport& report = m->static_relaxation;
+  EXPECT_LT(report.residual, kRelaxTolerance);
+  EXPECT_LT(report.iterations, 50);
+  EXPECT_NEAR(m->static_tension_n, 150.0, 1e-3 * 150.0);
+  RecordProperty("iterations", std::to_string(report.iterations));
+  RecordProperty("residual", std::to_string(report.residual));
+  RecordProperty("static_tension_n", std::to_string(m->static_tension_n));
+}
+
 // Verification 2. At low speed with a constant cam load M the mean tight minus slack
 // span tension is M / R_cam within 2 %, and the belt delivers the load torque.
 TEST(BeltModel, TorqueTransferAtLowSpeed) {

@@ -97,7 +97,8 @@ double solve_radius(const F& r, double target, double lo, double hi) {
 
 }  // namespace
 
-void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth, double pitch) {
+RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth,
+                                 double pitch) {
   // Newton on the generalized forces at rest, f(q) = 0, modes from the current gaps,
   // with the stiffness K = -df/dq from the same element derivatives as the integrator's
   // Jacobian. A small diagonal shift fixes directions without stiffness (free rotation
@@ -108,17 +109,25 @@ void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teet
   std::vector<Eigen::Triplet<double>> triplets, stiffness;
   // Modes once from the placement: sticking contacts anchor there, which holds the chain
   // (and idle pulleys) tangentially with the placement's uniform tension. Afterwards only
-  // the roots that went negative switch (a contact opening or closing as the chain
-  // settles), exactly as the integrator's events do.
+  // the roots that reached zero switch (a contact opening or closing as the chain
+  // settles), as the integrator's events do. At rest that includes every slipping point:
+  // its root is the slip velocity, zero here, so it sticks again, anchored at the Coulomb
+  // limit (its force unchanged). Were it left slipping, its friction would push on at
+  // mu N whatever the position: on a plain idler, whose rotation only friction holds,
+  // that is a moment without stiffness, and Newton turned the idler on for all its
+  // iterations without converging (paper layout 2 at 150 N: 8e-3 N m left after 400).
+  // A point left exactly at its limit flips between stick and slip from one iteration to
+  // the next; the iterations converge through it.
   sys.initialise_modes(0.0, y.data());
   std::vector<double> roots(sys.root_count());
   std::vector<int> found(sys.root_count());
-  for (int iteration = 0; iteration < 400; ++iteration) {
+  RelaxReport report;
+  for (int iteration = 0; iteration < kRelaxIterations; ++iteration) {
     if (!roots.empty()) {
       sys.roots(0.0, y.data(), yp.data(), roots.data());
       bool any = false;
       for (std::size_t k = 0; k < roots.size(); ++k) {
-        found[k] = roots[k] < 0.0 ? -1 : 0;
+        found[k] = roots[k] <= 0.0 ? -1 : 0;
         any |= found[k] != 0;
       }
       if (any) sys.handle_event(0.0, found.data(), y.data(), yp.data());
@@ -126,7 +135,9 @@ void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teet
     sys.generalized_forces(0.0, y.data(), force.data());
     double worst = 0.0;
     for (double f : force) worst = std::max(worst, std::abs(f));
-    if (worst < 1e-7) break;
+    report.iterations = iteration;
+    report.residual = worst;
+    if (worst < kRelaxTolerance) break;
     triplets.clear();
     sys.jacobian(0.0, 0.0, y.data(), yp.data(), triplets);
     stiffness.clear();
@@ -173,6 +184,7 @@ void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teet
     const double scale = largest > 1e-3 ? 1e-3 / largest : 1.0;
     for (int i = 0; i < n; ++i) y[i] += scale * step[i];
   }
+  return report;
 }
 
 double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y, int teeth,
@@ -457,7 +469,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     place(at, tension);
     auto sys = build_system(at, false);
     static_y = placed_state(*sys, 0.0);
-    relax_to_equilibrium(*sys, static_y, N, belt.pitch_m);
+    m.static_relaxation = relax_to_equilibrium(*sys, static_y, N, belt.pitch_m);
     return mean_span_tension(*sys, static_y, N, at, m.placement);
   };
 

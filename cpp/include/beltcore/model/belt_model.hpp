@@ -21,6 +21,15 @@
 
 namespace beltcore {
 
+/// The relaxation's end: Newton iterations taken and the largest generalized force left
+/// (N, or N m on rotations); converged when below kRelaxTolerance.
+struct RelaxReport {
+  int iterations = 0;
+  double residual = 0.0;
+};
+inline constexpr int kRelaxIterations = 400;
+inline constexpr double kRelaxTolerance = 1e-7;
+
 /// The assembled model.
 struct BeltModel {
   ModelSpec spec;
@@ -34,6 +43,7 @@ struct BeltModel {
   std::vector<double> pulley_phase_rad;    ///< (P) initial angle
   double chain_speed_m_per_s = 0.0;        ///< mean speed of the fulcrums along the spans
   double static_tension_n = 0.0;           ///< cord tension of the placed chain, k (chord - pitch)
+  RelaxReport static_relaxation;           ///< the last static relaxation (of static_tension_n)
   std::vector<Eigen::Vector2d> centers_m;  ///< (P) pulley centres (adjuster re-solved)
   double driver_speed_rad_per_s = 0.0;     ///< mean, in the belt's running sense
   int first_joint = 0, first_bending = 0, first_contact = 0, first_load = 0;
@@ -56,9 +66,11 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
                                        std::vector<PulleyContactGeometry>* contact);
 
 /// Moves the free coordinates of y (positions; velocities are zeroed) to the static
-/// equilibrium of `sys` at t = 0 by Newton iterations on the element stiffness. Bodies
-/// 0..teeth-1 are belt elements of the given pitch (m), the rest pulleys.
-void relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth, double pitch);
+/// equilibrium of `sys` at t = 0 by Newton iterations on the element stiffness, at most
+/// kRelaxIterations. Bodies 0..teeth-1 are belt elements of the given pitch (m), the rest
+/// pulleys.
+RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth,
+                                 double pitch);
 
 /// Mean cord tension over the joints on free spans (first N elements are the joints), N.
 double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y, int teeth,
