@@ -114,8 +114,10 @@ def test_sound_power_per_case_difference(tmp_path, cli):
     assert table[1]["within_uncertainty"] == ""
 
 
-def test_spectrum_peaks_matched_missed_and_unexplained():
-    report = beltcore.check_layout(beltcore.parse_config(TINY))
+def _synthetic_spectrum(report):
+    """A level spectrum (40 dB floor) with 20 dB peaks at the meshing frequency, 1 % above
+    the first span's first mode, and far from every predicted line; returns f, level, the
+    predicted lines in the band and the extra peak."""
     mesh = report["meshing_frequency_hz"]
     modes = [s["frequencies_moving_hz"][0] for s in report["spans"]]
     low, high = 0.5 * min(modes), 1.2 * mesh
@@ -127,6 +129,12 @@ def test_spectrum_peaks_matched_missed_and_unexplained():
     level = 40.0 + 0 * f
     for centre in (mesh, 1.01 * modes[0], extra):  # modes[0] found 1 % high
         level = level + 20.0 * np.exp(-(((f - centre) / 0.3) ** 2))
+    return f, level, lines, extra
+
+
+def test_spectrum_peaks_matched_missed_and_unexplained():
+    report = beltcore.check_layout(beltcore.parse_config(TINY))
+    f, level, lines, extra = _synthetic_spectrum(report)
     rows = compare_spectrum(report, f, level, tolerance_pct=3.0, peak_prominence_db=3.0)
     by_line = {r["line"]: r for r in rows if r["kind"] == "line"}
     assert by_line["meshing x1"]["status"] == "matched"
@@ -139,6 +147,36 @@ def test_spectrum_peaks_matched_missed_and_unexplained():
     assert len(missed) == len(lines) - 2
     unexplained = [r for r in rows if r["status"] == "unexplained"]
     assert [round(r["peak_hz"] / 0.05) for r in unexplained] == [round(extra / 0.05)]
+
+
+def test_spectrum_file_through_the_command(tmp_path, cli):
+    # The same synthetic spectrum as a measurement file of format (b), two cases: the
+    # command's table is the function's, case by case.
+    drive = tmp_path / "tiny.toml"
+    drive.write_text(TINY)
+    report = beltcore.check_layout(beltcore.parse_config(TINY))
+    f, level, _, extra = _synthetic_spectrum(report)
+    measured = tmp_path / "spectrum.csv"
+    _write_csv(
+        measured,
+        ["case", "frequency_hz", "sound_power_db"],
+        [
+            [name, repr(float(x)), repr(float(y))]
+            for name in ("a", "b")
+            for x, y in zip(f, level, strict=True)
+        ],
+    )
+    out = tmp_path / "out"
+    run = cli("compare", str(measured), "--config", str(drive), "-o", str(out), "--quiet")
+    assert run.code == 0, run.err
+    table = _read_csv(out / "compare_spectrum.csv")
+    expected = compare_spectrum(report, f, level, tolerance_pct=3.0, peak_prominence_db=3.0)
+    assert [r["case"] for r in table] == ["a"] * len(expected) + ["b"] * len(expected)
+    assert [r["status"] for r in table] == [r["status"] for r in expected] * 2
+    matched = [r for r in table if r["status"] == "matched"]
+    assert len(matched) == 4  # meshing x1 and the first span mode, in each case
+    unexplained = [r for r in table if r["status"] == "unexplained"]
+    assert [float(r["peak_hz"]) for r in unexplained] == pytest.approx([extra] * 2, abs=0.05)
 
 
 def test_bad_measurement_files_are_one_line_errors(tmp_path, cli):
