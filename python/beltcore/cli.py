@@ -398,6 +398,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if args.cases:
         names = [n.strip() for part in args.cases for n in part.split(",") if n.strip()]
     settings = _parse_settings("validate", args.set or [])
+    width_names = None
+    if args.width_cases:
+        width_names = [n.strip() for part in args.width_cases for n in part.split(",") if n.strip()]
+        if width_names == ["none"]:
+            width_names = []
     bar, progress = _progress_bar(args.quiet, "validate")
     try:
         tables = validate(
@@ -410,6 +415,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
             sensitivity=args.sensitivity,
             settings=settings,
             progress=progress,
+            width_case_names=width_names,
+            width_step_mm=args.width_step_mm,
         )
     finally:
         if bar is not None:
@@ -557,6 +564,7 @@ EXAMPLES = {
           beltcore validate --cases L3-350N-2000rpm,L3-350N-1000rpm --jobs 2
           beltcore validate --record-revolutions 0.5 --settle-revolutions 0.5 --sensitivity
           beltcore validate --set contact.angle_of_applied_force_rad=0.349 -o variant
+          beltcore validate --cases L1-350N-2000rpm --width-cases L1-350N-2000rpm
     """,
     "compare": """
         examples:
@@ -708,6 +716,18 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="set a configuration key in every case, after its parameter set (repeatable; "
         "a TOML value), e.g. contact.point_of_applied_force_mm=0",
+    )
+    p.add_argument(
+        "--width-cases",
+        action="append",
+        help="comma-separated cases to run again with a wider belt for the width trend, or "
+        "'none' (default: L3-350N-2000rpm when it is run)",
+    )
+    p.add_argument(
+        "--width-step-mm",
+        type=float,
+        default=10.0,
+        help="belt width added for the width trend, mm (default 10)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar and no tables printed")
     p.set_defaults(func=cmd_validate)

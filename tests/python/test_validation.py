@@ -217,7 +217,7 @@ def test_validate_set_runs_a_model_variant_through_the_matrix(cli, tmp_path):
     assert variant["simulated_db"] != paper["simulated_db"]  # the setting reached the model
 
 
-def test_validate_set_bad_input_is_one_line(cli, tmp_path):
+def test_validate_set_and_width_bad_input_is_one_line(cli, tmp_path):
     cases = (
         (
             ["--set", "contact.x"],
@@ -238,6 +238,15 @@ def test_validate_set_bad_input_is_one_line(cli, tmp_path):
             "validate: --set: "
             "cannot set a parameter the sensitivity runs vary (got "
             "'belt.bending_stiffness_nmm_per_deg')",
+        ),
+        (
+            ["--width-cases", "L3-150N-1000rpm"],
+            "validate: --width-cases: must be among the cases run (got 'L3-150N-1000rpm')",
+        ),
+        (
+            ["--width-cases", "L3-350N-1000rpm", "--width-step-mm", "0"],
+            "validate: --width-step-mm: must be a finite non-zero number leaving a positive "
+            "width (belt 25 mm) (got 0)",
         ),
     )
     for extra, message in cases:
@@ -271,3 +280,84 @@ def test_sensitivity_rows_show_the_measured_value_of_their_own_table(data):
     assert by_name["table4-1"]["measured_source"] == "Tables 4 and 5, experimental column"
     assert by_name["table5-7"]["paper_simulated_db"] == 91.0
     assert all(r["simulated_db"] == 70.0 for r in rows)
+
+
+def _spec_pair(data, variant, step_mm=10.0):
+    from beltcore.config import resolve_spec
+    from beltcore.validation import widened_settings
+
+    case = data.case("L3-350N-2000rpm")
+    params = data.default_parameters(case)
+    config = case_config(case, params)
+    wide = case_config(case, params, overrides=widened_settings(config, step_mm, variant))
+    return config, wide, resolve_spec(config), resolve_spec(wide)
+
+
+def test_a_wider_radiating_strip_leaves_the_model_spec_as_it_was(data):
+    config, wide, spec, spec_wide = _spec_pair(data, "strip")
+    assert spec_wide["belt"]["width_m"] == pytest.approx(0.035, rel=1e-15)
+    spec_wide["belt"]["width_m"] = spec["belt"]["width_m"]
+    assert spec_wide == spec  # pulley inertias held: the same dynamics, bit for bit
+    assert wide.acoustics == config.acoustics
+
+
+def test_a_wider_section_scales_what_the_width_carries(data):
+    from beltcore.validation import WIDTH_PROPORTIONAL_KEYS
+
+    config, wide, spec, spec_wide = _spec_pair(data, "section")
+    ratio = 35.0 / 25.0
+    for dotted in WIDTH_PROPORTIONAL_KEYS:
+        table, field = dotted.split(".")
+        base = getattr(getattr(config, table), field)
+        assert getattr(getattr(wide, table), field) == pytest.approx(base * ratio, rel=1e-15)
+    # default inertias: solid discs belt width + 5 mm wide, 30 -> 40 mm
+    for p0, p1 in zip(spec["pulley"], spec_wide["pulley"], strict=True):
+        assert p1["inertia_kg_m2"] == pytest.approx(p0["inertia_kg_m2"] * 40.0 / 30.0, rel=1e-12)
+    assert wide.preload == config.preload
+    assert wide.contact.friction_coefficient == config.contact.friction_coefficient
+    assert spec_wide["belt"]["pitch_m"] == spec["belt"]["pitch_m"]
+
+
+def test_width_trend_is_the_level_difference_scaled_to_10mm(data):
+    from beltcore.validation.matrix import width_rows
+
+    case = data.case("L3-350N-2000rpm")
+    base = {case.key(): _record(80.0)}
+    failed = CaseRecord(index=0, inputs={}, hash="y", error="integrator failed")
+    rows = width_rows(
+        base, [(case, "strip", 25.0), (case, "section", 25.0)], [_record(84.5), failed], 5.0
+    )
+    assert [r["trend"] for r in rows] == ["width_10mm_strip", "width_10mm_section"]
+    assert rows[0]["value_db"] == pytest.approx(9.0, abs=1e-12)  # 4.5 dB per 5 mm
+    assert rows[0]["detail"].endswith("; 25 -> 30 mm: 80.00 -> 84.50 dB")
+    assert rows[1]["value_db"] is None
+    assert rows[1]["detail"].endswith("failed: integrator failed")
+
+
+def test_validate_width_trend_runs_the_case_with_a_wider_belt(cli, tmp_path):
+    import json
+
+    out = tmp_path / "width"
+    args = ["validate", "--cases", "L3-350N-1000rpm", "--width-cases", "L3-350N-1000rpm"]
+    result = cli(
+        *args, "-o", str(out), "--quiet", "--settle-revolutions", "0", "--record-revolutions", "0.1"
+    )
+    assert result.code == 0, result.err
+    with (out / "trends.csv").open() as f:
+        rows = {r["trend"]: r for r in csv.DictReader(f)}
+    with (out / "table6.csv").open() as f:
+        db0 = float(next(iter(csv.DictReader(f)))["simulated_db"])
+    runs = [json.loads(p.read_text())["outputs"] for p in sorted((out / "cache").glob("*.json"))]
+    assert len(runs) == 3
+    by_db = {round(r["total_sound_power_db"], 9): r for r in runs}
+    base = by_db.pop(round(db0, 9))
+    for variant in ("strip", "section"):
+        row = rows[f"width_10mm_{variant}"]
+        db1 = float(row["detail"].rsplit("-> ", 1)[1].removesuffix(" dB"))
+        assert float(row["value_db"]) == pytest.approx(db1 - db0, abs=0.006)  # 2-decimal detail
+        assert row["paper"] == "more than +3 dB per +10 mm (measured)"
+    # the strip variant's dynamics are the case's own: same steps, same span tensions
+    strip = next(r for r in by_db.values() if r["solver.steps"] == base["solver.steps"])
+    for key, value in base.items():
+        if key.endswith("tension_mean_n"):
+            assert strip[key] == value

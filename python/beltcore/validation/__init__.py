@@ -12,8 +12,9 @@ the case's preload and crank speed and the parameter set's belt and contact valu
 
 from __future__ import annotations
 
+import math
 from importlib import resources
-from typing import Any
+from typing import Any, Literal
 
 import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -225,6 +226,60 @@ def case_config(
     for dotted, value in (overrides or {}).items():
         set_dotted(data, dotted, value)
     return validate_config(data, f"{case.name} ({label})")
+
+
+# What a wider belt of the same construction carries in proportion to its width: the mass
+# per length, the cords, the hinges between teeth and the contact laws of each tooth (their
+# force is spread over the width). The preload, the friction coefficient and the geometry
+# in the drive plane stay.
+WIDTH_PROPORTIONAL_KEYS = (
+    "belt.mass_per_length_kg_per_m",
+    "belt.cord_stiffness_n",
+    "belt.cord_damping_ns_per_m",
+    "belt.bending_stiffness_nmm_per_deg",
+    "belt.bending_damping_nmms_per_deg",
+    "contact.flank_stiffness_n_per_m",
+    "contact.flank_damping_ns_per_m",
+    "contact.radial_stiffness_n_per_m",
+    "contact.radial_damping_ns_per_mm",
+    "contact.back_stiffness_n_per_m",
+    "contact.back_damping_ns_per_mm",
+    "contact.stick_damping_ns_per_mm",
+)
+WidthVariant = Literal["strip", "section"]
+
+
+def widened_settings(config: DriveFile, step_mm: float, variant: WidthVariant) -> dict[str, Any]:
+    """Dotted settings that make ``config``'s belt ``step_mm`` wider.
+
+    ``"strip"``: only the radiating strip widens; every pulley keeps its inertia (the
+    default estimate grows with the belt width), so the dynamics are those of ``config``
+    and the span velocities the same. ``"section"``: a belt of the same construction,
+    each of ``WIDTH_PROPORTIONAL_KEYS`` scaled by the width ratio and the default pulley
+    inertias following the width, at the same preload.
+    """
+    from beltcore.config import default_inertia_kg_m2
+
+    width = config.belt.width_mm
+    if not (math.isfinite(step_mm) and step_mm != 0.0 and width + step_mm > 0.0):
+        raise ConfigError(
+            "validate",
+            "--width-step-mm",
+            f"must be a finite non-zero number leaving a positive width (belt {width:g} mm)",
+            step_mm,
+        )
+    out: dict[str, Any] = {"belt.width_mm": width + step_mm}
+    if variant == "strip":
+        for i, p in enumerate(config.pulley):
+            out[f"pulley[{i}].inertia_kg_m2"] = p.inertia_kg_m2 or default_inertia_kg_m2(
+                p, config.belt
+            )
+        return out
+    ratio = (width + step_mm) / width
+    for dotted in WIDTH_PROPORTIONAL_KEYS:
+        table, field = dotted.split(".")
+        out[dotted] = getattr(getattr(config, table), field) * ratio
+    return out
 
 
 def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:

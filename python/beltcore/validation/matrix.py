@@ -14,7 +14,10 @@ layout's own radiation keys (the rigid plate beneath the paper's rig). The table
   span mode), at the layout stage's static span tensions and, as the run's own span
   tensions move the modes (5-50 % above the static tension in the 18 cases), as the
   meshing frequency's distance from the nearest mode at the running tensions in mode
-  spacings, each with its Spearman rank correlation with the level;
+  spacings, each with its Spearman rank correlation with the level; and dB per +10 mm of
+  belt width (the paper measured more than +3 dB) on ``WIDTH_CASES``, run again with the
+  belt 10 mm wider twice: the radiating strip alone widened (same dynamics), and the
+  whole section (mass, cord, hinges and contact laws in proportion to the width);
 - ``summary.csv/.md``: mean bias and RMS error against the measurements, ours and the
   paper's own model's (12-18 dB high);
 - with ``sensitivity``: ``sensitivity.csv/.md``, each distinct row of Tables 4 and 5 on
@@ -37,8 +40,10 @@ from beltcore.validation import (
     Case,
     PaperData,
     ParameterSet,
+    WidthVariant,
     case_config,
     load_paper_data,
+    widened_settings,
 )
 
 
@@ -55,9 +60,15 @@ def run_matrix(
     jobs: int | None,
     cache_dir: Path | None,
     progress: Callable[[int, int], None] | None = None,
+    run_settings: Sequence[dict[str, Any]] | None = None,
 ) -> list[CaseRecord]:
-    """Simulates (case, parameter set) pairs through the sweep machinery."""
-    cases = [_case_data(case, params, overrides) for case, params in runs]
+    """Simulates (case, parameter set) pairs through the sweep machinery; ``run_settings``
+    (one mapping per run) are dotted settings applied after ``overrides``."""
+    extra = run_settings or [{}] * len(runs)
+    cases = [
+        _case_data(case, params, {**overrides, **more})
+        for (case, params), more in zip(runs, extra, strict=True)
+    ]
     # run_cases applies dotted values to one base mapping; here each case is a whole
     # configuration, so the "values" replace the top-level tables.
     values = [{key: table for key, table in case.items()} for case in cases]
@@ -243,6 +254,46 @@ def trend_rows(
     return rows
 
 
+WIDTH_VARIANTS: dict[WidthVariant, str] = {
+    "strip": "radiating strip only (dynamics and span velocities unchanged, pulley inertias held)",
+    "section": "belt of the same construction: mass, cord, hinge and contact stiffness and "
+    "damping scaled with the width, default pulley inertias following it, preload held",
+}
+
+
+def width_rows(
+    base: Mapping[tuple[int, float, float], CaseRecord],
+    width_runs: Sequence[tuple[Case, WidthVariant, float]],
+    records: Sequence[CaseRecord],
+    step_mm: float,
+) -> list[dict[str, Any]]:
+    """dB per +10 mm of belt width: (dB of the widened belt - dB of the case) scaled to
+    10 mm, for each widened run (case, variant, the case's belt width in mm) beside its
+    case's own run."""
+    rows = []
+    for (case, variant, width_mm), record in zip(width_runs, records, strict=True):
+        db0, db1 = _db(base[case.key()]), _db(record)
+        value = None if db0 is None or db1 is None else (db1 - db0) * 10.0 / step_mm
+        detail = (
+            f"{WIDTH_VARIANTS[variant]}; {width_mm:g} -> {width_mm + step_mm:g} mm: "
+            f"{_fmt(db0, 2)} -> {_fmt(db1, 2)} dB"
+        )
+        if record.error:
+            detail += f"; failed: {record.error}"
+        rows.append(
+            {
+                "trend": f"width_10mm_{variant}",
+                "layout": case.layout,
+                "preload_n": case.preload_n,
+                "crank_speed_rpm": case.crank_speed_rpm,
+                "value_db": value,
+                "paper": "more than +3 dB per +10 mm (measured)",
+                "detail": detail,
+            }
+        )
+    return rows
+
+
 def summary_rows(table6: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Mean bias and RMS error against the measurements: over every measured value, and
     over the Table 6 values only (those with a stated uncertainty); ours and the paper's."""
@@ -371,6 +422,9 @@ def write_table(out: Path, name: str, columns: Sequence[str], rows, title: str) 
     write_text_atomically(out / f"{name}.md", f"# {title}\n\n" + markdown_table(columns, rows))
 
 
+WIDTH_CASES = ("L3-350N-2000rpm",)  # the loudest measured case (Table 6)
+
+
 def validate(
     out_dir: str | Path,
     *,
@@ -382,11 +436,18 @@ def validate(
     sensitivity: bool = False,
     settings: Mapping[str, Any] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    width_case_names: Sequence[str] | None = None,
+    width_step_mm: float = 10.0,
 ) -> dict[str, list[dict[str, Any]]]:
     """Runs the matrix (or the named cases), writes the tables into ``out_dir`` and
     returns their rows by table name. ``settings`` (dotted configuration keys) apply to
     every case after its parameter set: a model variant run through the whole matrix;
-    the tables show the values used and name the settings in their titles."""
+    the tables show the values used and name the settings in their titles.
+
+    The width trend runs each of ``width_case_names`` (default: those of
+    ``WIDTH_CASES`` among the cases run; each must be among them) twice more with the
+    belt ``width_step_mm`` wider, once widening the radiating strip only and once the
+    whole section (:func:`beltcore.validation.widened_settings`)."""
     data = load_paper_data()
     cases = [data.case(n) for n in case_names] if case_names else data.cases()
     fixed = data.parameter(parameter_set) if parameter_set else None
@@ -414,20 +475,40 @@ def validate(
     if case_names and sens_runs:
         wanted = {c.key() for c in cases}
         sens_runs = [(c, p) for c, p in sens_runs if c.key() in wanted]
+    names_run = [c.name for c in cases]
+    if width_case_names is None:
+        width_case_names = [n for n in WIDTH_CASES if n in names_run]
+    width_runs: list[tuple[Case, WidthVariant, float]] = []
+    width_params: list[tuple[Case, ParameterSet]] = []
+    width_settings: list[dict[str, Any]] = []
+    for name in width_case_names:
+        if name not in names_run:
+            raise ConfigError("validate", "--width-cases", "must be among the cases run", name)
+        case, params = runs[names_run.index(name)]
+        config = case_config(case, params, overrides=overrides)
+        for variant in WIDTH_VARIANTS:
+            width_runs.append((case, variant, config.belt.width_mm))
+            width_params.append((case, params))
+            width_settings.append(widened_settings(config, width_step_mm, variant))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     records = run_matrix(
         data,
-        [*runs, *sens_runs],
+        [*runs, *width_params, *sens_runs],
         overrides=overrides,
         jobs=jobs,
         cache_dir=out / "cache",
         progress=progress,
+        run_settings=[{}] * len(runs) + width_settings + [{}] * len(sens_runs),
     )
-    main, sens = records[: len(runs)], records[len(runs) :]
+    n_main, n_width = len(runs), len(width_runs)
+    main = records[:n_main]
+    wide = records[n_main : n_main + n_width]
+    sens = records[n_main + n_width :]
+    base = {case.key(): record for (case, _), record in zip(runs, main, strict=True)}
     tables = {
         "table6": table6_rows(data, runs, main),
-        "trends": trend_rows(runs, main),
+        "trends": trend_rows(runs, main) + width_rows(base, width_runs, wide, width_step_mm),
     }
     tables["summary"] = summary_rows(tables["table6"])
     suffix = ""
