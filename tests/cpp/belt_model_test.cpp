@@ -127,6 +127,24 @@ TEST(BeltModel, RelaxationConvergesWithAFrictionHeldIdler) {
   RecordProperty("static_tension_n", std::to_string(m->static_tension_n));
 }
 
+// The preload adjuster meets the preload on the relaxed chain to kPreloadTolerance. The
+// relaxed chain is softer than the ideal polygon whose closure gives the first slope, so
+// steps on that slope alone converge linearly; secants take over after the first step.
+TEST(BeltModel, PreloadAdjusterMeetsThePreloadOnTheRelaxedChain) {
+  for (const double tension : {150.0, 350.0}) {
+    for (const bool idler : {false, true}) {
+      ModelSpec spec = crank_cam(0.0, tension, 0.0);
+      if (idler) spec.pulleys.push_back(testing::plain_back("idler", 0.04, -0.062, 0.15));
+      auto m = assemble(spec);
+      const std::string label = std::to_string(static_cast<int>(tension)) + (idler ? "_idler" : "");
+      EXPECT_LE(std::abs(m->static_tension_n - tension), kPreloadTolerance * tension) << label;
+      EXPECT_LE(m->preload_iterations, 8) << label;
+      RecordProperty(label + "_steps", std::to_string(m->preload_iterations));
+      RecordProperty(label + "_static_tension_n", std::to_string(m->static_tension_n));
+    }
+  }
+}
+
 // Verification 2. At low speed with a constant cam load M the mean tight minus slack
 // span tension is M / R_cam within 2 %, and the belt delivers the load torque.
 TEST(BeltModel, TorqueTransferAtLowSpeed) {

@@ -361,3 +361,14 @@ def test_validate_width_trend_runs_the_case_with_a_wider_belt(cli, tmp_path):
     for key, value in base.items():
         if key.endswith("tension_mean_n"):
             assert strip[key] == value
+
+
+def test_the_adjuster_meets_the_preload_on_paper_layout_2(data):
+    # The relaxed chain of layout 2 at 150 N is a third softer than the ideal polygon:
+    # steps on the polygon's slope alone left 150.143 N after six of them.
+    from beltcore.simulation import simulate
+
+    case = data.case("L2-150N-1000rpm")
+    short = {"simulation.settle_revolutions": 0.0, "simulation.record_revolutions": 0.06}
+    result = simulate(case_config(case, data.default_parameters(case), overrides=short))
+    assert result.static_tension_n == pytest.approx(150.0, abs=1e-4 * 150.0)

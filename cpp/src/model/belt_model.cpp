@@ -493,14 +493,32 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     };
     const double step = p.mount == MountKind::kSlide ? 1e-4 : 1e-3;
     double q = secant_root(closure, adj.travel, adj.travel + step, 1e-13);
-    // Newton on the relaxed tension with the geometric slope dT/dq = -EA/(N p) d(closure)/dq.
+    // The relaxed tension's root: a first step on the geometric slope
+    // dT/dq = -EA/(N p) d(closure)/dq, then secants. The relaxed chain is softer than the
+    // ideal polygon (its teeth settle into the grooves), so the geometric slope alone
+    // converges only linearly: it left 0.14 N of 150 N after its 6 steps on paper layout 2.
     const double h = 1e-3 * step;
-    const double slope =
+    const double geometric =
         -belt.cord_stiffness_n / (N * belt.pitch_m) * (closure(q + h) - closure(q - h)) / (2.0 * h);
+    double slope = geometric;
     double excess = error(q);
-    for (int it = 0; it < 6 && std::abs(excess) > 1e-4 * tension && slope != 0.0; ++it) {
+    m.preload_iterations = 0;
+    while (m.preload_iterations < kPreloadIterations &&
+           std::abs(excess) > kPreloadTolerance * tension && slope != 0.0) {
+      const double q_last = q, excess_last = excess;
       q -= excess / slope;
       excess = error(q);
+      ++m.preload_iterations;
+      // The secant, where it is a slope of the geometric one's sign.
+      const double secant = (excess - excess_last) / (q - q_last);
+      if (std::isfinite(secant) && secant * geometric > 0.0) slope = secant;
+    }
+    if (!(std::abs(excess) <= kPreloadLimit * tension)) {
+      throw InputError("preload.tension_n",
+                       "is not reached by the adjuster '" + p.name +
+                           "': " + format_number(excess + tension) + " N static tension after " +
+                           std::to_string(m.preload_iterations) + " steps",
+                       format_number(tension));
     }
     centers_now[adj.pulley] = adjusted_center(p, adj.direction, q);
     m.static_tension_n = excess + tension;

@@ -29,6 +29,12 @@ struct RelaxReport {
 };
 inline constexpr int kRelaxIterations = 400;
 inline constexpr double kRelaxTolerance = 1e-7;
+/// The preload adjuster: secant steps on the relaxed static tension, at most this many,
+/// until within this fraction of the preload. A run whose adjuster ends more than
+/// kPreloadLimit of the preload away is refused.
+inline constexpr int kPreloadIterations = 20;
+inline constexpr double kPreloadTolerance = 1e-4;
+inline constexpr double kPreloadLimit = 1e-2;
 
 /// The assembled model.
 struct BeltModel {
@@ -44,6 +50,7 @@ struct BeltModel {
   double chain_speed_m_per_s = 0.0;        ///< mean speed of the fulcrums along the spans
   double static_tension_n = 0.0;           ///< cord tension of the placed chain, k (chord - pitch)
   RelaxReport static_relaxation;           ///< the last static relaxation (of static_tension_n)
+  int preload_iterations = 0;              ///< the adjuster's steps (0 without an adjuster)
   std::vector<Eigen::Vector2d> centers_m;  ///< (P) pulley centres (adjuster re-solved)
   double driver_speed_rad_per_s = 0.0;     ///< mean, in the belt's running sense
   int first_joint = 0, first_bending = 0, first_contact = 0, first_load = 0;
