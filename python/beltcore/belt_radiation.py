@@ -170,7 +170,7 @@ def strip_geometry(
         belt_wave = max(wave - report["belt_speed_m_per_s"], 0.1 * wave)
         size = min(343.0, belt_wave) / frequency_hz / 6.0
     return StripGeometry(
-        width_m=belt["width_m"],
+        width_m=belt["width_m"] if a.strip_width_mm is None else a.strip_width_mm * 1e-3,
         thickness_m=thickness,
         back_offset_m=belt["pitch_line_to_back_m"],
         element_size_m=size,
@@ -179,7 +179,8 @@ def strip_geometry(
 
 def radiation_options(result, *, source: str = "sound_power", **overrides) -> RadiationOptions:
     """The radiation model's options for a result: its configuration's [acoustics] keys
-    (``strip_thickness_mm``, ``element_size_mm``, ``width_phase_deg``, ``rigid_plane``,
+    (``strip_thickness_mm``, ``strip_width_mm``, ``element_size_mm``, ``width_phase_deg``,
+    ``rigid_plane``,
     ``plane_gap_mm``), each overridable by keyword. Raises ConfigError for bad values."""
     a = _acoustics_of(result, overrides, source)
     frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)

@@ -420,6 +420,14 @@ class AcousticsConfig(_Strict):
         "belt.pitch_line_differential_mm + belt.tooth_height_mm (5.49 mm for the paper's "
         "belt: the teeth and the air between them move with the belt).",
     )
+    strip_width_mm: float | None = Field(
+        None,
+        gt=0,
+        description="Width of the closed strip (along the pulley axes, from its lower edge), "
+        "mm. Default: belt.width_mm. Another width radiates the belt's own span motion from "
+        "a wider or narrower strip, the dynamics unchanged: the radiation's share of a width "
+        "change (width_phase_deg spans the strip).",
+    )
     element_size_mm: float | None = Field(
         None,
         gt=0,

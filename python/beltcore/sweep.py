@@ -26,7 +26,9 @@ Each case is the base configuration with ``set`` and the case's values applied, 
 and resolved to the SI model spec; its outputs are cached as JSON under
 ``CACHE/<hash>.json``, the hash taken over the resolved spec, the radiation options and
 the output kind, so an interrupted sweep resumes where it stopped and a repeated case is
-computed once. A case that fails (bad value, infeasible layout, integrator failure) is
+computed once. Cases that differ only in their radiation keys (``[acoustics]`` keys the
+model spec does not carry: rigid plane, gap, strip, element size, width phase) share one
+simulation, each with its own sound power. A case that fails (bad value, infeasible layout, integrator failure) is
 recorded with its error and the sweep goes on.
 
 Outputs (units in the names): ``meshing_frequency_hz``, ``belt_speed_m_per_s``,
@@ -127,13 +129,21 @@ def evaluate(config: DriveFile, outputs: OutputKind = "simulation", source: str 
 
     Raises ConfigError for an infeasible layout and RuntimeError if the integrator fails.
     """
+    out, result = _dynamics(config, outputs, source)
+    if result is not None:
+        out.update(_radiation(result, source))
+    return out
+
+
+def _dynamics(config: DriveFile, outputs: OutputKind, source: str) -> tuple[dict, Any]:
+    """The layout-stage outputs, and with ``outputs="simulation"`` the simulation's own
+    (everything but the radiation) and its result; (outputs, None) for ``"layout"``."""
     from beltcore.layout import check_layout
 
     report = check_layout(config, source)
     out = layout_outputs(report)
     if outputs == "layout":
-        return out
-    from beltcore.belt_radiation import sound_power
+        return out, None
     from beltcore.simulation import simulate, summarize
 
     result = simulate(config)
@@ -159,8 +169,15 @@ def evaluate(config: DriveFile, outputs: OutputKind = "simulation", source: str 
     for key, value in summary["solver"].items():
         if isinstance(value, (int, float)):
             out[f"solver.{key}"] = value
-    power = sound_power(result, source=source).summary()  # the run's [acoustics] keys
-    out["analysis_frequency_hz"] = power["frequencies_hz"][0]
+    return out, result
+
+
+def _radiation(result: Any, source: str) -> dict:
+    """The sound power outputs of a result, with its own ``[acoustics]`` keys."""
+    from beltcore.belt_radiation import sound_power
+
+    power = sound_power(result, source=source).summary()
+    out: dict[str, Any] = {"analysis_frequency_hz": power["frequencies_hz"][0]}
     for s in power["spans"]:
         out[f"span[{s['name']}].sound_power_db"] = s["sound_power_db"][0]
     out["total_sound_power_db"] = power["total_sound_power_db"][0]
@@ -179,17 +196,28 @@ def _finite(value: Any) -> Any:
 def case_hash(config: DriveFile, outputs: OutputKind) -> str:
     """SHA-256 of what determines a case's outputs: the resolved SI model spec, the
     radiation options (``[acoustics]``, Python-side) and the output kind."""
+    return case_hashes(config, outputs)[0]
+
+
+def case_hashes(config: DriveFile, outputs: OutputKind) -> tuple[str, str]:
+    """``case_hash``, and the same without the radiation options: what determines the
+    case's simulation. Cases with the same second hash share one simulation."""
     from beltcore import __version__
 
-    payload = {
+    payload: dict[str, Any] = {
         "cache_version": CACHE_VERSION,
         "beltcore": __version__,
         "spec": resolve_spec(config),
-        "acoustics": config.acoustics.model_dump(mode="json"),
         "outputs": outputs,
     }
-    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()
+
+    def digest(item: dict[str, Any]) -> str:
+        text = json.dumps(item, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    simulation = digest(payload)
+    payload["acoustics"] = config.acoustics.model_dump(mode="json")
+    return digest(payload), simulation
 
 
 def run_task(data: dict[str, Any], outputs: OutputKind, label: str) -> dict[str, Any]:
@@ -204,6 +232,35 @@ def run_task(data: dict[str, Any], outputs: OutputKind, label: str) -> dict[str,
         return {"error": str(exc)}
     except RuntimeError as exc:
         return {"error": f"{label}: simulation: the integrator failed: {exc}"}
+
+
+def run_shared_task(
+    members: Sequence[tuple[dict[str, Any], str]], outputs: OutputKind
+) -> list[dict[str, Any]]:
+    """Evaluates configuration mappings (data, label) that resolve to one model spec and
+    differ only in their radiation keys: one simulation, each member's own sound power. A
+    member's outputs are those ``run_task`` gives it alone (the wall-clock
+    ``solver.wall_s`` aside, shared). If the simulation fails, each member is evaluated
+    alone, so that its error names it."""
+    if len(members) == 1 or outputs != "simulation":
+        return [run_task(data, outputs, label) for data, label in members]
+    import dataclasses
+
+    try:
+        configs = [validate_config(data, label) for data, label in members]
+        shared, result = _dynamics(configs[0], outputs, members[0][1])
+    except (ConfigError, RuntimeError):
+        return [run_task(data, outputs, label) for data, label in members]
+    results = []
+    for config, (_, label) in zip(configs, members, strict=True):
+        own = dataclasses.replace(result, acoustics=config.acoustics.model_dump())
+        try:
+            out = {**shared, **_radiation(own, label)}
+        except ConfigError as exc:
+            results.append({"error": str(exc)})
+            continue
+        results.append({"outputs": {k: _finite(v) for k, v in out.items()}})
+    return results
 
 
 # ---------------------------------------------------------------------------------------
@@ -365,12 +422,14 @@ def run_cases(
     ``client``: a dask.distributed Client to submit to; otherwise a local process pool of
     ``jobs`` workers (default: all cores); ``jobs=1`` runs in this process. Results are
     read from and written to ``cache_dir`` (one JSON per case hash) when given; equal cases
-    are computed once. ``progress(done, total)`` is called as cases finish. ``labels``
+    are computed once, and cases differing only in their radiation keys are one task
+    (``run_shared_task``: one simulation). ``progress(done, total)`` is called as cases finish. ``labels``
     name the cases in error messages (default ``LABEL case I``).
     """
     records: list[CaseRecord] = []
     todo: dict[str, tuple[dict[str, Any], str]] = {}
     cost: dict[str, float] = {}
+    simulations: dict[str, list[str]] = {}  # case hashes by simulation hash
     for i, values in enumerate(cases):
         case_label = labels[i] if labels is not None else f"{label} case {i}"
         record = CaseRecord(index=i, inputs=dict(values), hash=None)
@@ -378,7 +437,7 @@ def run_cases(
         try:
             case_data = apply_values(data, values)
             config = validate_config(case_data, case_label)
-            record.hash = case_hash(config, outputs)
+            record.hash, simulation = case_hashes(config, outputs)
         except ConfigError as exc:
             record.error = str(exc)
             continue
@@ -390,8 +449,10 @@ def run_cases(
                 record.error = stored.get("error")
                 record.cached = True
                 continue
-        todo.setdefault(record.hash, (case_data, case_label))
-        cost.setdefault(record.hash, _expected_cost(config))
+        if record.hash not in todo:
+            todo[record.hash] = (case_data, case_label)
+            cost[record.hash] = _expected_cost(config)
+            simulations.setdefault(simulation, []).append(record.hash)
 
     done_results: dict[str, dict[str, Any]] = {}
     total = len(todo)
@@ -408,31 +469,41 @@ def run_cases(
             progress(finished, total)
 
     if total:
-        # The longest cases first, so that workers finish together (results are keyed by
+        # One task per simulation (cases differing only in their radiation keys share
+        # it), the longest first, so that workers finish together (results are keyed by
         # case, so the order changes nothing else).
-        todo = dict(sorted(todo.items(), key=lambda item: -cost[item[0]]))
+        tasks = sorted(simulations.values(), key=lambda digests: -cost[digests[0]])
+
+        def store_task(digests: list[str], results: list[dict[str, Any]]) -> None:
+            for digest, result in zip(digests, results, strict=True):
+                store(digest, result)
+
         if client is not None:
             from distributed import as_completed
 
             futures = {
                 client.submit(
-                    run_task, d, outputs, lab, key=f"beltcore-{digest}", pure=False
-                ): digest
-                for digest, (d, lab) in todo.items()
+                    run_shared_task,
+                    [todo[d] for d in digests],
+                    outputs,
+                    key=f"beltcore-{digests[0]}",
+                    pure=False,
+                ): digests
+                for digests in tasks
             }
             for future in as_completed(futures):
-                store(futures[future], future.result())
+                store_task(futures[future], future.result())
         elif jobs == 1:
-            for digest, (d, lab) in todo.items():
-                store(digest, run_task(d, outputs, lab))
+            for digests in tasks:
+                store_task(digests, run_shared_task([todo[d] for d in digests], outputs))
         else:
-            with _pool_submitter(min(jobs or os.cpu_count() or 1, total)) as pool:
+            with _pool_submitter(min(jobs or os.cpu_count() or 1, len(tasks))) as pool:
                 futures = {
-                    pool.submit(run_task, d, outputs, lab): digest
-                    for digest, (d, lab) in todo.items()
+                    pool.submit(run_shared_task, [todo[d] for d in digests], outputs): digests
+                    for digests in tasks
                 }
                 for future in cf.as_completed(futures):
-                    store(futures[future], future.result())
+                    store_task(futures[future], future.result())
 
     for record in records:
         if record.hash in done_results:

@@ -13,7 +13,14 @@ from drives import TINY
 
 from beltcore.config import validate_config
 from beltcore.errors import ConfigError
-from beltcore.sweep import load_sweep, run_sweep, sweep_cases
+from beltcore.sweep import (
+    apply_values,
+    base_data,
+    load_sweep,
+    run_sweep,
+    run_task,
+    sweep_cases,
+)
 
 # 4 preloads x 3 torques x 2 stiffnesses = 24 cases; 1e6 N is out of the slide's reach,
 # so its 6 cases fail at the layout stage.
@@ -182,6 +189,45 @@ def test_cache_resumes_and_computes_a_repeated_case_once(tmp_path):
     assert _outputs(second) == _outputs(first)
     stored = json.loads((out / "cache" / f"{first[1].hash}.json").read_text())
     assert stored["outputs"] == first[1].outputs
+
+
+def test_cases_differing_in_radiation_keys_share_one_simulation(tmp_path):
+    (tmp_path / "tiny.toml").write_text(TINY)
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        textwrap.dedent(
+            """
+            base = "tiny.toml"
+            outputs = "simulation"
+            [set]
+            "acoustics.rigid_plane" = true
+            [[parameter]]
+            key = "acoustics.strip_width_mm"
+            values = [25.0, 50.0]
+            [[parameter]]
+            key = "acoustics.plane_gap_mm"
+            values = [1.0, 3.0]
+            """
+        )
+    )
+    records = run_sweep(path, tmp_path / "out", jobs=1)
+    assert [r.error for r in records] == [None] * 4
+    # one simulation: the same wall-clock time, steps and tensions in every case
+    assert len({r.outputs["solver.wall_s"] for r in records}) == 1
+    levels = [r.outputs["total_sound_power_db"] for r in records]
+    assert len(set(levels)) == 4  # each case's own radiation
+    faces = [r.outputs["bem_faces"] for r in records]
+    assert faces[2] > faces[0] and faces[3] == faces[2]  # the 50 mm strip: more faces
+    # a case's outputs are those it gets alone (the shared wall-clock time aside)
+    _, base = base_data(str(tmp_path / "tiny.toml"))
+    base = apply_values(base, {"acoustics.rigid_plane": True})
+    alone = run_task(apply_values(base, records[3].inputs), "simulation", "alone")["outputs"]
+    shared = dict(records[3].outputs)
+    del alone["solver.wall_s"], shared["solver.wall_s"]
+    assert alone == shared
+    # a strip of the belt's own width is the default strip, exactly
+    default = run_task(apply_values(base, {"acoustics.plane_gap_mm": 1.0}), "simulation", "d")
+    assert default["outputs"]["total_sound_power_db"] == levels[0]
 
 
 def test_a_bad_value_is_recorded_not_raised(tmp_path):

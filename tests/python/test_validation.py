@@ -295,10 +295,10 @@ def _spec_pair(data, variant, step_mm=10.0):
 
 def test_a_wider_radiating_strip_leaves_the_model_spec_as_it_was(data):
     config, wide, spec, spec_wide = _spec_pair(data, "strip")
-    assert spec_wide["belt"]["width_m"] == pytest.approx(0.035, rel=1e-15)
-    spec_wide["belt"]["width_m"] = spec["belt"]["width_m"]
-    assert spec_wide == spec  # pulley inertias held: the same dynamics, bit for bit
-    assert wide.acoustics == config.acoustics
+    assert spec_wide == spec  # the same simulation, bit for bit
+    assert config.acoustics.strip_width_mm is None
+    assert wide.acoustics.strip_width_mm == 35.0
+    assert wide.belt == config.belt
 
 
 def test_a_wider_section_scales_what_the_width_carries(data):
@@ -356,11 +356,12 @@ def test_validate_width_trend_runs_the_case_with_a_wider_belt(cli, tmp_path):
         db1 = float(row["detail"].rsplit("-> ", 1)[1].removesuffix(" dB"))
         assert float(row["value_db"]) == pytest.approx(db1 - db0, abs=0.006)  # 2-decimal detail
         assert row["paper"] == "more than +3 dB per +10 mm (measured)"
-    # the strip variant's dynamics are the case's own: same steps, same span tensions
-    strip = next(r for r in by_db.values() if r["solver.steps"] == base["solver.steps"])
+    # the strip variant is the case's own simulation (its wall-clock time too: shared)
+    strip = next(r for r in by_db.values() if r["solver.wall_s"] == base["solver.wall_s"])
+    assert strip["bem_faces"] > base["bem_faces"]
     for key, value in base.items():
-        if key.endswith("tension_mean_n"):
-            assert strip[key] == value
+        if key.startswith(("solver.", "span[")) and key.endswith(("_n", "steps", "events")):
+            assert strip[key] == value, key
 
 
 def test_the_adjuster_meets_the_preload_on_paper_layout_2(data):

@@ -252,14 +252,11 @@ WidthVariant = Literal["strip", "section"]
 def widened_settings(config: DriveFile, step_mm: float, variant: WidthVariant) -> dict[str, Any]:
     """Dotted settings that make ``config``'s belt ``step_mm`` wider.
 
-    ``"strip"``: only the radiating strip widens; every pulley keeps its inertia (the
-    default estimate grows with the belt width), so the dynamics are those of ``config``
-    and the span velocities the same. ``"section"``: a belt of the same construction,
-    each of ``WIDTH_PROPORTIONAL_KEYS`` scaled by the width ratio and the default pulley
-    inertias following the width, at the same preload.
+    ``"strip"``: only the radiating strip widens (``acoustics.strip_width_mm``): the
+    model spec, so the simulation, are ``config``'s own. ``"section"``: a belt of the
+    same construction, each of ``WIDTH_PROPORTIONAL_KEYS`` scaled by the width ratio and
+    the default pulley inertias following the width, at the same preload.
     """
-    from beltcore.config import default_inertia_kg_m2
-
     width = config.belt.width_mm
     if not (math.isfinite(step_mm) and step_mm != 0.0 and width + step_mm > 0.0):
         raise ConfigError(
@@ -268,13 +265,12 @@ def widened_settings(config: DriveFile, step_mm: float, variant: WidthVariant) -
             f"must be a finite non-zero number leaving a positive width (belt {width:g} mm)",
             step_mm,
         )
-    out: dict[str, Any] = {"belt.width_mm": width + step_mm}
+    strip = config.acoustics.strip_width_mm
     if variant == "strip":
-        for i, p in enumerate(config.pulley):
-            out[f"pulley[{i}].inertia_kg_m2"] = p.inertia_kg_m2 or default_inertia_kg_m2(
-                p, config.belt
-            )
-        return out
+        return {"acoustics.strip_width_mm": (width if strip is None else strip) + step_mm}
+    out: dict[str, Any] = {"belt.width_mm": width + step_mm}
+    if strip is not None:
+        out["acoustics.strip_width_mm"] = strip + step_mm
     ratio = (width + step_mm) / width
     for dotted in WIDTH_PROPORTIONAL_KEYS:
         table, field = dotted.split(".")

@@ -255,7 +255,7 @@ def trend_rows(
 
 
 WIDTH_VARIANTS: dict[WidthVariant, str] = {
-    "strip": "radiating strip only (dynamics and span velocities unchanged, pulley inertias held)",
+    "strip": "radiating strip only (acoustics.strip_width_mm; the case's own simulation)",
     "section": "belt of the same construction: mass, cord, hinge and contact stiffness and "
     "damping scaled with the width, default pulley inertias following it, preload held",
 }
