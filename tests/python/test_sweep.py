@@ -159,19 +159,22 @@ def test_pool_and_dask_give_identical_results(sweep_file, tmp_path):
     assert table.column("preload.tension_n").to_pylist()[:2] == [150.0, 150.0]
 
 
-def test_cache_resumes_and_computes_a_repeated_case_once(tmp_path):
+def _tiny_sweep(tmp_path, body: str):
+    """A simulation sweep file over the tiny drive (``body``: its tables)."""
     (tmp_path / "tiny.toml").write_text(TINY)
     path = tmp_path / "sweep.toml"
-    path.write_text(
-        textwrap.dedent(
-            """
-            base = "tiny.toml"
-            outputs = "simulation"
-            [[parameter]]
-            key = "preload.tension_n"
-            values = [200.0, 300.0, 200.0, 400.0]
-            """
-        )
+    path.write_text('base = "tiny.toml"\noutputs = "simulation"\n' + textwrap.dedent(body))
+    return path
+
+
+def test_cache_resumes_and_computes_a_repeated_case_once(tmp_path):
+    path = _tiny_sweep(
+        tmp_path,
+        """
+        [[parameter]]
+        key = "preload.tension_n"
+        values = [200.0, 300.0, 200.0, 400.0]
+        """,
     )
     calls = []
     out = tmp_path / "out"
@@ -192,23 +195,18 @@ def test_cache_resumes_and_computes_a_repeated_case_once(tmp_path):
 
 
 def test_cases_differing_in_radiation_keys_share_one_simulation(tmp_path):
-    (tmp_path / "tiny.toml").write_text(TINY)
-    path = tmp_path / "sweep.toml"
-    path.write_text(
-        textwrap.dedent(
-            """
-            base = "tiny.toml"
-            outputs = "simulation"
-            [set]
-            "acoustics.rigid_plane" = true
-            [[parameter]]
-            key = "acoustics.strip_width_mm"
-            values = [25.0, 50.0]
-            [[parameter]]
-            key = "acoustics.plane_gap_mm"
-            values = [1.0, 3.0]
-            """
-        )
+    path = _tiny_sweep(
+        tmp_path,
+        """
+        [set]
+        "acoustics.rigid_plane" = true
+        [[parameter]]
+        key = "acoustics.strip_width_mm"
+        values = [25.0, 50.0]
+        [[parameter]]
+        key = "acoustics.plane_gap_mm"
+        values = [1.0, 3.0]
+        """,
     )
     records = run_sweep(path, tmp_path / "out", jobs=1)
     assert [r.error for r in records] == [None] * 4
