@@ -152,7 +152,12 @@ PYBIND11_MODULE(_core, m) {
         d["pulley_torque_n_m"] = to_array(std::move(r.pulley_torque_n_m), {S, P});
         d["hub_force_n"] = to_array(std::move(r.hub_force_n), {S, P, 2});
         d["energy_j"] = to_array(std::move(r.energy_j), {S});
-        d["stats"] = stats_dict(r.stats);
+        py::dict stats = stats_dict(r.stats);
+        stats["static_relaxation_iterations"] = r.static_relaxation_iterations;
+        stats["static_relaxation_residual"] = r.static_relaxation_residual;
+        stats["static_relaxation_converged"] = r.static_relaxation_converged;
+        stats["preload_steps"] = r.preload_steps;
+        d["stats"] = stats;
         d["settle_s"] = r.settle_s;
         d["static_tension_n"] = model->static_tension_n;
         const py::ssize_t F =

@@ -140,6 +140,13 @@ def _format_summary(summary: dict, title: str) -> str:
         f"restarts), {sol['jacobian_evaluations']} Jacobians, {sol['simulated_s']:.4f} s "
         f"simulated in {sol['wall_s']:.1f} s"
     )
+    if sol.get("static_relaxation_converged") is False:
+        lines.append(
+            "warning: the static relaxation did not converge "
+            f"({sol['static_relaxation_iterations']} iterations, "
+            f"{sol['static_relaxation_residual']:.3g} N or N m left): the run started from a "
+            "chain not quite at rest"
+        )
     if "acoustics" in summary:
         lines += ["", *_format_acoustics(summary["acoustics"])]
     return "\n".join(lines)

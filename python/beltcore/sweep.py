@@ -28,8 +28,8 @@ and resolved to the SI model spec; its outputs are cached as JSON under
 the output kind, so an interrupted sweep resumes where it stopped and a repeated case is
 computed once. Cases that differ only in their radiation keys (``[acoustics]`` keys the
 model spec does not carry: rigid plane, gap, strip, element size, width phase) share one
-simulation, each with its own sound power. A case that fails (bad value, infeasible layout, integrator failure) is
-recorded with its error and the sweep goes on.
+simulation, each with its own sound power. A case that fails (bad value, infeasible
+layout, integrator failure) is recorded with its error and the sweep goes on.
 
 Outputs (units in the names): ``meshing_frequency_hz``, ``belt_speed_m_per_s``,
 ``static_tension_n``, ``min_abs_separation_pct`` (smallest |separation| of a span mode from
@@ -423,8 +423,8 @@ def run_cases(
     ``jobs`` workers (default: all cores); ``jobs=1`` runs in this process. Results are
     read from and written to ``cache_dir`` (one JSON per case hash) when given; equal cases
     are computed once, and cases differing only in their radiation keys are one task
-    (``run_shared_task``: one simulation). ``progress(done, total)`` is called as cases finish. ``labels``
-    name the cases in error messages (default ``LABEL case I``).
+    (``run_shared_task``: one simulation). ``progress(done, total)`` is called as cases
+    finish. ``labels`` name the cases in error messages (default ``LABEL case I``).
     """
     records: list[CaseRecord] = []
     todo: dict[str, tuple[dict[str, Any], str]] = {}

@@ -227,7 +227,39 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
         np.testing.assert_array_equal(back.arrays[name], array, err_msg=name)
     assert back.spec == result.spec
     assert back.solver["steps"] == result.solver["steps"]
+    # the same solver record, the wall-clock time aside
+    assert {k: v for k, v in back.solver.items() if k != "wall_s"} == {
+        k: v for k, v in result.solver.items() if k != "wall_s"
+    }
     assert_same_spans(back, result)
+
+
+def test_the_static_stage_is_reported_with_the_solver(small_run):
+    result, _ = small_run
+    solver = result.solver
+    # the relaxation of the small drive converges; its adjuster (a slide) meets the preload
+    assert solver["static_relaxation_converged"] is True
+    assert 0 < solver["static_relaxation_iterations"] < 400
+    assert solver["static_relaxation_residual"] < 1e-7
+    assert solver["preload_steps"] >= 0
+    assert result.static_tension_n == pytest.approx(result.spec["preload"]["tension_n"], rel=1e-4)
+
+
+def test_the_summary_warns_of_a_relaxation_that_did_not_converge(small_run):
+    from beltcore.cli import _format_summary
+
+    result, layout = small_run
+    summary = summarize(result, layout)
+    assert "warning" not in _format_summary(summary, "drive")
+    summary["solver"].update(
+        static_relaxation_converged=False,
+        static_relaxation_iterations=400,
+        static_relaxation_residual=0.0075,
+    )
+    assert _format_summary(summary, "drive").splitlines()[-1] == (
+        "warning: the static relaxation did not converge (400 iterations, 0.0075 N or N m "
+        "left): the run started from a chain not quite at rest"
+    )
 
 
 def test_ctrl_c_stops_a_run_promptly(write_toml, tmp_path):

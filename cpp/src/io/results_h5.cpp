@@ -129,7 +129,11 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
       {"events", s.events},
       {"reinitialisations", s.reinitialisations},
       {"last_step_s", s.last_step_s},
-      {"wall_s", s.wall_s}};
+      {"wall_s", s.wall_s},
+      {"static_relaxation_iterations", r.static_relaxation_iterations},
+      {"static_relaxation_residual", r.static_relaxation_residual},
+      {"static_relaxation_converged", r.static_relaxation_converged},
+      {"preload_steps", r.preload_steps}};
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not prints
   const hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file < 0) throw std::runtime_error("cannot create " + tmp);

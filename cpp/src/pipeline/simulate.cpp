@@ -124,6 +124,10 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     return interrupted ? interrupted(t) : false;
   };
   r.stats = integrate(sys, 0.0, y, yp, t_first_s, dt_s, samples, options, observe, poll);
+  r.static_relaxation_iterations = model.static_relaxation.iterations;
+  r.static_relaxation_residual = model.static_relaxation.residual;
+  r.static_relaxation_converged = model.static_relaxation.residual < kRelaxTolerance;
+  r.preload_steps = model.preload_iterations;
   r.final_state = y;
   return r;
 }

@@ -35,6 +35,13 @@ struct SimulationResult {
   /// (samples) kinetic energy of the bodies plus elastic energy of the elements, J
   std::vector<double> energy_j;
   IntegratorStats stats;
+  /// The model's static stage (BeltModel): the last relaxation's Newton iterations and
+  /// largest generalized force left (N or N m), whether that is below kRelaxTolerance,
+  /// and the preload adjuster's steps (0 without an adjuster).
+  int static_relaxation_iterations = 0;
+  double static_relaxation_residual = 0.0;
+  bool static_relaxation_converged = false;
+  int preload_steps = 0;
   double settle_s = 0.0;            ///< discarded transient
   std::vector<double> final_state;  ///< (2 n) integrator state at the last sample
 };
