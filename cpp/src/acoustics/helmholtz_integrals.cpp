@@ -10,6 +10,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInvFourPi = 1.0 / (4.0 * kPi);
 // Distance-to-size ratios that pick the rule (see regular_integrals).
+constexpr double kDistantRatio = 12.0;
 constexpr double kFarRatio = 4.0;
 constexpr double kNearRatio = 2.0;
 constexpr int kMaxDepth = 12;
@@ -138,7 +139,12 @@ KernelIntegrals regular_impl(const PreparedPanel& source, const Eigen::Vector3d&
   const Panel& p = source.panel;
   const double d = (p.centroid_m - x).norm();
   const double h = p.diameter_m;
-  if (d > kFarRatio * h && k * h < 1.0) {
+  if (d > kDistantRatio * h && k * h < 0.5) {
+    // The centroid rule: its error, of order (h / d)^2 / 24 times the kernel's second
+    // derivatives relative to it, is below 0.1 % for the hypersingular kernel beyond
+    // 12 panel sizes (and the phase k h across the panel small).
+    add_point<kSet>(x, nx, p.centroid_m, p.normal, p.area_m2, k, sum);
+  } else if (d > kFarRatio * h && k * h < 1.0) {
     add_rule<kSet>(source.far_rule, p.normal, x, nx, k, sum);
   } else if (d > kNearRatio * h) {
     add_rule<kSet>(source.mid_rule, p.normal, x, nx, k, sum);

@@ -15,9 +15,10 @@ layout's own radiation keys (the rigid plate beneath the paper's rig). The table
   tensions move the modes (5-50 % above the static tension in the 18 cases), as the
   meshing frequency's distance from the nearest mode at the running tensions in mode
   spacings, each with its Spearman rank correlation with the level; and dB per +10 mm of
-  belt width (the paper measured more than +3 dB) on ``WIDTH_CASES``, run again with the
-  belt 10 mm wider twice: the radiating strip alone widened (same dynamics), and the
-  whole section (mass, cord, hinges and contact laws in proportion to the width);
+  belt width (the paper measured more than +3 dB) on ``WIDTH_CASES``, the belt 10 mm
+  wider in two ways: the radiating strip alone (the case's own simulation radiated from
+  a wider strip), and the whole section (a run of a belt whose mass, cord, hinges and
+  contact laws grow in proportion to the width);
 - ``summary.csv/.md``: mean bias and RMS error against the measurements, ours and the
   paper's own model's (12-18 dB high);
 - with ``sensitivity``: ``sensitivity.csv/.md``, each distinct row of Tables 4 and 5 on
