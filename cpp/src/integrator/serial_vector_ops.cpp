@@ -10,6 +10,14 @@ namespace beltcore {
 namespace {
 
 // Each kernel is the serial vector's operation with the same per-element expression.
+// The element-wise ones are also built for AVX2, chosen at load time where the processor
+// has it: the same operations on each element (no fused multiply-add, no reordering), so
+// the same bits, on twice the elements per instruction.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define BELTCORE_ELEMENTWISE __attribute__((target_clones("avx2", "default")))
+#else
+#define BELTCORE_ELEMENTWISE
+#endif
 
 double* data(N_Vector v) { return NV_DATA_S(v); }
 sunindextype length(N_Vector v) { return NV_LENGTH_S(v); }
@@ -20,7 +28,7 @@ double root(double x) { return x <= 0.0 ? 0.0 : std::sqrt(x); }
 // z = a x + b y. SUNDIALS branches on a and b being +-1 (x + y, x - y, a x + y, ...);
 // each of those gives the same bits as a x + b y (a product by +-1 is exact), except its
 // scaled sum and difference for a = +-b, which it computes as a (x + y) and a (x - y).
-void linear_sum(double a, N_Vector x, double b, N_Vector y, N_Vector z) {
+BELTCORE_ELEMENTWISE void linear_sum(double a, N_Vector x, double b, N_Vector y, N_Vector z) {
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
   const sunindextype n = length(x);
@@ -57,7 +65,7 @@ void quotient(N_Vector x, N_Vector y, N_Vector z) {
   map(x, y, z, [](double a, double b) { return a / b; });
 }
 // z = c x (SUNDIALS' copy and negation for c = +-1 are the same bits).
-void scale(double c, N_Vector x, N_Vector z) {
+BELTCORE_ELEMENTWISE void scale(double c, N_Vector x, N_Vector z) {
   map(x, z, [c](double a) { return c * a; });
 }
 void absolute(N_Vector x, N_Vector z) {
@@ -121,7 +129,7 @@ double wrms_norm_masked(N_Vector x, N_Vector w, N_Vector id) {
 
 // z = sum c_i X_i, accumulated vector by vector in SUNDIALS' order (X_0 == z updated in
 // place).
-int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
+BELTCORE_ELEMENTWISE int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
   if (count == 1) {
     scale(c[0], X[0], z);
     return 0;
@@ -148,7 +156,8 @@ int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
 }
 
 // Z_i = a_i x + Y_i.
-int scale_add_multi(int count, double* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+BELTCORE_ELEMENTWISE int scale_add_multi(int count, double* a, N_Vector x, N_Vector* Y,
+                                         N_Vector* Z) {
   if (count == 1) {
     linear_sum(a[0], x, 1.0, Y[0], Z[0]);
     return 0;
