@@ -52,6 +52,8 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
     if (index_[c] < 0) prescribed_.push_back(c);
   }
   gather_map_.resize(elements_.size());
+  flat_map_.resize(elements_.size());
+  flat_.assign(2 * free_count_ + prescribed_state_.size(), 0.0);
   jacobian_blocks_.resize(elements_.size());
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int ends[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
@@ -65,6 +67,10 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
       const int i = index_[3 * body + k];
       gather_map_[e][j] =
           i >= 0 ? (velocity ? free_count_ + i : i) : -1 - (6 * body + (velocity ? 3 : 0) + k);
+    }
+    for (int j = 0; j < 12; ++j) {
+      const int from = gather_map_[e][j];
+      flat_map_[e][j] = from >= 0 ? from : 2 * free_count_ + (-1 - from);
     }
     // The element's Jacobian block: its forces on free coordinates (0..5: a's, then b's),
     // by its free inputs (0..11).
@@ -375,11 +381,16 @@ std::vector<double> MultibodySystem::consistent_derivatives(double t, const doub
 
 void MultibodySystem::generalized_forces(double t, const double* y, double* f_total) const {
   for (int i = 0; i < free_count_; ++i) f_total[i] = 0.0;
+  update_prescribed(t);
+  const int n2 = 2 * free_count_;
+  std::copy(y, y + n2, flat_.begin());
+  std::copy(prescribed_state_.begin(), prescribed_state_.end(), flat_.begin() + n2);
   double z[12];
   double f[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (dormant_[e]) continue;
-    gather(static_cast<int>(e), t, y, z);
+    const std::array<int, 12>& from = flat_map_[e];
+    for (int j = 0; j < 12; ++j) z[j] = flat_[from[j]];
     if (elements_[e]->inert(z)) continue;
     elements_[e]->forces(t, z, f);
     const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};

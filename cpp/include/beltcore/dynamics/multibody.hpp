@@ -212,6 +212,10 @@ class MultibodySystem : public DaeSystem {
   // Where each element's 12 inputs come from: >= 0 an index into y, < 0 the entry
   // -1 - value of prescribed_state_.
   std::vector<std::array<int, 12>> gather_map_;
+  // generalized_forces' inputs in one array, y (2 n) then prescribed_state_, and each
+  // element's inputs as places in it: a gather without a branch per input.
+  std::vector<std::array<int, 12>> flat_map_;
+  mutable std::vector<double> flat_;
   // Each element's block of the Jacobian: the forces (0..5) on free coordinates and the
   // inputs (0..11) that are free; visit_jacobian's order, rows outer.
   struct JacobianBlock {
