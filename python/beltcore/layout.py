@@ -24,7 +24,7 @@ def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
 
 def format_table(headers: list[str], rows: list[list[str]]) -> list[str]:
     """Plain-text table: first column left-aligned, the others right-aligned."""
-    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(headers)]
+    widths = [max([len(h), *(len(r[i]) for r in rows)]) for i, h in enumerate(headers)]
 
     def line(cells: list[str]) -> str:
         return "  ".join(

@@ -94,3 +94,15 @@ def test_layout_kinematics_and_string_modes(name):
     r_cam = cam.teeth * PITCH_MM / (2 * math.pi) * 1e-3
     tensions = [s["tension_n"] for s in report["spans"]]
     assert max(tensions) - min(tensions) == pytest.approx(cam.load.torque_nm / r_cam, rel=1e-9)
+
+
+def test_plain_table_aligns_its_columns_and_takes_no_rows():
+    from beltcore.layout import format_table
+
+    assert format_table(["span", "f1_hz"], [["crank->cam", "85.0"], ["a->b", "120.5"]]) == [
+        "span        f1_hz",
+        "----------  -----",
+        "crank->cam   85.0",
+        "a->b        120.5",
+    ]
+    assert format_table(["span", "f1_hz"], []) == ["span  f1_hz", "----  -----"]
