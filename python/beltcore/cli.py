@@ -787,6 +787,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader of the output went away (`beltcore check ... | head`): stop quietly,
+        # as a command killed by SIGPIPE does, and keep Python's exit-time flush from
+        # reporting the closed pipe again.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as exc:  # an internal error: say so plainly, trace only with --debug
         if args.debug:
             raise

@@ -277,3 +277,17 @@ def test_console_script_exit_status_and_no_traceback(tmp_path):
     proc = subprocess.run([str(exe), "check", str(bad)], capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr == f"error: {bad}: belt.teeth: must be > 2 (got -1)\n"
+
+
+def test_a_closed_output_pipe_ends_the_command_quietly():
+    # `beltcore check | head`: the reader leaves before the command writes; it stops with
+    # SIGPIPE's status and nothing on stderr (no "internal error")
+    exe = Path(sys.executable).with_name("beltcore")
+    proc = subprocess.Popen(
+        [str(exe), "check", "paper-layout-3"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    proc.stdout.close()  # before the command has imported its modules
+    err = proc.stderr.read()
+    proc.wait(timeout=60)
+    proc.stderr.close()
+    assert (proc.returncode, err) == (141, b"")
