@@ -727,7 +727,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--width-cases",
         action="append",
-        help="comma-separated cases to run again with a wider belt for the width trend, or "
+        help="comma-separated cases whose belt is widened for the width trend, or "
         "'none' (default: L3-350N-2000rpm when it is run)",
     )
     p.add_argument(

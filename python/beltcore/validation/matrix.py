@@ -445,10 +445,11 @@ def validate(
     every case after its parameter set: a model variant run through the whole matrix;
     the tables show the values used and name the settings in their titles.
 
-    The width trend runs each of ``width_case_names`` (default: those of
-    ``WIDTH_CASES`` among the cases run; each must be among them) twice more with the
-    belt ``width_step_mm`` wider, once widening the radiating strip only and once the
-    whole section (:func:`beltcore.validation.widened_settings`)."""
+    The width trend takes each of ``width_case_names`` (default: those of
+    ``WIDTH_CASES`` among the cases run; each must be among them) with the belt
+    ``width_step_mm`` wider in two ways (:func:`beltcore.validation.widened_settings`):
+    the radiating strip alone (the case's own simulation, radiated again) and the whole
+    section (a run of its own)."""
     data = load_paper_data()
     cases = [data.case(n) for n in case_names] if case_names else data.cases()
     fixed = data.parameter(parameter_set) if parameter_set else None
@@ -479,8 +480,8 @@ def validate(
     names_run = [c.name for c in cases]
     if width_case_names is None:
         width_case_names = [n for n in WIDTH_CASES if n in names_run]
-    width_runs: list[tuple[Case, WidthVariant, float]] = []
-    width_params: list[tuple[Case, ParameterSet]] = []
+    width_runs: list[tuple[Case, WidthVariant, float]] = []  # case, variant, its width
+    width_params: list[tuple[Case, ParameterSet]] = []  # the same runs for run_matrix
     width_settings: list[dict[str, Any]] = []
     for name in width_case_names:
         if name not in names_run:
