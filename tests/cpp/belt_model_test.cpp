@@ -252,7 +252,7 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
   // Joint tensions and the teeth in flank contact with the cam (pulley 1).
   std::vector<double> tension(N);
   std::vector<bool> engaged(N, false);
-  double z[12], f[6], normal[ToothPulleyContact::kMaxPoints];
+  double z[kElementInputs], f[6], normal[ToothPulleyContact::kMaxPoints];
   for (int i = 0; i < N; ++i) {
     sys.element_inputs(m->first_joint + i, 0.0, y.data(), z);
     sys.elements()[m->first_joint + i]->forces(0.0, z, f);

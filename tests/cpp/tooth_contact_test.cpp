@@ -55,6 +55,7 @@ struct Fixture {
     z[1] = cy - element.centroid_offset_m * std::sin(delta);
     z[2] = theta;
     for (int k = 3; k < 12; ++k) z[k] = 0.0;
+    fill_input_rotations(z);
   }
 
   // Seated 20 um deep (lifted by -20 um), the centre moving radially at `speed` (m/s,
@@ -71,7 +72,7 @@ struct Fixture {
 TEST(ToothContact, FlankGapsFollowTheirDefinition) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  double z[12], g[10];
+  double z[kElementInputs], g[10];
   const double ca = std::cos(0.35), sa = std::sin(0.35);  // the flank inclination
   for (double delta : {0.0, 0.5e-3, -1.0e-3}) {
     for (double lift : {0.0, 0.3e-3}) {
@@ -97,7 +98,7 @@ TEST(ToothContact, FlankGapsFollowTheirDefinition) {
 TEST(ToothContact, FlankForceOpposesTheOffset) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  double z[12], f[6];
+  double z[kElementInputs], f[6];
   const double delta = 0.2e-3 / fx.pulley.flank_radius_m;
   fx.seated(delta, 0.0, z);
   contact.initialise_modes(0.0, z);
@@ -128,7 +129,7 @@ TEST(ToothContact, PenetratingPointPushesAgainWhenItTurnsBack) {
   const double gap = r_land - fx.pulley.land_radius_m;
   const double rate = ry / r_land * speed;  // land gap rate moving out at `speed`
   ASSERT_LT(gap, -19e-6);
-  double out[12], in[12], g[10], f[6];
+  double out[kElementInputs], in[kElementInputs], g[10], f[6];
   fx.penetrating(speed, out);
   fx.penetrating(-speed, in);
   ASSERT_LT(-1e6 * gap - 1000.0 * rate, -25.0);
@@ -158,7 +159,7 @@ TEST(ToothContact, NoFrictionWithoutNormalForce) {
   Fixture fx;
   fx.law.stick_damping_n_s_per_m = 100.0;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  double z[12], g[10], f[6];
+  double z[kElementInputs], g[10], f[6];
   fx.penetrating(0.05, z);  // moving out: the lands' force is clamped at 0
   z[4] = 0.01;              // and sliding along the pulley (the belt's running direction, +y)
   contact.initialise_modes(0.0, z);
@@ -187,7 +188,7 @@ TEST(ToothContact, NoFrictionWithoutNormalForce) {
 TEST(ToothContact, DerivativesMatchFiniteDifferences) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  double z[12];
+  double z[kElementInputs];
   fx.seated(0.25e-3 / fx.pulley.flank_radius_m, -0.02e-3, z);
   z[3] = 0.01, z[4] = 0.7, z[5] = 60.0, z[11] = 20.0;  // moving: friction in its linear range
   contact.initialise_modes(0.0, z);
@@ -202,11 +203,13 @@ TEST(ToothContact, DerivativesMatchFiniteDifferences) {
   for (int o = 0; o < 6; ++o) EXPECT_DOUBLE_EQ(fad[o].value(), f[o]);
   for (int j = 0; j < 12; ++j) {
     const double h = j == 2 || j == 8 ? 1e-7 : (j < 6 || (j >= 6 && j < 9) ? 1e-9 : 1e-6);
-    double zp[12], zm[12], fp[6], fm[6];
+    double zp[kElementInputs], zm[kElementInputs], fp[6], fm[6];
     std::copy(z, z + 12, zp);
     std::copy(z, z + 12, zm);
     zp[j] += h;
     zm[j] -= h;
+    fill_input_rotations(zp);
+    fill_input_rotations(zm);
     contact.forces(0.0, zp, fp);
     contact.forces(0.0, zm, fm);
     for (int o = 0; o < 6; ++o) {

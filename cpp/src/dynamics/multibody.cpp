@@ -1,5 +1,6 @@
 #include "beltcore/dynamics/multibody.hpp"
 
+#include <algorithm>
 #include <type_traits>
 
 #include "beltcore/common/error.hpp"
@@ -55,6 +56,15 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   flat_map_.resize(elements_.size());
   flat_.assign(2 * free_count_ + prescribed_state_.size(), 0.0);
   jacobian_blocks_.resize(elements_.size());
+  rotation_map_.resize(elements_.size());
+  // Each body's angle in flat_ (the missing body's: the trailing zero).
+  for (std::size_t b = 0; b <= bodies_.size(); ++b) {
+    const int i = b < bodies_.size() ? index_[3 * b + 2] : -1;
+    angle_flat_.push_back(b == bodies_.size() ? 2 * free_count_ + zero
+                          : i >= 0            ? i
+                                              : 2 * free_count_ + static_cast<int>(6 * b + 2));
+  }
+  rotation_flat_.assign(2 * angle_flat_.size(), 0.0);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int ends[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
     for (int j = 0; j < 12; ++j) {
@@ -71,6 +81,10 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
     for (int j = 0; j < 12; ++j) {
       const int from = gather_map_[e][j];
       flat_map_[e][j] = from >= 0 ? from : 2 * free_count_ + (-1 - from);
+    }
+    for (int side = 0; side < 2; ++side) {
+      rotation_map_[e][side] =
+          2 * (ends[side] >= 0 ? ends[side] : static_cast<int>(bodies_.size()));
     }
     // The element's Jacobian block: its forces on free coordinates (0..5: a's, then b's),
     // by its free inputs (0..11).
@@ -112,14 +126,14 @@ MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const doubl
 
 MultibodySystem::RootChange MultibodySystem::assign_roots(double t, const double* y,
                                                           double horizon_s, bool check) {
-  double z[12];
+  double z[kElementInputs];
   // Which windowed elements must be watched; release the others' blocks first.
   std::vector<int> wanted;
   bool reassigned = false;
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const ForceElement& element = *elements_[e];
     if (element.root_count() == 0 || !element.windowed_roots()) continue;
-    gather(static_cast<int>(e), t, y, z);
+    gather_coordinates(static_cast<int>(e), t, y, z);
     const bool watch = element.watch_roots(z, horizon_s);
     if (watch && root_offset_[e] < 0) wanted.push_back(static_cast<int>(e));
     if (!watch && root_offset_[e] >= 0) {
@@ -181,6 +195,11 @@ void MultibodySystem::body_state(int body, double t, const double* y, double* q,
 }
 
 void MultibodySystem::gather(int element, double t, const double* y, double* z) const {
+  gather_coordinates(element, t, y, z);
+  fill_input_rotations(z);
+}
+
+void MultibodySystem::gather_coordinates(int element, double t, const double* y, double* z) const {
   update_prescribed(t);
   const std::array<int, 12>& from = gather_map_[element];
   for (int j = 0; j < 12; ++j) z[j] = from[j] >= 0 ? y[from[j]] : prescribed_state_[-1 - from[j]];
@@ -210,7 +229,7 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
   // Elements: -df/dz by forward automatic differentiation on each element's block (its
   // forces on free coordinates, by its free inputs). Every element contributes the same
   // entries at every call (zeros while dormant or inert).
-  double z[12];
+  double z[kElementInputs];
   ElementAd z_ad[12];
   ElementAd f_ad[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
@@ -218,7 +237,7 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
     const std::array<int, 12>& from = gather_map_[e];
     bool live = false;
     if (y != nullptr && !dormant_[e]) {
-      gather(static_cast<int>(e), t, y, z);
+      gather_coordinates(static_cast<int>(e), t, y, z);
       live = !element.inert(z);
     }
     if (live) {
@@ -271,10 +290,16 @@ void MultibodySystem::differential_ids(double* id) const {
 
 void MultibodySystem::list_watched() {
   watched_elements_.clear();
+  watched_bodies_.clear();
   slot_owner_.assign(root_total_, -1);
+  std::vector<char> listed(bodies_.size(), 0);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (elements_[e]->root_count() > 0 && root_offset_[e] >= 0) {
       watched_elements_.push_back(static_cast<int>(e));
+      for (const int b : {elements_[e]->body_a(), elements_[e]->body_b()}) {
+        if (b >= 0 && !listed[b]) watched_bodies_.push_back(b);
+        if (b >= 0) listed[b] = 1;
+      }
       std::fill_n(slot_owner_.begin() + root_offset_[e], elements_[e]->root_count(),
                   static_cast<int>(e));
     }
@@ -282,23 +307,47 @@ void MultibodySystem::list_watched() {
 }
 
 void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, double* g) {
-  double z[12];
+  double z[kElementInputs];
   // Free pool slots (and the unused ends of blocks) hold a constant positive value.
   std::fill(g + fixed_roots_, g + root_total_, 1.0);
+  // The rotation of each body of a watched element once.
+  update_prescribed(t);
+  for (const int b : watched_bodies_) {
+    const int i = index_[3 * b + 2];
+    const double angle = i >= 0 ? y[i] : prescribed_state_[6 * b + 2];
+    rotation_flat_[2 * b] = std::cos(angle);
+    rotation_flat_[2 * b + 1] = std::sin(angle);
+  }
   for (const int e : watched_elements_) {
-    gather(e, t, y, z);
+    gather_coordinates(e, t, y, z);
+    rotations_of(static_cast<int>(e), z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }
 }
 
 void MultibodySystem::roots_of(double t, const double* y, const double* /*yp*/,
                                const std::vector<int>& slots, double* g) {
-  double z[12];
+  double z[kElementInputs];
   int last = -1;  // an element's slots are adjacent: evaluate it once for all of them
   for (const int slot : slots) {
     const int e = slot_owner_[slot];
     if (e < 0 || e == last) continue;
     last = e;
+    gather(e, t, y, z);
+    elements_[e]->roots(t, z, g + root_offset_[e]);
+  }
+}
+
+void MultibodySystem::roots_after_event(double t, const double* y, const double* /*yp*/,
+                                        const int* found, double* g) {
+  // An event changes the modes of the elements with a root found only (handle_event), and
+  // an element's roots depend on its own modes alone.
+  double z[kElementInputs];
+  for (const int e : watched_elements_) {
+    const int* mine = found + root_offset_[e];
+    if (std::none_of(mine, mine + elements_[e]->root_count(), [](int f) { return f != 0; })) {
+      continue;
+    }
     gather(e, t, y, z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }
@@ -313,7 +362,7 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
   // Only the modes change: the state is continuous across an event. A re-initialisation
   // restarts IDA on the new (smooth) force law.
   bool changed = false;
-  double z[12];
+  double z[kElementInputs];
   for (const int e : watched_elements_) {
     const int count = elements_[e]->root_count();
     const int* mine = found + root_offset_[e];
@@ -328,7 +377,7 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
 }
 
 void MultibodySystem::initialise_modes(double t, const double* y) {
-  double z[12];
+  double z[kElementInputs];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (elements_[e]->root_count() == 0) continue;
     gather(static_cast<int>(e), t, y, z);
@@ -360,8 +409,9 @@ double MultibodySystem::kinetic_energy(double t, const double* y) const {
 
 double MultibodySystem::potential_energy(double t, const double* y) const {
   double energy = 0.0;
-  double z[12];
+  double z[kElementInputs];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (dormant_[e]) continue;  // no force, no stored energy (a contact out of touch)
     gather(static_cast<int>(e), t, y, z);
     energy += elements_[e]->potential_energy(z);
   }
@@ -385,12 +435,19 @@ void MultibodySystem::generalized_forces(double t, const double* y, double* f_to
   const int n2 = 2 * free_count_;
   std::copy(y, y + n2, flat_.begin());
   std::copy(prescribed_state_.begin(), prescribed_state_.end(), flat_.begin() + n2);
-  double z[12];
+  // Every body's rotation once (each tooth's joints and contacts share it).
+  for (std::size_t b = 0; b < angle_flat_.size(); ++b) {
+    const double angle = flat_[angle_flat_[b]];
+    rotation_flat_[2 * b] = std::cos(angle);
+    rotation_flat_[2 * b + 1] = std::sin(angle);
+  }
+  double z[kElementInputs];
   double f[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (dormant_[e]) continue;
     const std::array<int, 12>& from = flat_map_[e];
     for (int j = 0; j < 12; ++j) z[j] = flat_[from[j]];
+    rotations_of(static_cast<int>(e), z);
     if (elements_[e]->inert(z)) continue;
     elements_[e]->forces(t, z, f);
     const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
@@ -420,12 +477,12 @@ PointSpringDamper::PointSpringDamper(int body_a, Eigen::Vector2d local_a, int bo
 template <typename S>
 void PointSpringDamper::compute(double /*t*/, const S* z, S* f) const {
   using planar::Vec;
-  const auto a = planar::point_motion(z, z + 3, local_a_.x(), local_a_.y());
+  const auto a = planar::point_motion(z, z + 3, input_rotation(z, 0), local_a_.x(), local_a_.y());
   Vec<S> pb{S(ground_.x()), S(ground_.y())};
   Vec<S> vb{S(0.0), S(0.0)};
   planar::PointMotion<S> b;
   if (body_b() >= 0) {
-    b = planar::point_motion(z + 6, z + 9, local_b_.x(), local_b_.y());
+    b = planar::point_motion(z + 6, z + 9, input_rotation(z, 1), local_b_.x(), local_b_.y());
     pb = b.position;
     vb = b.velocity;
   }
@@ -445,17 +502,23 @@ void PointSpringDamper::compute(double /*t*/, const S* z, S* f) const {
 }
 
 double PointSpringDamper::potential_energy(const double* z) const {
-  const auto a = planar::point_motion(z, z + 3, local_a_.x(), local_a_.y());
+  const auto a = planar::point_motion(z, z + 3, input_rotation(z, 0), local_a_.x(), local_a_.y());
   planar::Vec<double> pb{ground_.x(), ground_.y()};
-  if (body_b() >= 0) pb = planar::point_motion(z + 6, z + 9, local_b_.x(), local_b_.y()).position;
+  if (body_b() >= 0) {
+    pb = planar::point_motion(z + 6, z + 9, input_rotation(z, 1), local_b_.x(), local_b_.y())
+             .position;
+  }
   const auto d = pb - a.position;
   return 0.5 * k_ * planar::dot(d, d);
 }
 
 double PointSpringDamper::dissipated_power(double /*t*/, const double* z) const {
-  const auto a = planar::point_motion(z, z + 3, local_a_.x(), local_a_.y());
+  const auto a = planar::point_motion(z, z + 3, input_rotation(z, 0), local_a_.x(), local_a_.y());
   planar::Vec<double> vb{0.0, 0.0};
-  if (body_b() >= 0) vb = planar::point_motion(z + 6, z + 9, local_b_.x(), local_b_.y()).velocity;
+  if (body_b() >= 0) {
+    vb = planar::point_motion(z + 6, z + 9, input_rotation(z, 1), local_b_.x(), local_b_.y())
+             .velocity;
+  }
   const auto dd = vb - a.velocity;
   return c_ * planar::dot(dd, dd);
 }

@@ -50,8 +50,8 @@ struct ToothPulleyContact::Frames {
 template <typename S>
 ToothPulleyContact::Frames<S> ToothPulleyContact::frames(const S* z) const {
   Frames<S> f;
-  f.tooth = planar::rotation(z[2]);
-  f.pulley = planar::rotation(z[8]);
+  f.tooth = input_rotation(z, 0);
+  f.pulley = input_rotation(z, 1);
   return f;
 }
 

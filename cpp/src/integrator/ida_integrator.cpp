@@ -15,6 +15,7 @@
 #include <exception>
 #include <limits>
 #include <memory>
+#include <utility>
 
 #include "beltcore/common/error.hpp"
 #include "klu_solver.hpp"
@@ -107,9 +108,12 @@ struct CallbackData {
   std::vector<Eigen::Triplet<double>> triplets;
   Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> matrix;
   // Fixed pattern (DaeSystem::jacobian_structure): the compressed columns once, and the
-  // slot of each entry in them.
-  bool fixed = false;
+  // slot of each entry in them. The matrix keeps the pattern once written (its zeroing
+  // leaves it alone); the first entry of each slot is assigned, the others added, in the
+  // entries' order.
+  bool fixed = false, pattern_written = false;
   std::vector<sunindextype> fixed_pointers, fixed_indices, slots;
+  std::vector<std::pair<std::size_t, sunindextype>> firsts, repeats;  // (entry, slot)
   std::vector<double> values;
 };
 
@@ -143,12 +147,13 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
       // Values in the system's fixed entry order, scattered into their slots.
       data->system->jacobian_values(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                     data->values.data());
-      const auto nnz = static_cast<sunindextype>(data->fixed_indices.size());
-      std::copy(data->fixed_pointers.begin(), data->fixed_pointers.end(), pointers);
-      std::copy(data->fixed_indices.begin(), data->fixed_indices.end(), indices);
-      std::fill(values, values + nnz, 0.0);
-      for (std::size_t k = 0; k < data->slots.size(); ++k)
-        values[data->slots[k]] += data->values[k];
+      if (!data->pattern_written) {
+        std::copy(data->fixed_pointers.begin(), data->fixed_pointers.end(), pointers);
+        std::copy(data->fixed_indices.begin(), data->fixed_indices.end(), indices);
+        data->pattern_written = true;
+      }
+      for (const auto& [k, slot] : data->firsts) values[slot] = data->values[k];
+      for (const auto& [k, slot] : data->repeats) values[slot] += data->values[k];
       return 0;
     }
     // Triplets from the system, summed into compressed columns.
@@ -203,6 +208,15 @@ void compress_structure(int n, const std::vector<int>& rows, const std::vector<i
       ++data.fixed_pointers[columns[k] + 1];
     }
     data.slots[k] = static_cast<sunindextype>(data.fixed_indices.size()) - 1;
+  }
+  // Each slot's first entry in the entries' order assigns it, the later ones add.
+  std::vector<char> seen(data.fixed_indices.size(), 0);
+  data.firsts.clear();
+  data.repeats.clear();
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const sunindextype slot = data.slots[k];
+    (seen[slot] ? data.repeats : data.firsts).emplace_back(k, slot);
+    seen[slot] = 1;
   }
   for (int c = 0; c < n; ++c) data.fixed_pointers[c + 1] += data.fixed_pointers[c];
   data.values.assign(rows.size(), 0.0);
@@ -318,7 +332,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
                  : std::max(system.jacobian_capacity(), n);
   MatrixPtr matrix(
       check_created(SUNSparseMatrix(n, n, capacity, CSC_MAT, ctx.get()), "sparse Jacobian"));
-  install_sparse_matrix_kernels(matrix.get());
+  install_sparse_matrix_kernels(matrix.get(), data.fixed);
   SolverPtr solver(check_created(make_klu_solver(ctx.get()), "KLU solver"));
   check(IDASetLinearSolver(mem.get(), solver.get(), matrix.get()), "IDASetLinearSolver", t0);
   check(IDASetJacFn(mem.get(), jacobian_callback), "IDASetJacFn", t0);
@@ -566,9 +580,14 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         restart(t_cur);
         consistent_ic(t_cur, tk);
         t_ida = t_cur;
+        // The roots under the new modes (of a state the initial conditions may move).
+        evaluate_roots(t_cur, y_cur.get(), yp_cur.get(), g_lo.data());
+      } else {
+        // The roots under the new modes, from those under the old (g_mid, at the event).
+        std::copy(g_mid.begin(), g_mid.end(), g_lo.begin());
+        system.roots_after_event(t_cur, N_VGetArrayPointer(y_cur.get()),
+                                 N_VGetArrayPointer(yp_cur.get()), found.data(), g_lo.data());
       }
-      // The roots under the new modes.
-      evaluate_roots(t_cur, y_cur.get(), yp_cur.get(), g_lo.data());
     }
     observer(k, tk, N_VGetArrayPointer(y_cur.get()), N_VGetArrayPointer(yp_cur.get()));
     if (interrupted && interrupted(tk)) {

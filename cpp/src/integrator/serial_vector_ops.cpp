@@ -207,6 +207,10 @@ int zero_sparse(SUNMatrix m) {
   return 0;
 }
 
+// A matrix whose every value the Jacobian callback writes, on a pattern it wrote once:
+// nothing to empty.
+int keep_fixed_pattern(SUNMatrix /*m*/) { return 0; }
+
 }  // namespace
 
 int install_serial_vector_kernels(N_Vector v) {
@@ -239,6 +243,8 @@ int install_serial_vector_kernels(N_Vector v) {
   return 0;
 }
 
-void install_sparse_matrix_kernels(SUNMatrix m) { m->ops->zero = zero_sparse; }
+void install_sparse_matrix_kernels(SUNMatrix m, bool fixed_pattern) {
+  m->ops->zero = fixed_pattern ? keep_fixed_pattern : zero_sparse;
+}
 
 }  // namespace beltcore

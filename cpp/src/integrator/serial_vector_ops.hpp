@@ -21,7 +21,8 @@ namespace beltcore {
 int install_serial_vector_kernels(N_Vector v);
 
 /// Replaces the zeroing of sparse matrix `m` (called before every Jacobian evaluation) by
-/// a compiled kernel with the same effect.
-void install_sparse_matrix_kernels(SUNMatrix m);
+/// a compiled kernel with the same effect or, with `fixed_pattern` (a Jacobian callback
+/// that keeps the pattern it wrote once and writes every value at every call), by nothing.
+void install_sparse_matrix_kernels(SUNMatrix m, bool fixed_pattern = false);
 
 }  // namespace beltcore

@@ -193,7 +193,7 @@ double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y, int
   // Joints more than two pitches from every fulcrum circle are on free spans.
   double sum = 0.0;
   int count = 0;
-  double z[12], f[6];
+  double z[kElementInputs], f[6];
   for (int i = 0; i < teeth; ++i) {
     const Eigen::Vector2d joint = placement.fulcrums[(i + 1) % teeth];
     bool free_span = true;

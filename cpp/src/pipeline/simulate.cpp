@@ -70,7 +70,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   auto observe = [&](long, double t, const double* ys, const double*) {
     r.time_s.push_back(t);
     r.energy_j.push_back(sys.kinetic_energy(t, ys) + sys.potential_energy(t, ys));
-    double z[12], f[6], normals[ToothPulleyContact::kMaxPoints];
+    double z[kElementInputs], f[6], normals[ToothPulleyContact::kMaxPoints];
     for (int i = 0; i < N; ++i) {
       double q[3], u[3];
       sys.body_state(i, t, ys, q, u);
@@ -83,6 +83,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
       for (int j = 0; j < P; ++j) {
         const int e = model.first_contact + i * P + j;
         const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
+        if (contact.dormant()) continue;  // no point in touch: no force
         sys.element_inputs(e, t, ys, z);
         contact.normal_forces(z, normals);
         bool any = false;

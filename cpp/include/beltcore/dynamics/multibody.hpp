@@ -13,12 +13,15 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <unsupported/Eigen/AutoDiff>
 #include <vector>
 
+#include "beltcore/dynamics/planar.hpp"
 #include "beltcore/integrator/dae_system.hpp"
 
 namespace beltcore {
@@ -43,8 +46,32 @@ struct Body {
   bool is_free(int k) const { return !prescribed[k].value; }
 };
 
+/// Number of an element's inputs as values: z = [q_a (3), u_a (3), q_b (3), u_b (3),
+/// cos theta_a, sin theta_a, cos theta_b, sin theta_b]. The system computes each body's
+/// cosine and sine once per state, not once per element. With derivatives (ElementAd)
+/// the inputs are the first 12 and the rotations are computed from them.
+inline constexpr int kElementInputs = 16;
+
+/// Fills z[12..15] from the angles z[2] and z[8] (for inputs gathered by hand).
+inline void fill_input_rotations(double* z) {
+  z[12] = std::cos(z[2]);
+  z[13] = std::sin(z[2]);
+  z[14] = std::cos(z[8]);
+  z[15] = std::sin(z[8]);
+}
+
+/// The rotation of body a (side 0) or b (side 1) from an element's inputs.
+template <typename S>
+planar::Rotation<S> input_rotation(const S* z, int side) {
+  if constexpr (std::is_same_v<S, double>) {
+    return {z[12 + 2 * side], z[13 + 2 * side]};
+  } else {
+    return planar::rotation(z[2 + 6 * side]);
+  }
+}
+
 /// A force element on one or two bodies (b may be -1 for an element on body a only).
-/// Inputs z = [q_a (3), u_a (3), q_b (3), u_b (3)]; outputs f = [f_a (3), f_b (3)]:
+/// Inputs z (kElementInputs values, or 12 with derivatives); outputs f = [f_a (3), f_b (3)]:
 /// generalized forces (N, N, N m) on each body.
 class ForceElement {
  public:
@@ -56,11 +83,13 @@ class ForceElement {
   virtual void forces(double t, const double* z, double* f) const = 0;
   /// The same with derivatives.
   virtual void forces(double t, const ElementAd* z, ElementAd* f) const = 0;
-  /// True when the element certainly exerts no force at inputs z in its current modes
+  /// True when the element certainly exerts no force at inputs z (coordinates only: it
+  /// reads no rotation z[12..15]) in its current modes
   /// (its Jacobian block is then zero and is not differentiated).
   virtual bool inert(const double* /*z*/) const { return false; }
   /// True when the element exerts no force whatever the state, in its current modes (a
-  /// contact with no point in contact): its inputs need not even be gathered.
+  /// contact with no point in contact) and stores no energy: its inputs need not even be
+  /// gathered.
   virtual bool dormant() const { return false; }
   /// Potential energy stored in the element, J (0 for non-conservative elements).
   virtual double potential_energy(const double* /*z*/) const { return 0.0; }
@@ -83,7 +112,8 @@ class ForceElement {
   /// far from its partner has nothing to report). Default: always watched.
   virtual bool windowed_roots() const { return false; }
   /// For a windowed element: whether any of its roots could change sign within
-  /// `horizon_s` of this state. While false, its roots must all be positive.
+  /// `horizon_s` of this state (coordinates z[0..11] only). While false, its roots must
+  /// all be positive.
   virtual bool watch_roots(const double* /*z*/, double /*horizon_s*/) const { return true; }
   /// Sets the modes from the state (at the start of a run).
   virtual void initialise_modes(double /*t*/, const double* /*z*/) {}
@@ -134,6 +164,8 @@ class MultibodySystem : public DaeSystem {
   void roots(double t, const double* y, const double* yp, double* g) override;
   void roots_of(double t, const double* y, const double* yp, const std::vector<int>& slots,
                 double* g) override;
+  void roots_after_event(double t, const double* y, const double* yp, const int* found,
+                         double* g) override;
   bool roots_use_derivatives() const override { return false; }
   void root_directions(int* direction) const override;
   bool handle_event(double t, const int* found, double* y, double* yp) override;
@@ -152,7 +184,7 @@ class MultibodySystem : public DaeSystem {
   void initialise_modes(double t, const double* y);
   /// The elements (for reading forces and modes in outputs).
   const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
-  /// Gathers the element's inputs z (12) for state y at time t.
+  /// Gathers the element's inputs z (kElementInputs) for state y at time t.
   void element_inputs(int element, double t, const double* y, double* z) const {
     gather(element, t, y, z);
   }
@@ -178,6 +210,8 @@ class MultibodySystem : public DaeSystem {
 
  private:
   void gather(int element, double t, const double* y, double* z) const;
+  // The first 12 inputs only (for inert() and watch_roots(), which read no rotation).
+  void gather_coordinates(int element, double t, const double* y, double* z) const;
   RootChange refresh_roots(double t, const double* y, double horizon_s, bool check);
   // refresh_roots' work: (re)assigns pool blocks to the elements to watch.
   RootChange assign_roots(double t, const double* y, double horizon_s, bool check);
@@ -196,6 +230,7 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> root_offset_;       // (elements) first root of each element, -1 unwatched
   std::vector<int> free_blocks_;       // offsets of the pool's free blocks
   std::vector<int> watched_elements_;  // elements with roots in slots now, in order
+  std::vector<int> watched_bodies_;    // their bodies, each once
   std::vector<int> slot_owner_;        // (root_count()) element of each slot, -1 free
   int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
   double root_refresh_interval_s_ = 0.0;
@@ -216,6 +251,20 @@ class MultibodySystem : public DaeSystem {
   // element's inputs as places in it: a gather without a branch per input.
   std::vector<std::array<int, 12>> flat_map_;
   mutable std::vector<double> flat_;
+  // The rotations of generalized_forces (every body) and roots (the watched elements'
+  // bodies): the cosine and sine of each body's angle (then of 0, for a missing body b);
+  // the place of each body's angle in flat_; each element's two bodies' places in them.
+  std::vector<int> angle_flat_;
+  mutable std::vector<double> rotation_flat_;
+  std::vector<std::array<int, 2>> rotation_map_;
+  // An element's z[12..15] from rotation_flat_ (filled for its bodies).
+  void rotations_of(int element, double* z) const {
+    const std::array<int, 2>& at = rotation_map_[element];
+    z[12] = rotation_flat_[at[0]];
+    z[13] = rotation_flat_[at[0] + 1];
+    z[14] = rotation_flat_[at[1]];
+    z[15] = rotation_flat_[at[1] + 1];
+  }
   // Each element's block of the Jacobian: the forces (0..5) on free coordinates and the
   // inputs (0..11) that are free; visit_jacobian's order, rows outer.
   struct JacobianBlock {

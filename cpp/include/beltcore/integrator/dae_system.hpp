@@ -64,6 +64,14 @@ class DaeSystem {
     roots(t, y, yp, g);
   }
 
+  /// The root functions after handle_event at (t, y, y'), into g, which holds them at the
+  /// same state under the modes before the event (found as handle_event had it). Default:
+  /// all of them afresh (roots()); a system may update only those the event changed.
+  virtual void roots_after_event(double t, const double* y, const double* yp, const int* /*found*/,
+                                 double* g) {
+    roots(t, y, yp, g);
+  }
+
   /// Whether the root functions read y' (the integrator interpolates it for them only if
   /// so). Default: true.
   virtual bool roots_use_derivatives() const { return true; }

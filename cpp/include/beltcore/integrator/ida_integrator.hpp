@@ -36,7 +36,7 @@ struct IntegratorOptions {
 struct IntegratorStats {
   long steps = 0;
   long residual_evaluations = 0;  ///< including those for the Jacobian, if any
-  long jacobian_evaluations = 0;
+  long jacobian_evaluations = 0;  ///< iteration matrices set up (IDA's count)
   long error_test_failures = 0;
   long nonlinear_convergence_failures = 0;
   long nonlinear_iterations = 0;
