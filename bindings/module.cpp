@@ -55,6 +55,7 @@ py::dict stats_dict(const beltcore::IntegratorStats& s) {
   d["steps"] = s.steps;
   d["residual_evaluations"] = s.residual_evaluations;
   d["jacobian_evaluations"] = s.jacobian_evaluations;
+  d["jacobian_reuses"] = s.jacobian_reuses;
   d["error_test_failures"] = s.error_test_failures;
   d["nonlinear_convergence_failures"] = s.nonlinear_convergence_failures;
   d["nonlinear_iterations"] = s.nonlinear_iterations;

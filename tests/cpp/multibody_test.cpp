@@ -166,3 +166,52 @@ INSTANTIATE_TEST_SUITE_P(Modes, PinnedChainModes, ::testing::Values(1, 2, 3));
 
 }  // namespace
 }  // namespace beltcore
+
+namespace beltcore {
+namespace {
+
+// A setup for a new cj alone refreshes the iteration matrix from the last dF/dy (dF/dy'
+// is constant here): Newton's matrix changes, not the error control, so the ringing
+// chain follows the run that evaluates dF/dy at every setup far closer than either
+// follows the closed form, with most setups reusing it.
+TEST(Multibody, ReusedJacobianFollowsTheSameSolution) {
+  PinnedChain chain;
+  const double f = chain.mode_frequency_hz(1);
+  std::vector<std::vector<double>> histories;
+  std::vector<IntegratorStats> runs;
+  for (const bool reuse : {false, true}) {
+    MultibodySystem sys = chain.build();
+    std::vector<double> y;
+    chain.initial_state(sys, 1, 1e-3, y);
+    std::vector<double> yp = sys.consistent_derivatives(0.0, y.data());
+    IntegratorOptions options;
+    options.relative_tolerance = 1e-5;
+    options.absolute_tolerance = 1e-10;
+    options.max_order = 2;
+    options.reuse_jacobian = reuse;
+    const int probe = sys.free_count() + sys.free_index(0, 1);
+    std::vector<double> history;
+    runs.push_back(integrate(
+        sys, 0.0, y, yp, 0.0, 1.0 / (200.0 * f), 1200, options,
+        [&](long, double, const double* ys, const double*) { history.push_back(ys[probe]); }));
+    histories.push_back(history);
+  }
+  // Against the closed form v0 cos(2 pi f t) (the chain starts in its mode, all kinetic).
+  const double v0 = histories[0][0];
+  double error = 0.0, difference = 0.0;
+  for (std::size_t k = 0; k < histories[0].size(); ++k) {
+    const double exact = v0 * std::cos(2.0 * M_PI * static_cast<double>(k) / 200.0);
+    error = std::max(error, std::abs(histories[0][k] - exact));
+    difference = std::max(difference, std::abs(histories[1][k] - histories[0][k]));
+  }
+  RecordProperty("error", std::to_string(error / std::abs(v0)));
+  RecordProperty("difference", std::to_string(difference / std::abs(v0)));
+  EXPECT_EQ(runs[0].jacobian_reuses, 0);
+  EXPECT_GT(runs[1].jacobian_reuses, runs[1].jacobian_evaluations / 2);
+  // Measured: error 2.1 % of v0 (the joint compliance's and BDF2's phase over six
+  // periods), difference 0.045 %.
+  EXPECT_LT(difference, 0.1 * error) << difference / std::abs(v0) << " " << error / std::abs(v0);
+}
+
+}  // namespace
+}  // namespace beltcore

@@ -280,6 +280,14 @@ void MultibodySystem::jacobian_values(double t, double cj, const double* y, cons
   visit_jacobian(t, cj, y, [&](int, int, double v) { values[k++] = v; });
 }
 
+bool MultibodySystem::jacobian_cj_coefficients(double* coefficients) {
+  // dF/dy' = [[I, 0], [0, M]]: the entries visit_jacobian writes as cj and cj m.
+  std::size_t k = 0;
+  visit_jacobian(0.0, 1.0, nullptr,
+                 [&](int r, int c, double v) { coefficients[k++] = r == c ? v : 0.0; });
+  return true;
+}
+
 int MultibodySystem::jacobian_capacity() const {
   return 3 * free_count_ + 72 * static_cast<int>(elements_.size());
 }

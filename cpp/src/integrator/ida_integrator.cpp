@@ -5,6 +5,7 @@
 #include <sundials/sundials_config.h>
 #include <sundials/sundials_context.h>
 #include <sunmatrix/sunmatrix_sparse.h>
+#include <sunnonlinsol/sunnonlinsol_newton.h>
 
 #include <Eigen/SparseCore>
 #include <algorithm>
@@ -43,6 +44,9 @@ struct MatrixDeleter {
 struct SolverDeleter {
   void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
 };
+struct NewtonDeleter {
+  void operator()(SUNNonlinearSolver s) const { SUNNonlinSolFree(s); }
+};
 struct IdaDeleter {
   void operator()(void* mem) const { IDAFree(&mem); }
 };
@@ -50,6 +54,7 @@ using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDel
 using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
 using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
 using SolverPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, SolverDeleter>;
+using NewtonPtr = std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NewtonDeleter>;
 using IdaPtr = std::unique_ptr<void, IdaDeleter>;
 
 // IDA's own messages, kept for the exception text instead of printed to stderr.
@@ -115,6 +120,17 @@ struct CallbackData {
   std::vector<sunindextype> fixed_pointers, fixed_indices, slots;
   std::vector<std::pair<std::size_t, sunindextype>> firsts, repeats;  // (entry, slot)
   std::vector<double> values;
+  // dF/dy' constant (DaeSystem::jacobian_cj_coefficients): the matrix is dF/dy + cj dF/dy',
+  // and a setup for a new cj alone reuses the dF/dy last evaluated. It is evaluated afresh
+  // at the first setup of each IDA life and after a Newton convergence failure (a setup
+  // Newton asks for because its matrix failed).
+  bool cj_split = false, reuse_dfdy = false;               // reuse_dfdy: the option
+  std::vector<std::pair<std::size_t, double>> cj_entries;  // (entry, dF/dy') non-zero
+  std::vector<double> dfdy;                                // dF/dy, the fixed entries
+  SUNNonlinearSolver newton = nullptr;
+  long life = 0;                         // IDA lives begun (restarts)
+  long dfdy_life = -1, dfdy_fails = -1;  // the life and Newton failures at dfdy
+  long dfdy_reuses = 0;
 };
 
 int residual_callback(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
@@ -145,8 +161,23 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
     sunrealtype* values = SUNSparseMatrix_Data(jac);
     if (data->fixed) {
       // Values in the system's fixed entry order, scattered into their slots.
-      data->system->jacobian_values(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
-                                    data->values.data());
+      if (data->cj_split) {
+        long fails = 0;
+        SUNNonlinSolGetNumConvFails(data->newton, &fails);
+        if (!data->reuse_dfdy || data->dfdy_life != data->life || data->dfdy_fails != fails) {
+          data->system->jacobian_values(t, 0.0, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                        data->dfdy.data());
+          data->dfdy_life = data->life;
+          data->dfdy_fails = fails;
+        } else {
+          ++data->dfdy_reuses;
+        }
+        std::copy(data->dfdy.begin(), data->dfdy.end(), data->values.begin());
+        for (const auto& [k, d] : data->cj_entries) data->values[k] = data->dfdy[k] + cj * d;
+      } else {
+        data->system->jacobian_values(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                      data->values.data());
+      }
       if (!data->pattern_written) {
         std::copy(data->fixed_pointers.begin(), data->fixed_pointers.end(), pointers);
         std::copy(data->fixed_indices.begin(), data->fixed_indices.end(), indices);
@@ -327,6 +358,19 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
     std::vector<int> rows, columns;
     if (system.jacobian_structure(rows, columns)) compress_structure(n, rows, columns, data);
   }
+  if (data.fixed) {
+    std::vector<double> coefficients(data.values.size(), 0.0);
+    data.cj_split = system.jacobian_cj_coefficients(coefficients.data());
+    for (std::size_t k = 0; data.cj_split && k < coefficients.size(); ++k) {
+      if (coefficients[k] != 0.0) data.cj_entries.emplace_back(k, coefficients[k]);
+    }
+    if (data.cj_split) data.dfdy.assign(data.values.size(), 0.0);
+    data.reuse_dfdy = options.reuse_jacobian;
+  }
+  // IDA's Newton solver (as IDA makes its own), kept to read its convergence failures.
+  NewtonPtr newton(check_created(SUNNonlinSol_Newton(y.get(), ctx.get()), "Newton solver"));
+  check(IDASetNonlinearSolver(mem.get(), newton.get()), "IDASetNonlinearSolver", t0);
+  data.newton = newton.get();
   const sunindextype capacity =
       data.fixed ? std::max<sunindextype>(static_cast<sunindextype>(data.fixed_indices.size()), 1)
                  : std::max(system.jacobian_capacity(), n);
@@ -393,6 +437,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
     const Counters now = read_counters(mem.get());
     accumulate(stats, now, since);
     check(IDAReInit(mem.get(), t, y_cur.get(), yp_cur.get()), "IDAReInit", t);
+    ++data.life;
     since = read_counters(mem.get());
     // The linear solver's counters restart at its initialisation in the next
     // IDASolve, not here (IDA's own restart at IDAReInit).
@@ -597,6 +642,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
 
   // Totals and the final state.
   accumulate(stats, read_counters(mem.get()), since);
+  stats.jacobian_reuses = data.dfdy_reuses;
   sunrealtype last = 0.0;
   if (IDAGetLastStep(mem.get(), &last) == IDA_SUCCESS) stats.last_step_s = last;
   std::copy(N_VGetArrayPointer(y_cur.get()), N_VGetArrayPointer(y_cur.get()) + n, y0.begin());

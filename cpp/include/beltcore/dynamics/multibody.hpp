@@ -159,6 +159,7 @@ class MultibodySystem : public DaeSystem {
   bool jacobian_structure(std::vector<int>& rows, std::vector<int>& columns) override;
   void jacobian_values(double t, double cj, const double* y, const double* yp,
                        double* values) override;
+  bool jacobian_cj_coefficients(double* coefficients) override;
   void differential_ids(double* id) const override;
   int root_count() const override { return root_total_; }
   void roots(double t, const double* y, const double* yp, double* g) override;

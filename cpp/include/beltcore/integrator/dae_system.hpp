@@ -47,6 +47,12 @@ class DaeSystem {
   virtual void jacobian_values(double /*t*/, double /*cj*/, const double* /*y*/,
                                const double* /*yp*/, double* /*values*/) {}
 
+  /// With a fixed structure: whether dF/dy' is constant; if so writes it (the
+  /// coefficients of cj) into `coefficients`, in the fixed order. The integrator may then
+  /// refresh the iteration matrix for a new cj from the dF/dy it last evaluated
+  /// (jacobian_values at cj = 0). Default: false.
+  virtual bool jacobian_cj_coefficients(double* /*coefficients*/) { return false; }
+
   /// Writes 1.0 for differential and 0.0 for algebraic components (length n), as IDASetId.
   virtual void differential_ids(double* id) const = 0;
 

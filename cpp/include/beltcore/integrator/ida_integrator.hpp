@@ -27,6 +27,9 @@ struct IntegratorOptions {
   int max_order = 5;                   ///< BDF order limit, 1..5
   /// Relative change of cj up to which IDA keeps the iteration matrix (0.25: IDA's own)
   double jacobian_cj_change = 0.25;
+  /// A setup for a new cj alone (within an IDA life, no Newton failure since) refreshes the
+  /// iteration matrix dF/dy + cj dF/dy' from the last dF/dy, where dF/dy' is constant.
+  bool reuse_jacobian = true;
   /// Compute consistent algebraic components and y' at t0 (IDACalcIC, IDA_YA_YDP_INIT)
   /// before integrating. Off: y0, y'0 must be consistent already.
   bool compute_initial_conditions = false;
@@ -37,6 +40,7 @@ struct IntegratorStats {
   long steps = 0;
   long residual_evaluations = 0;  ///< including those for the Jacobian, if any
   long jacobian_evaluations = 0;  ///< iteration matrices set up (IDA's count)
+  long jacobian_reuses = 0;       ///< of them, refreshed for a new cj from the last dF/dy
   long error_test_failures = 0;
   long nonlinear_convergence_failures = 0;
   long nonlinear_iterations = 0;
