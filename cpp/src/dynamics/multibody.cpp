@@ -54,6 +54,8 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   }
   gather_map_.resize(elements_.size());
   flat_map_.resize(elements_.size());
+  force_map_.resize(elements_.size());
+  force_sums_.assign(free_count_ + 1, 0.0);
   flat_.assign(2 * free_count_ + prescribed_state_.size(), 0.0);
   jacobian_blocks_.resize(elements_.size());
   rotation_map_.resize(elements_.size());
@@ -81,6 +83,11 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
     for (int j = 0; j < 12; ++j) {
       const int from = gather_map_[e][j];
       flat_map_[e][j] = from >= 0 ? from : 2 * free_count_ + (-1 - from);
+    }
+    for (int o = 0; o < 6; ++o) {
+      const int body = ends[o / 3];
+      const int i = body >= 0 ? index_[3 * body + o % 3] : -1;
+      force_map_[e][o] = i >= 0 ? i : free_count_;
     }
     for (int side = 0; side < 2; ++side) {
       rotation_map_[e][side] =
@@ -438,7 +445,7 @@ std::vector<double> MultibodySystem::consistent_derivatives(double t, const doub
 }
 
 void MultibodySystem::generalized_forces(double t, const double* y, double* f_total) const {
-  for (int i = 0; i < free_count_; ++i) f_total[i] = 0.0;
+  std::fill(force_sums_.begin(), force_sums_.end(), 0.0);
   update_prescribed(t);
   const int n2 = 2 * free_count_;
   std::copy(y, y + n2, flat_.begin());
@@ -458,15 +465,10 @@ void MultibodySystem::generalized_forces(double t, const double* y, double* f_to
     rotations_of(static_cast<int>(e), z);
     if (elements_[e]->inert(z)) continue;
     elements_[e]->forces(t, z, f);
-    const int bodies[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
-    for (int side = 0; side < 2; ++side) {
-      if (bodies[side] < 0) continue;
-      for (int k = 0; k < 3; ++k) {
-        const int i = index_[3 * bodies[side] + k];
-        if (i >= 0) f_total[i] += f[3 * side + k];
-      }
-    }
+    const std::array<int, 6>& to = force_map_[e];
+    for (int o = 0; o < 6; ++o) force_sums_[to[o]] += f[o];
   }
+  std::copy(force_sums_.begin(), force_sums_.begin() + free_count_, f_total);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -28,8 +28,9 @@ struct SecondOrder {
   std::vector<sunindextype> slot;                // (nnz J) entry of S it adds to, -1: D, E
   std::vector<sunindextype> pointers, indices;   // S, compressed columns
   std::vector<double> values, d, e, work;        // S's values, D, E, a right-hand side
-  // A D^-1 without its zeros (most of the pattern: contacts out of touch), by columns.
-  std::vector<sunindextype> ad_pointers, ad_rows;
+  // A D^-1 without its zeros (most of the pattern: contacts out of touch), by rows (each
+  // row's entries by ascending column), and a count per row to build it.
+  std::vector<sunindextype> ad_pointers, ad_columns, ad_fill;
   std::vector<double> ad_values;
 };
 
@@ -98,8 +99,6 @@ bool reduce(const sunindextype* p, const sunindextype* i, const double* x, Secon
   const sunindextype h = r.h;
   std::fill(r.values.begin(), r.values.end(), 0.0);
   r.ad_pointers.assign(h + 1, 0);
-  r.ad_rows.clear();
-  r.ad_values.clear();
   for (sunindextype j = 0; j < h; ++j) {
     r.d[j] = x[r.diagonal[j]];
     r.e[j] = x[r.coupling[j]];
@@ -108,11 +107,22 @@ bool reduce(const sunindextype* p, const sunindextype* i, const double* x, Secon
     for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) {
       if (x[k] == 0.0) continue;
       r.values[r.slot[k]] += x[k] * scale;
-      r.ad_rows.push_back(i[k] - h);
-      r.ad_values.push_back(x[k] / r.d[j]);
+      ++r.ad_pointers[i[k] - h + 1];
     }
-    r.ad_pointers[j + 1] = static_cast<sunindextype>(r.ad_rows.size());
     for (sunindextype k = p[h + j] + 1; k < p[h + j + 1]; ++k) r.values[r.slot[k]] += x[k];
+  }
+  // A D^-1 by rows: the columns visited in ascending order land in ascending order.
+  for (sunindextype row = 0; row < h; ++row) r.ad_pointers[row + 1] += r.ad_pointers[row];
+  r.ad_fill.assign(r.ad_pointers.begin(), r.ad_pointers.end() - 1);
+  r.ad_columns.resize(r.ad_pointers[h]);
+  r.ad_values.resize(r.ad_pointers[h]);
+  for (sunindextype j = 0; j < h; ++j) {
+    for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) {
+      if (x[k] == 0.0) continue;
+      const sunindextype at = r.ad_fill[i[k] - h]++;
+      r.ad_columns[at] = j;
+      r.ad_values[at] = x[k] / r.d[j];
+    }
   }
   return true;
 }
@@ -192,12 +202,12 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*
   SecondOrder& r = c.schur;
   const sunindextype h = r.h;
   double* rhs = r.work.data();
-  std::copy(bd + h, bd + n, rhs);
-  for (sunindextype j = 0; j < h; ++j) {
-    const double w = bd[j];
-    for (sunindextype k = r.ad_pointers[j]; k < r.ad_pointers[j + 1]; ++k) {
-      rhs[r.ad_rows[k]] -= r.ad_values[k] * w;
+  for (sunindextype row = 0; row < h; ++row) {
+    double sum = bd[h + row];  // minus the row's terms in ascending column order
+    for (sunindextype k = r.ad_pointers[row]; k < r.ad_pointers[row + 1]; ++k) {
+      sum -= r.ad_values[k] * bd[r.ad_columns[k]];
     }
+    rhs[row] = sum;
   }
   if (!klu_l_solve(c.symbolic, c.numeric, h, 1, rhs, &c.common)) {
     return c.last_flag = SUNLS_PACKAGE_FAIL_REC;

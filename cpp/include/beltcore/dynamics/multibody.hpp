@@ -252,6 +252,10 @@ class MultibodySystem : public DaeSystem {
   // element's inputs as places in it: a gather without a branch per input.
   std::vector<std::array<int, 12>> flat_map_;
   mutable std::vector<double> flat_;
+  // Where each of an element's 6 forces adds in generalized_forces' sums: the free
+  // coordinate, or n (a last, discarded entry) for a prescribed one or a missing body.
+  std::vector<std::array<int, 6>> force_map_;
+  mutable std::vector<double> force_sums_;
   // The rotations of generalized_forces (every body) and roots (the watched elements'
   // bodies): the cosine and sine of each body's angle (then of 0, for a missing body b);
   // the place of each body's angle in flat_; each element's two bodies' places in them.
