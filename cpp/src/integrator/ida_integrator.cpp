@@ -118,15 +118,21 @@ struct CallbackData {
   // entries' order.
   bool fixed = false, pattern_written = false;
   std::vector<sunindextype> fixed_pointers, fixed_indices, slots;
-  std::vector<std::pair<std::size_t, sunindextype>> firsts, repeats;  // (entry, slot)
+  std::vector<std::pair<int, int>> firsts, repeats;  // (entry, slot)
   std::vector<double> values;
   // dF/dy' constant (DaeSystem::jacobian_cj_coefficients): the matrix is dF/dy + cj dF/dy',
   // and a setup for a new cj alone reuses the dF/dy last evaluated. It is evaluated afresh
   // at the first setup of each IDA life and after a Newton convergence failure (a setup
   // Newton asks for because its matrix failed).
-  bool cj_split = false, reuse_dfdy = false;               // reuse_dfdy: the option
-  std::vector<std::pair<std::size_t, double>> cj_entries;  // (entry, dF/dy') non-zero
-  std::vector<double> dfdy;                                // dF/dy, the fixed entries
+  bool cj_split = false, reuse_dfdy = false;  // reuse_dfdy: the option
+  // The entries of dF/dy' (each the first of its slot: firsts holds the others) with
+  // their slot and value.
+  struct CjEntry {
+    int entry, slot;
+    double coefficient;
+  };
+  std::vector<CjEntry> cj_entries;
+  std::vector<double> dfdy;  // dF/dy, the fixed entries
   SUNNonlinearSolver newton = nullptr;
   long life = 0;                         // IDA lives begun (restarts)
   long dfdy_life = -1, dfdy_fails = -1;  // the life and Newton failures at dfdy
@@ -160,7 +166,9 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
     sunindextype* indices = SUNSparseMatrix_IndexValues(jac);
     sunrealtype* values = SUNSparseMatrix_Data(jac);
     if (data->fixed) {
-      // Values in the system's fixed entry order, scattered into their slots.
+      // Values in the system's fixed entry order, scattered into their slots: those of
+      // dF/dy alone, with dF/dy' (cj_entries) added to the first entry of its slots.
+      const double* entries = data->values.data();
       if (data->cj_split) {
         long fails = 0;
         SUNNonlinSolGetNumConvFails(data->newton, &fails);
@@ -172,8 +180,7 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
         } else {
           ++data->dfdy_reuses;
         }
-        std::copy(data->dfdy.begin(), data->dfdy.end(), data->values.begin());
-        for (const auto& [k, d] : data->cj_entries) data->values[k] = data->dfdy[k] + cj * d;
+        entries = data->dfdy.data();
       } else {
         data->system->jacobian_values(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                       data->values.data());
@@ -183,8 +190,9 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
         std::copy(data->fixed_indices.begin(), data->fixed_indices.end(), indices);
         data->pattern_written = true;
       }
-      for (const auto& [k, slot] : data->firsts) values[slot] = data->values[k];
-      for (const auto& [k, slot] : data->repeats) values[slot] += data->values[k];
+      for (const auto& c : data->cj_entries) values[c.slot] = entries[c.entry] + cj * c.coefficient;
+      for (const auto& [k, slot] : data->firsts) values[slot] = entries[k];
+      for (const auto& [k, slot] : data->repeats) values[slot] += entries[k];
       return 0;
     }
     // Triplets from the system, summed into compressed columns.
@@ -246,7 +254,8 @@ void compress_structure(int n, const std::vector<int>& rows, const std::vector<i
   data.repeats.clear();
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const sunindextype slot = data.slots[k];
-    (seen[slot] ? data.repeats : data.firsts).emplace_back(k, slot);
+    (seen[slot] ? data.repeats : data.firsts)
+        .emplace_back(static_cast<int>(k), static_cast<int>(slot));
     seen[slot] = 1;
   }
   for (int c = 0; c < n; ++c) data.fixed_pointers[c + 1] += data.fixed_pointers[c];
@@ -361,10 +370,26 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   if (data.fixed) {
     std::vector<double> coefficients(data.values.size(), 0.0);
     data.cj_split = system.jacobian_cj_coefficients(coefficients.data());
-    for (std::size_t k = 0; data.cj_split && k < coefficients.size(); ++k) {
-      if (coefficients[k] != 0.0) data.cj_entries.emplace_back(k, coefficients[k]);
+    // dF/dy' apart from the firsts; a coefficient on a slot's later entry (not the case
+    // for the systems here) evaluates every setup at its cj instead.
+    std::vector<std::pair<int, int>> firsts;
+    for (const auto& [k, slot] : data.firsts) {
+      if (coefficients[k] != 0.0) {
+        data.cj_entries.push_back({k, slot, coefficients[k]});
+        coefficients[k] = 0.0;
+      } else {
+        firsts.emplace_back(k, slot);
+      }
+    }
+    data.cj_split = data.cj_split && std::all_of(coefficients.begin(), coefficients.end(),
+                                                 [](double c) { return c == 0.0; });
+    if (data.cj_split) {
+      data.firsts = std::move(firsts);
+    } else {
+      data.cj_entries.clear();
     }
     if (data.cj_split) data.dfdy.assign(data.values.size(), 0.0);
+    if (data.cj_split) data.values = {};  // (dfdy holds the entries)
     data.reuse_dfdy = options.reuse_jacobian;
   }
   // IDA's Newton solver (as IDA makes its own), kept to read its convergence failures.
