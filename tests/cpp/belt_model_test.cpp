@@ -484,3 +484,38 @@ TEST(BeltModel, SpanRingsAtTheMovingStringFrequencies) {
 
 }  // namespace
 }  // namespace beltcore
+
+namespace beltcore {
+namespace {
+
+// Reusing the element derivatives for a new cj must not cost Newton convergence: 10 ms
+// of the loaded drive at 2000 r/min (impacts, stick-slip, restarts), with IDA's own cj
+// window (0.25) and the engine's (0.5), fails no more often than evaluating them at every
+// setup. (Before the reuse also counted IDA's failed steps as Newton failures, a step
+// failed with a reused matrix was retried with it again: 1,014 failures instead of 26
+// on paper layout 3 at 0.25.)
+TEST(BeltModel, ReusedJacobianCostsNoConvergence) {
+  for (const double window : {0.25, 0.5}) {
+    IntegratorStats stats[2];
+    for (const bool reuse : {false, true}) {
+      ModelSpec spec = crank_cam(2000.0, 300.0, 5.0);
+      spec.simulation.jacobian_cj_change = window;
+      spec.simulation.reuse_jacobian = reuse;
+      auto m = assemble(spec);
+      stats[reuse] = simulate_window(*m, 0.0, 5e-5, 201).stats;
+    }
+    RecordProperty("failures_" + std::to_string(window),
+                   std::to_string(stats[0].nonlinear_convergence_failures) + " " +
+                       std::to_string(stats[1].nonlinear_convergence_failures));
+    EXPECT_EQ(stats[0].jacobian_reuses, 0);
+    EXPECT_GT(stats[1].jacobian_reuses, stats[1].jacobian_evaluations / 2) << window;
+    // Trajectories differ (the impacts make them sensitive): a margin of a quarter.
+    EXPECT_LE(stats[1].nonlinear_convergence_failures,
+              stats[0].nonlinear_convergence_failures * 5 / 4 + 2)
+        << window;
+    EXPECT_LE(stats[1].steps, stats[0].steps * 5 / 4) << window;
+  }
+}
+
+}  // namespace
+}  // namespace beltcore

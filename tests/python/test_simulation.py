@@ -296,3 +296,22 @@ def test_ctrl_c_stops_a_run_promptly(write_toml, tmp_path):
     assert err.strip().endswith("interrupted: no results written")
     assert "Traceback" not in err
     assert not (out / "results.h5").exists()
+
+
+def test_reused_jacobians_keep_newton_converging():
+    # The engine refreshes the iteration matrix for a new step size from the last element
+    # derivatives, afresh after any Newton failure. 10 ms of paper layout 3 at 2000 r/min
+    # with IDA's own cj window (0.25) fails 26 times when every setup evaluates them; a
+    # reuse that missed IDA's failed steps retried them with the same matrix (1,014).
+    from beltcore.config import validate_config
+
+    data = beltcore.load_config("paper-layout-3").model_dump(exclude_none=True)
+    data["simulation"].update(
+        settle_revolutions=0.0,
+        record_revolutions=0.01 / 0.03,
+        sample_rate_hz=20000.0,
+        jacobian_cj_change=0.25,
+    )
+    solver = simulate(validate_config(data)).solver
+    assert solver["jacobian_reuses"] > solver["jacobian_evaluations"] / 2
+    assert solver["nonlinear_convergence_failures"] <= 2 * 26

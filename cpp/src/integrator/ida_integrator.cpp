@@ -122,8 +122,9 @@ struct CallbackData {
   std::vector<double> values;
   // dF/dy' constant (DaeSystem::jacobian_cj_coefficients): the matrix is dF/dy + cj dF/dy',
   // and a setup for a new cj alone reuses the dF/dy last evaluated. It is evaluated afresh
-  // at the first setup of each IDA life and after a Newton convergence failure (a setup
-  // Newton asks for because its matrix failed).
+  // at the first setup of each IDA life and after any Newton convergence failure: one
+  // Newton retries at once with a new matrix (counted by the Newton solver), or one that
+  // fails the step (counted by IDA, which retries with a shorter step and sets up anew).
   bool cj_split = false, reuse_dfdy = false;  // reuse_dfdy: the option
   // The entries of dF/dy' (each the first of its slot: firsts holds the others) with
   // their slot and value.
@@ -134,6 +135,7 @@ struct CallbackData {
   std::vector<CjEntry> cj_entries;
   std::vector<double> dfdy;  // dF/dy, the fixed entries
   SUNNonlinearSolver newton = nullptr;
+  void* ida = nullptr;
   long life = 0;                         // IDA lives begun (restarts)
   long dfdy_life = -1, dfdy_fails = -1;  // the life and Newton failures at dfdy
   long dfdy_reuses = 0;
@@ -170,8 +172,10 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
       // dF/dy alone, with dF/dy' (cj_entries) added to the first entry of its slots.
       const double* entries = data->values.data();
       if (data->cj_split) {
-        long fails = 0;
-        SUNNonlinSolGetNumConvFails(data->newton, &fails);
+        long newton_fails = 0, step_fails = 0;
+        SUNNonlinSolGetNumConvFails(data->newton, &newton_fails);
+        IDAGetNumNonlinSolvConvFails(data->ida, &step_fails);
+        const long fails = newton_fails + step_fails;
         if (!data->reuse_dfdy || data->dfdy_life != data->life || data->dfdy_fails != fails) {
           data->system->jacobian_values(t, 0.0, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                         data->dfdy.data());
@@ -396,6 +400,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   NewtonPtr newton(check_created(SUNNonlinSol_Newton(y.get(), ctx.get()), "Newton solver"));
   check(IDASetNonlinearSolver(mem.get(), newton.get()), "IDASetNonlinearSolver", t0);
   data.newton = newton.get();
+  data.ida = mem.get();
   const sunindextype capacity =
       data.fixed ? std::max<sunindextype>(static_cast<sunindextype>(data.fixed_indices.size()), 1)
                  : std::max(system.jacobian_capacity(), n);
