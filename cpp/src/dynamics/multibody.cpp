@@ -67,6 +67,7 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
                                               : 2 * free_count_ + static_cast<int>(6 * b + 2));
   }
   rotation_flat_.assign(2 * angle_flat_.size(), 0.0);
+  rotation_flat_[2 * bodies_.size()] = 1.0;  // the missing body's angle 0, for every pass
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int ends[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
     for (int j = 0; j < 12; ++j) {

@@ -389,11 +389,11 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
                                                  [](double c) { return c == 0.0; });
     if (data.cj_split) {
       data.firsts = std::move(firsts);
+      data.dfdy.assign(data.values.size(), 0.0);
+      data.values = {};  // (dfdy holds the entries)
     } else {
       data.cj_entries.clear();
     }
-    if (data.cj_split) data.dfdy.assign(data.values.size(), 0.0);
-    if (data.cj_split) data.values = {};  // (dfdy holds the entries)
     data.reuse_dfdy = options.reuse_jacobian;
   }
   // IDA's Newton solver (as IDA makes its own), kept to read its convergence failures.
