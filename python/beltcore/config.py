@@ -379,6 +379,19 @@ class SimulationConfig(_Strict):
         "sound powers within 0.27 dB (RMS 0.10); 0.75 and 0.9 lose the gain to Newton "
         "convergence failures.",
     )
+    min_step_growth: float = Field(
+        1.5,
+        ge=1,
+        le=10,
+        description="IDA keeps its step unless the error estimate allows one at least this "
+        "many times longer (IDASetEtaFixedStepBounds; IDA's own 2). It sets how often the "
+        "step follows the error control, not the accuracy (the tolerances do): IDA's rule "
+        "saves iteration matrices, which the engine refreshes cheaply (from the last element "
+        "derivatives). On the engine benchmark's 10 ms windows 1.5 takes 27-37 % fewer steps "
+        "and 11-22 % fewer instructions than 2; over the paper's 18 test cases 25 % fewer "
+        "steps, sound powers within 0.73 dB (RMS 0.22), and on L3-350N-2000rpm 8 % less "
+        "engine time (median of 9 paired runs).",
+    )
 
 
 class AcousticsConfig(_Strict):
@@ -745,6 +758,7 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "max_order": sim.max_order,
         "max_step_s": sim.max_step_us * 1e-6,
         "jacobian_cj_change": sim.jacobian_cj_change,
+        "min_step_growth": sim.min_step_growth,
     }
     spec = {
         "belt": spec_belt,

@@ -66,6 +66,9 @@ TEST(ModelSpec, InvariantMessages) {
   j["simulation"]["jacobian_cj_change"] = 1.0;
   EXPECT_EQ(message_of(j), "simulation.jacobian_cj_change: must be in (0, 1) (got 1)");
   j = spec_to_json(two_pulley());
+  j["simulation"]["min_step_growth"] = 0.9;
+  EXPECT_EQ(message_of(j), "simulation.min_step_growth: must be in [1, 10] (got 0.9)");
+  j = spec_to_json(two_pulley());
   j["pulley"][1]["name"] = "crank";
   EXPECT_EQ(message_of(j), "pulley[1].name: must be unique (got 'crank')");
   j = spec_to_json(two_pulley());

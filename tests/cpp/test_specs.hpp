@@ -73,6 +73,7 @@ inline SimulationSpec default_simulation() {
   s.max_order = 2;
   s.max_step_s = 50e-6;
   s.jacobian_cj_change = 0.5;
+  s.min_step_growth = 1.5;
   return s;
 }
 

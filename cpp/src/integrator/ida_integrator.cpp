@@ -423,6 +423,8 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   }
   check(IDASetMaxOrd(mem.get(), options.max_order), "IDASetMaxOrd", t0);
   check(IDASetDeltaCjLSetup(mem.get(), options.jacobian_cj_change), "IDASetDeltaCjLSetup", t0);
+  check(IDASetEtaFixedStepBounds(mem.get(), 1.0, options.min_step_growth),
+        "IDASetEtaFixedStepBounds", t0);
 
   // The state where the march stands (events located and handled up to t_cur), the end
   // of the interval being checked for roots, and a point inside it while locating.

@@ -51,6 +51,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   options.max_order = sim.max_order;
   options.max_step_s = sim.max_step_s;
   options.jacobian_cj_change = sim.jacobian_cj_change;
+  options.min_step_growth = sim.min_step_growth;
   options.reuse_jacobian = sim.reuse_jacobian;
   options.absolute_tolerances.assign(2 * n, sim.absolute_tolerance_m);
   for (int b = 0; b < N + P; ++b) {

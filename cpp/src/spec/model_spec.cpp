@@ -303,6 +303,10 @@ void validate(const ModelSpec& spec) {
     throw InputError("simulation.jacobian_cj_change", "must be in (0, 1)",
                      format_number(sim.jacobian_cj_change));
   }
+  if (!(sim.min_step_growth >= 1.0 && sim.min_step_growth <= 10.0)) {
+    throw InputError("simulation.min_step_growth", "must be in [1, 10]",
+                     format_number(sim.min_step_growth));
+  }
 
   require_non_negative("preload.tension_n", spec.preload.tension_n);
   if (!spec.preload.adjust.empty()) {
@@ -410,6 +414,7 @@ ModelSpec spec_from_json(const json& root) {
   sim.max_order = simulation.integer("max_order");
   sim.max_step_s = simulation.number("max_step_s");
   sim.jacobian_cj_change = simulation.number("jacobian_cj_change");
+  sim.min_step_growth = simulation.number("min_step_growth");
   simulation.finish();
 
   ObjectReader acoustics(top.at("acoustics"), "acoustics");
@@ -497,7 +502,8 @@ json spec_to_json(const ModelSpec& spec) {
                      {"velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s},
                      {"max_order", sim.max_order},
                      {"max_step_s", sim.max_step_s},
-                     {"jacobian_cj_change", sim.jacobian_cj_change}};
+                     {"jacobian_cj_change", sim.jacobian_cj_change},
+                     {"min_step_growth", sim.min_step_growth}};
   return {{"belt", belt},
           {"pulley", pulleys},
           {"contact", contact},

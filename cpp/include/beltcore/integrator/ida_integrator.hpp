@@ -27,6 +27,9 @@ struct IntegratorOptions {
   int max_order = 5;                   ///< BDF order limit, 1..5
   /// Relative change of cj up to which IDA keeps the iteration matrix (0.25: IDA's own)
   double jacobian_cj_change = 0.25;
+  /// The step is kept unless the error estimate allows one at least this many times
+  /// longer (IDASetEtaFixedStepBounds(1, this); 2: IDA's own rule).
+  double min_step_growth = 2.0;
   /// A setup for a new cj alone (within an IDA life, no Newton failure since) refreshes the
   /// iteration matrix dF/dy + cj dF/dy' from the last dF/dy, where dF/dy' is constant.
   bool reuse_jacobian = true;

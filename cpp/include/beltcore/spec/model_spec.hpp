@@ -123,6 +123,9 @@ struct SimulationSpec {
   /// Relative change of IDA's cj (leading BDF coefficient / step) up to which the
   /// iteration matrix and its factorisation are kept (IDASetDeltaCjLSetup), in (0, 1)
   double jacobian_cj_change = 0.5;
+  /// IDA keeps its step unless the error estimate allows one at least this many times
+  /// longer (IDASetEtaFixedStepBounds' upper bound; IDA's own 2), >= 1
+  double min_step_growth = 1.5;
   /// Engine option, not read from a spec file: refresh the iteration matrix for a new cj
   /// from the last element derivatives (IntegratorOptions::reuse_jacobian).
   bool reuse_jacobian = true;
