@@ -491,9 +491,9 @@ namespace {
 // Reusing the element derivatives for a new cj must not cost Newton convergence: 10 ms
 // of the loaded drive at 2000 r/min (impacts, stick-slip, restarts), with IDA's own cj
 // window (0.25) and the engine's (0.5), fails no more often than evaluating them at every
-// setup. (Before the reuse also counted IDA's failed steps as Newton failures, a step
-// failed with a reused matrix was retried with it again: 1,014 failures instead of 26
-// on paper layout 3 at 0.25.)
+// setup. (A guard, not the reuse bug's test: the reuse that missed IDA's failed steps
+// also passes here, 23 and 22 failures against 19 and 17; it shows on paper layout 3,
+// test_simulation.py's test_reused_jacobians_keep_newton_converging.)
 TEST(BeltModel, ReusedJacobianCostsNoConvergence) {
   for (const double window : {0.25, 0.5}) {
     IntegratorStats stats[2];

@@ -108,7 +108,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
       const int e = model.first_joint + i;
       sys.element_inputs(e, t, ys, z);
       sys.elements()[e]->forces(t, z, f);
-      const double along = f[0] * std::cos(z[2]) + f[1] * std::sin(z[2]);
+      const double along = f[0] * z[12] + f[1] * z[13];  // along element i's axis
       r.cord_force_n.push_back(std::copysign(std::hypot(f[0], f[1]), along));
     }
     for (int j = 0; j < P; ++j) {
