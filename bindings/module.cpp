@@ -56,6 +56,7 @@ py::dict stats_dict(const beltcore::IntegratorStats& s) {
   d["residual_evaluations"] = s.residual_evaluations;
   d["jacobian_evaluations"] = s.jacobian_evaluations;
   d["jacobian_reuses"] = s.jacobian_reuses;
+  d["chain_factorisations"] = s.chain_factorisations;
   d["error_test_failures"] = s.error_test_failures;
   d["nonlinear_convergence_failures"] = s.nonlinear_convergence_failures;
   d["nonlinear_iterations"] = s.nonlinear_iterations;

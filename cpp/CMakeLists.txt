@@ -29,6 +29,7 @@ beltcore_module(geometry
 
 beltcore_module(integrator
   SOURCES src/integrator/ida_integrator.cpp src/integrator/klu_solver.cpp
+          src/integrator/chain_factor.cpp
           src/integrator/serial_vector_ops.cpp
   DEPS beltcore_common SUNDIALS::ida SUNDIALS::KLU SUNDIALS::sunmatrixsparse
        SUNDIALS::nvecserial)

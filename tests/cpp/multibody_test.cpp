@@ -6,6 +6,7 @@
 
 #include <Eigen/SparseCore>
 #include <cmath>
+#include <functional>
 
 #include "beltcore/integrator/ida_integrator.hpp"
 
@@ -170,16 +171,21 @@ INSTANTIATE_TEST_SUITE_P(Modes, PinnedChainModes, ::testing::Values(1, 2, 3));
 namespace beltcore {
 namespace {
 
-// A setup for a new cj alone refreshes the iteration matrix from the last dF/dy (dF/dy'
-// is constant here): Newton's matrix changes, not the error control, so the ringing
-// chain follows the run that evaluates dF/dy at every setup far closer than either
-// follows the closed form, with most setups reusing it.
-TEST(Multibody, ReusedJacobianFollowsTheSameSolution) {
+// The pinned chain ringing in its first mode, run twice with options that should not
+// change the solution (`vary` sets them for the second run): each run's velocity probe
+// over six periods, their statistics, the first run's largest error against the closed
+// form v0 cos(2 pi f t) (the chain starts in its mode, all kinetic) and the runs' largest
+// difference.
+struct RingingPair {
+  std::vector<IntegratorStats> runs;
+  double v0 = 0.0, error = 0.0, difference = 0.0;
+};
+RingingPair ring_twice(const std::function<void(IntegratorOptions&, bool)>& vary) {
   PinnedChain chain;
   const double f = chain.mode_frequency_hz(1);
   std::vector<std::vector<double>> histories;
-  std::vector<IntegratorStats> runs;
-  for (const bool reuse : {false, true}) {
+  RingingPair pair;
+  for (const bool second : {false, true}) {
     MultibodySystem sys = chain.build();
     std::vector<double> y;
     chain.initial_state(sys, 1, 1e-3, y);
@@ -188,29 +194,52 @@ TEST(Multibody, ReusedJacobianFollowsTheSameSolution) {
     options.relative_tolerance = 1e-5;
     options.absolute_tolerance = 1e-10;
     options.max_order = 2;
-    options.reuse_jacobian = reuse;
+    vary(options, second);
     const int probe = sys.free_count() + sys.free_index(0, 1);
     std::vector<double> history;
-    runs.push_back(integrate(
+    pair.runs.push_back(integrate(
         sys, 0.0, y, yp, 0.0, 1.0 / (200.0 * f), 1200, options,
         [&](long, double, const double* ys, const double*) { history.push_back(ys[probe]); }));
     histories.push_back(history);
   }
-  // Against the closed form v0 cos(2 pi f t) (the chain starts in its mode, all kinetic).
-  const double v0 = histories[0][0];
-  double error = 0.0, difference = 0.0;
+  pair.v0 = histories[0][0];
   for (std::size_t k = 0; k < histories[0].size(); ++k) {
-    const double exact = v0 * std::cos(2.0 * M_PI * static_cast<double>(k) / 200.0);
-    error = std::max(error, std::abs(histories[0][k] - exact));
-    difference = std::max(difference, std::abs(histories[1][k] - histories[0][k]));
+    const double exact = pair.v0 * std::cos(2.0 * M_PI * static_cast<double>(k) / 200.0);
+    pair.error = std::max(pair.error, std::abs(histories[0][k] - exact));
+    pair.difference = std::max(pair.difference, std::abs(histories[1][k] - histories[0][k]));
   }
-  RecordProperty("error", std::to_string(error / std::abs(v0)));
-  RecordProperty("difference", std::to_string(difference / std::abs(v0)));
-  EXPECT_EQ(runs[0].jacobian_reuses, 0);
-  EXPECT_GT(runs[1].jacobian_reuses, runs[1].jacobian_evaluations / 2);
+  return pair;
+}
+
+// A setup for a new cj alone refreshes the iteration matrix from the last dF/dy (dF/dy'
+// is constant here): Newton's matrix changes, not the error control, so the ringing
+// chain follows the run that evaluates dF/dy at every setup far closer than either
+// follows the closed form, with most setups reusing it.
+TEST(Multibody, ReusedJacobianFollowsTheSameSolution) {
+  const RingingPair p =
+      ring_twice([](IntegratorOptions& o, bool second) { o.reuse_jacobian = second; });
+  RecordProperty("error", std::to_string(p.error / std::abs(p.v0)));
+  RecordProperty("difference", std::to_string(p.difference / std::abs(p.v0)));
+  EXPECT_EQ(p.runs[0].jacobian_reuses, 0);
+  EXPECT_GT(p.runs[1].jacobian_reuses, p.runs[1].jacobian_evaluations / 2);
   // Measured: error 2.1 % of v0 (the joint compliance's and BDF2's phase over six
   // periods), difference 0.045 %.
-  EXPECT_LT(difference, 0.1 * error) << difference / std::abs(v0) << " " << error / std::abs(v0);
+  EXPECT_LT(p.difference, 0.1 * p.error)
+      << p.difference / std::abs(p.v0) << " " << p.error / std::abs(p.v0);
+}
+
+// The pinned chain's iteration matrix is a chain of bodies: factorised by blocks or by
+// KLU, the solves differ by rounding, which moves the steps a little: two solutions
+// within the error control, as above.
+TEST(Multibody, ChainFactorisationFollowsTheSameSolution) {
+  const RingingPair p =
+      ring_twice([](IntegratorOptions& o, bool second) { o.chain_factorisation = second; });
+  RecordProperty("difference", std::to_string(p.difference / std::abs(p.v0)));
+  EXPECT_EQ(p.runs[0].chain_factorisations, 0);
+  EXPECT_EQ(p.runs[1].chain_factorisations, p.runs[1].jacobian_evaluations);
+  // Measured: difference 0.017 % of v0 (error 2.1 %).
+  EXPECT_LT(p.difference, 0.1 * p.error)
+      << p.difference / std::abs(p.v0) << " " << p.error / std::abs(p.v0);
 }
 
 }  // namespace

@@ -407,7 +407,8 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   MatrixPtr matrix(
       check_created(SUNSparseMatrix(n, n, capacity, CSC_MAT, ctx.get()), "sparse Jacobian"));
   install_sparse_matrix_kernels(matrix.get(), data.fixed);
-  SolverPtr solver(check_created(make_klu_solver(ctx.get()), "KLU solver"));
+  SolverPtr solver(
+      check_created(make_klu_solver(ctx.get(), options.chain_factorisation), "KLU solver"));
   check(IDASetLinearSolver(mem.get(), solver.get(), matrix.get()), "IDASetLinearSolver", t0);
   check(IDASetJacFn(mem.get(), jacobian_callback), "IDASetJacFn", t0);
   check(IDASetId(mem.get(), id.get()), "IDASetId", t0);
@@ -675,6 +676,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   // Totals and the final state.
   accumulate(stats, read_counters(mem.get()), since);
   stats.jacobian_reuses = data.dfdy_reuses;
+  stats.chain_factorisations = klu_solver_chain_setups(solver.get());
   sunrealtype last = 0.0;
   if (IDAGetLastStep(mem.get(), &last) == IDA_SUCCESS) stats.last_step_s = last;
   std::copy(N_VGetArrayPointer(y_cur.get()), N_VGetArrayPointer(y_cur.get()) + n, y0.begin());

@@ -1,5 +1,7 @@
 #include "klu_solver.hpp"
 
+#include "chain_factor.hpp"
+
 #include <klu.h>
 #include <nvector/nvector_serial.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -38,10 +40,17 @@ struct KluContent {
   klu_l_common common{};
   klu_l_symbolic* symbolic = nullptr;
   klu_l_numeric* numeric = nullptr;
+  bool analysed = false;               // the pattern below is analysed
   std::vector<sunindextype> pointers;  // pattern of the analysis (of J)
   std::vector<sunindextype> indices;
   bool reduced = false;  // factorising S (J has the second-order form) rather than J
   SecondOrder schur;
+  // The chain factorisation, tried first where the matrix factorised has its form (KLU
+  // analyses the pattern only when it is needed: a pattern of another form, or a chain
+  // factorisation refused).
+  bool chain_allowed = true, chain_form = false, chained = false;  // chained: the last setup
+  ChainFactor chain;
+  long chain_setups = 0;
   sunindextype last_flag = 0;
 
   void clear_numeric() {
@@ -50,6 +59,7 @@ struct KluContent {
   void clear() {
     clear_numeric();
     if (symbolic != nullptr) klu_l_free_symbolic(&symbolic, &common);
+    analysed = false;
   }
 };
 
@@ -138,7 +148,7 @@ int initialize(SUNLinearSolver s) {
 
 bool same_pattern(const KluContent& c, sunindextype n, const sunindextype* p,
                   const sunindextype* i) {
-  return c.symbolic != nullptr && c.pointers.size() == static_cast<std::size_t>(n + 1) &&
+  return c.analysed && c.pointers.size() == static_cast<std::size_t>(n + 1) &&
          std::equal(p, p + n + 1, c.pointers.begin()) &&
          c.indices.size() == static_cast<std::size_t>(p[n]) &&
          std::equal(i, i + p[n], c.indices.begin());
@@ -154,14 +164,16 @@ int setup(SUNLinearSolver s, SUNMatrix a) {
   if (!same_pattern(c, n, p, i)) {
     c.clear();
     c.reduced = second_order_form(n, p, i, c.schur);
-    c.symbolic = c.reduced ? klu_l_analyze(c.schur.h, c.schur.pointers.data(),
-                                           c.schur.indices.data(), &c.common)
-                           : klu_l_analyze(n, p, i, &c.common);
-    if (c.symbolic == nullptr) return c.last_flag = SUNLS_PACKAGE_FAIL_UNREC;
+    c.chain_form =
+        c.chain_allowed &&
+        (c.reduced ? c.chain.analyse(c.schur.h, c.schur.pointers.data(), c.schur.indices.data())
+                   : c.chain.analyse(n, p, i));
     c.pointers.assign(p, p + n + 1);
     c.indices.assign(i, i + p[n]);
+    c.analysed = true;
   }
   // The matrix factorised: S or J itself.
+  const sunindextype fn = c.reduced ? c.schur.h : n;
   sunindextype* fp = p;
   sunindextype* fi = i;
   double* fx = x;
@@ -170,6 +182,15 @@ int setup(SUNLinearSolver s, SUNMatrix a) {
     fp = c.schur.pointers.data();
     fi = c.schur.indices.data();
     fx = c.schur.values.data();
+  }
+  c.chained = c.chain_form && c.chain.factor(fx);
+  if (c.chained) {
+    ++c.chain_setups;
+    return c.last_flag = 0;
+  }
+  if (c.symbolic == nullptr) {
+    c.symbolic = klu_l_analyze(fn, fp, fi, &c.common);
+    if (c.symbolic == nullptr) return c.last_flag = SUNLS_PACKAGE_FAIL_UNREC;
   }
   if (c.numeric != nullptr && klu_l_refactor(fp, fi, fx, c.symbolic, c.numeric, &c.common) &&
       klu_l_rcond(c.symbolic, c.numeric, &c.common) && c.common.rcond >= kRefactorRcond) {
@@ -187,13 +208,15 @@ int setup(SUNLinearSolver s, SUNMatrix a) {
 
 int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*tol*/) {
   KluContent& c = *content(s);
-  if (c.numeric == nullptr) return c.last_flag = SUNLS_PACKAGE_FAIL_UNREC;
+  if (!c.chained && c.numeric == nullptr) return c.last_flag = SUNLS_PACKAGE_FAIL_UNREC;
   const sunindextype n = SUNSparseMatrix_Columns(a);
   double* xd = N_VGetArrayPointer(x);
   const double* bd = N_VGetArrayPointer(b);
   if (!c.reduced) {
     if (xd != bd) std::copy(bd, bd + n, xd);
-    if (!klu_l_solve(c.symbolic, c.numeric, n, 1, xd, &c.common)) {
+    if (c.chained) {
+      c.chain.solve(xd);
+    } else if (!klu_l_solve(c.symbolic, c.numeric, n, 1, xd, &c.common)) {
       return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
     }
     return c.last_flag = 0;
@@ -209,7 +232,9 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*
     }
     rhs[row] = sum;
   }
-  if (!klu_l_solve(c.symbolic, c.numeric, h, 1, rhs, &c.common)) {
+  if (c.chained) {
+    c.chain.solve(rhs);
+  } else if (!klu_l_solve(c.symbolic, c.numeric, h, 1, rhs, &c.common)) {
     return c.last_flag = SUNLS_PACKAGE_FAIL_REC;
   }
   for (sunindextype j = 0; j < h; ++j) xd[j] = (bd[j] - r.e[j] * rhs[j]) / r.d[j];
@@ -234,7 +259,11 @@ int free_solver(SUNLinearSolver s) {
 
 bool klu_solver_reduced(SUNLinearSolver s) { return content(s)->reduced; }
 
-SUNLinearSolver make_klu_solver(SUNContext ctx) {
+bool klu_solver_chained(SUNLinearSolver s) { return content(s)->chained; }
+
+long klu_solver_chain_setups(SUNLinearSolver s) { return content(s)->chain_setups; }
+
+SUNLinearSolver make_klu_solver(SUNContext ctx, bool chain) {
   SUNLinearSolver s = SUNLinSolNewEmpty(ctx);
   if (s == nullptr) return nullptr;
   auto* c = new (std::nothrow) KluContent;
@@ -243,6 +272,7 @@ SUNLinearSolver make_klu_solver(SUNContext ctx) {
     SUNLinSolFreeEmpty(s);
     return nullptr;
   }
+  c->chain_allowed = chain;
   s->content = c;
   s->ops->gettype = get_type;
   s->ops->getid = get_id;

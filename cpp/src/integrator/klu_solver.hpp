@@ -21,11 +21,19 @@
 namespace beltcore {
 
 /// Creates the solver (owned by the caller: free with SUNLinSolFree). Returns nullptr if
-/// out of memory.
-SUNLinearSolver make_klu_solver(SUNContext ctx);
+/// out of memory. With `chain`, a matrix (J, or S above) of the chain form of
+/// chain_factor.hpp is factorised by blocks, with KLU only where that factorisation
+/// refuses a pivot.
+SUNLinearSolver make_klu_solver(SUNContext ctx, bool chain = true);
 
 /// Whether the solver's last setup factorised the Schur complement of a second-order
 /// iteration matrix (see above) rather than the matrix itself.
 bool klu_solver_reduced(SUNLinearSolver s);
+
+/// Whether the solver's last setup was the chain factorisation (rather than KLU's).
+bool klu_solver_chained(SUNLinearSolver s);
+
+/// Setups factorised by chain blocks since the solver was made.
+long klu_solver_chain_setups(SUNLinearSolver s);
 
 }  // namespace beltcore

@@ -33,6 +33,9 @@ struct IntegratorOptions {
   /// A setup for a new cj alone (within an IDA life, no Newton failure since) refreshes the
   /// iteration matrix dF/dy + cj dF/dy' from the last dF/dy, where dF/dy' is constant.
   bool reuse_jacobian = true;
+  /// Factorise an iteration matrix shaped like a chain of planar bodies by 3 x 3 blocks
+  /// (src/integrator/chain_factor.hpp), with KLU for other matrices; off: KLU always.
+  bool chain_factorisation = true;
   /// Compute consistent algebraic components and y' at t0 (IDACalcIC, IDA_YA_YDP_INIT)
   /// before integrating. Off: y0, y'0 must be consistent already.
   bool compute_initial_conditions = false;
@@ -44,6 +47,7 @@ struct IntegratorStats {
   long residual_evaluations = 0;  ///< including those for the Jacobian, if any
   long jacobian_evaluations = 0;  ///< iteration matrices set up (IDA's count)
   long jacobian_reuses = 0;       ///< of them, refreshed for a new cj from the last dF/dy
+  long chain_factorisations = 0;  ///< of them, factorised by chain blocks (the others by KLU)
   long error_test_failures = 0;
   long nonlinear_convergence_failures = 0;
   long nonlinear_iterations = 0;
