@@ -489,13 +489,22 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   int roots = 0;
   std::vector<int> direction, found(1, 0), crossed;
   std::vector<double> g_lo, g_hi, g_mid;
+  // The roots at the end t_end of the interval last checked, kept for the rest of that
+  // interval after an event that needs no restart: only the roots of the elements whose
+  // modes the events since changed (found_since) are evaluated there again.
+  std::vector<double> g_end;
+  std::vector<int> found_since;
+  bool end_known = false;
+  double t_end = t0;
   auto size_roots = [&] {
     roots = system.root_count();
     direction.assign(roots, 0);
     if (roots > 0) system.root_directions(direction.data());
     g_lo.assign(roots, 1.0);
-    g_hi = g_mid = g_lo;
+    g_hi = g_mid = g_end = g_lo;
     found.assign(std::max(roots, 1), 0);
+    found_since = found;
+    end_known = false;
   };
   // A crossing from a to b that the root's direction reports (a start at 0 is none).
   auto crosses = [&](int i, double a, double b) {
@@ -511,6 +520,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
     const DaeSystem::RootChange change =
         system.refresh_roots(t, N_VGetArrayPointer(y_cur.get()), horizon);
     if (change == DaeSystem::RootChange::kNone) return;
+    end_known = false;
     if (change == DaeSystem::RootChange::kResized) {
       size_roots();
     } else {
@@ -611,7 +621,15 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
       }
       crossed.clear();
       if (roots > 0) {
-        evaluate_roots(t_hi, y_hi.get(), yp_hi.get(), g_hi.data());
+        if (end_known && t_hi == t_end) {
+          std::copy(g_end.begin(), g_end.end(), g_hi.begin());
+          system.roots_after_event(t_hi, N_VGetArrayPointer(y_hi.get()),
+                                   N_VGetArrayPointer(yp_hi.get()), found_since.data(),
+                                   g_hi.data());
+        } else {
+          evaluate_roots(t_hi, y_hi.get(), yp_hi.get(), g_hi.data());
+        }
+        end_known = false;
         for (int i = 0; i < roots; ++i) {
           if (crosses(i, g_lo[i], g_hi[i])) crossed.push_back(i);
         }
@@ -625,6 +643,10 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
       }
       // An event: the first crossing, and any root that crossed before it unseen (out and
       // back within the interval: checked on all the roots at the event).
+      std::copy(g_hi.begin(), g_hi.end(), g_end.begin());
+      std::fill(found_since.begin(), found_since.end(), 0);
+      end_known = true;
+      t_end = t_hi;
       while (true) {
         locate(t_cur, t_hi);
         evaluate_roots(t_hi, y_hi.get(), yp_hi.get(), g_mid.data());
@@ -658,10 +680,14 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         restart(t_cur);
         consistent_ic(t_cur, tk);
         t_ida = t_cur;
+        end_known = false;
         // The roots under the new modes (of a state the initial conditions may move).
         evaluate_roots(t_cur, y_cur.get(), yp_cur.get(), g_lo.data());
       } else {
         // The roots under the new modes, from those under the old (g_mid, at the event).
+        for (int i = 0; i < roots; ++i) {
+          if (found[i] != 0) found_since[i] = found[i];
+        }
         std::copy(g_mid.begin(), g_mid.end(), g_lo.begin());
         system.roots_after_event(t_cur, N_VGetArrayPointer(y_cur.get()),
                                  N_VGetArrayPointer(yp_cur.get()), found.data(), g_lo.data());
