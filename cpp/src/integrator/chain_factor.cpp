@@ -89,7 +89,7 @@ bool ChainFactor::analyse(sunindextype n, const sunindextype* p, const sunindext
       } else if (br >= 0) {
         at = b_at_ + br * kBlock + sr + static_cast<std::size_t>(rows) * sc;
       } else if (bc >= 0) {
-        at = c_at_ + sr + static_cast<std::size_t>(m) * (bc * kBlock + sc);
+        at = c_at_ + bc * kBlock + sc + static_cast<std::size_t>(rows) * sr;
       } else {
         at = z_at_ + sr + static_cast<std::size_t>(m) * sc;
       }
@@ -103,6 +103,8 @@ bool ChainFactor::analyse(sunindextype n, const sunindextype* p, const sunindext
   schur_.setZero(m, m);
   work_.setZero(rows);
   border_work_.setZero(m);
+  product_.setZero(rows + m);
+  columns_.setZero(rows);
   return true;
 }
 
@@ -134,7 +136,8 @@ bool ChainFactor::factor(const double* x) {
   tb_ = Eigen::Map<const Eigen::MatrixXd>(values_.data() + b_at_, rows, m);
   for (int j = 0; j < m; ++j) chain_solve(tb_.col(j).data());
   schur_ = Eigen::Map<const Eigen::MatrixXd>(values_.data() + z_at_, m, m);
-  schur_.noalias() -= Eigen::Map<const Eigen::MatrixXd>(values_.data() + c_at_, m, rows) * tb_;
+  schur_.noalias() -=
+      Eigen::Map<const Eigen::MatrixXd>(values_.data() + c_at_, rows, m).transpose() * tb_;
   border_lu_.compute(schur_);
   return border_lu_.rcond() > kBorderRcond;
 }
@@ -168,13 +171,43 @@ void ChainFactor::solve(double* b) const {
     // x_b = Z'^-1 (b_b - C T^-1 b), x = T^-1 b - (T^-1 B) x_b.
     for (int j = 0; j < m; ++j) border_work_[j] = b[border_unknowns_[j]];
     border_work_.noalias() -=
-        Eigen::Map<const Eigen::MatrixXd>(values_.data() + c_at_, m, rows) * work_;
+        Eigen::Map<const Eigen::MatrixXd>(values_.data() + c_at_, rows, m).transpose() * work_;
     const Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxBorder, 1> xb =
         border_lu_.solve(border_work_);
     work_.noalias() -= tb_ * xb;
     for (int j = 0; j < m; ++j) b[border_unknowns_[j]] = xb[j];
   }
   for (int k = 0; k < rows; ++k) b[chain_unknowns_[k]] = work_[k];
+}
+
+void ChainFactor::multiply_subtract(const double* mv, const double* x, double* y) const {
+  const int nb = blocks_, m = border_, nn = kBlock * kBlock, rows = nb * kBlock;
+  // x by chain places then border places; M x in the same order.
+  double* xs = product_.data();
+  for (int k = 0; k < rows; ++k) xs[k] = x[chain_unknowns_[k]];
+  for (int j = 0; j < m; ++j) xs[rows + j] = x[border_unknowns_[j]];
+  for (int k = 0; k < nb; ++k) {
+    const double* a = mv + static_cast<std::size_t>(k) * 3 * nn;
+    Vector3 sum = Eigen::Map<const Matrix3>(a) * Eigen::Map<const Vector3>(xs + k * kBlock);
+    if (k > 0) {
+      sum.noalias() +=
+          Eigen::Map<const Matrix3>(a + nn) * Eigen::Map<const Vector3>(xs + (k - 1) * kBlock);
+    }
+    if (k + 1 < nb) {
+      sum.noalias() +=
+          Eigen::Map<const Matrix3>(a + 2 * nn) * Eigen::Map<const Vector3>(xs + (k + 1) * kBlock);
+    }
+    const int* unknowns = chain_unknowns_.data() + k * kBlock;
+    for (int s = 0; s < kBlock; ++s) y[unknowns[s]] -= sum[s];
+  }
+  if (m == 0) return;
+  const Eigen::Map<const Eigen::VectorXd> chain(xs, rows), border(xs + rows, m);
+  columns_.noalias() = Eigen::Map<const Eigen::MatrixXd>(mv + b_at_, rows, m) * border;
+  for (int k = 0; k < rows; ++k) y[chain_unknowns_[k]] -= columns_[k];
+  const Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxBorder, 1> rows_part =
+      Eigen::Map<const Eigen::MatrixXd>(mv + c_at_, rows, m).transpose() * chain +
+      Eigen::Map<const Eigen::MatrixXd>(mv + z_at_, m, m) * border;
+  for (int j = 0; j < m; ++j) y[border_unknowns_[j]] -= rows_part[j];
 }
 
 }  // namespace beltcore

@@ -47,6 +47,13 @@ class ChainFactor {
   /// Solves A x = b in place (length n) with the last factorisation that succeeded.
   void solve(double* b) const;
 
+  /// Another matrix of the analysed pattern laid out by chain blocks: layout_size()
+  /// values, entry e (of the pattern's compressed columns) at place(e), zero elsewhere.
+  std::size_t layout_size() const { return values_.size(); }
+  int place(sunindextype e) const { return destination_[e]; }
+  /// y -= M x for such a matrix M (x, y of length n, distinct).
+  void multiply_subtract(const double* m, const double* x, double* y) const;
+
   /// Chain blocks and border unknowns of the analysed pattern.
   int blocks() const { return blocks_; }
   int border() const { return border_; }
@@ -61,8 +68,8 @@ class ChainFactor {
   std::vector<int> destination_;      // (entries) each entry's place in values_
   // The matrix's values: per chain block its own block D, the block L to the one before
   // and U to the one after (3 x 3 each, column-major); then B (3 blocks x border) and C
-  // (border x 3 blocks), then Z (border x border), all column-major. Places outside the
-  // pattern stay zero.
+  // (stored transposed, 3 blocks x border), then Z (border x border), all column-major.
+  // Places outside the pattern stay zero.
   std::vector<double> values_;
   std::size_t b_at_ = 0, c_at_ = 0, z_at_ = 0;
   // The factorisation: per block the inverse pivot block P^-1 and G = P^-1 U; T^-1 B
@@ -70,7 +77,7 @@ class ChainFactor {
   std::vector<double> inverse_, g_;
   Eigen::MatrixXd tb_, schur_;
   Eigen::PartialPivLU<Eigen::MatrixXd> border_lu_;
-  mutable Eigen::VectorXd work_, border_work_;
+  mutable Eigen::VectorXd work_, border_work_, product_, columns_;
 };
 
 }  // namespace beltcore

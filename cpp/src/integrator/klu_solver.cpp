@@ -31,9 +31,12 @@ struct SecondOrder {
   std::vector<sunindextype> pointers, indices;   // S, compressed columns
   std::vector<double> values, d, e, work;        // S's values, D, E, a right-hand side
   // A D^-1 without its zeros (most of the pattern: contacts out of touch), by rows (each
-  // row's entries by ascending column), and a count per row to build it.
+  // row's entries by ascending column), and a count per row to build it; or, where S
+  // has the chain form, laid out by S's chain blocks (A's pattern is part of S's).
   std::vector<sunindextype> ad_pointers, ad_columns, ad_fill;
   std::vector<double> ad_values;
+  const ChainFactor* chain = nullptr;
+  std::vector<double> ad_layout;
 };
 
 struct KluContent {
@@ -114,13 +117,21 @@ bool reduce(const sunindextype* p, const sunindextype* i, const double* x, Secon
     r.e[j] = x[r.coupling[j]];
     if (r.d[j] == 0.0) return false;
     const double scale = -r.e[j] / r.d[j];
-    for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) {
-      if (x[k] == 0.0) continue;
-      r.values[r.slot[k]] += x[k] * scale;
-      ++r.ad_pointers[i[k] - h + 1];
+    if (r.chain != nullptr) {
+      for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) {
+        r.values[r.slot[k]] += x[k] * scale;
+        r.ad_layout[r.chain->place(r.slot[k])] = x[k] / r.d[j];
+      }
+    } else {
+      for (sunindextype k = p[j] + 1; k < p[j + 1]; ++k) {
+        if (x[k] == 0.0) continue;
+        r.values[r.slot[k]] += x[k] * scale;
+        ++r.ad_pointers[i[k] - h + 1];
+      }
     }
     for (sunindextype k = p[h + j] + 1; k < p[h + j + 1]; ++k) r.values[r.slot[k]] += x[k];
   }
+  if (r.chain != nullptr) return true;
   // A D^-1 by rows: the columns visited in ascending order land in ascending order.
   for (sunindextype row = 0; row < h; ++row) r.ad_pointers[row + 1] += r.ad_pointers[row];
   r.ad_fill.assign(r.ad_pointers.begin(), r.ad_pointers.end() - 1);
@@ -168,6 +179,8 @@ int setup(SUNLinearSolver s, SUNMatrix a) {
         c.chain_allowed &&
         (c.reduced ? c.chain.analyse(c.schur.h, c.schur.pointers.data(), c.schur.indices.data())
                    : c.chain.analyse(n, p, i));
+    c.schur.chain = c.reduced && c.chain_form ? &c.chain : nullptr;
+    c.schur.ad_layout.assign(c.schur.chain != nullptr ? c.chain.layout_size() : 0, 0.0);
     c.pointers.assign(p, p + n + 1);
     c.indices.assign(i, i + p[n]);
     c.analysed = true;
@@ -225,7 +238,11 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*
   SecondOrder& r = c.schur;
   const sunindextype h = r.h;
   double* rhs = r.work.data();
-  for (sunindextype row = 0; row < h; ++row) {
+  if (r.chain != nullptr) {
+    std::copy(bd + h, bd + 2 * h, rhs);
+    r.chain->multiply_subtract(r.ad_layout.data(), bd, rhs);
+  }
+  for (sunindextype row = 0; r.chain == nullptr && row < h; ++row) {
     double sum = bd[h + row];  // minus the row's terms in ascending column order
     for (sunindextype k = r.ad_pointers[row]; k < r.ad_pointers[row + 1]; ++k) {
       sum -= r.ad_values[k] * bd[r.ad_columns[k]];
