@@ -95,13 +95,17 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
           2 * (ends[side] >= 0 ? ends[side] : static_cast<int>(bodies_.size()));
     }
     // The element's Jacobian block: its forces on free coordinates (0..5: a's, then b's),
-    // by its free inputs (0..11).
+    // by its free inputs (0..11), of its structure.
     JacobianBlock& block = jacobian_blocks_[e];
+    const unsigned inputs = elements_[e]->jacobian_inputs();
+    const unsigned outputs = elements_[e]->jacobian_outputs();
     for (int j = 0; j < 12; ++j) {
-      if (gather_map_[e][j] >= 0) block.columns[block.column_count++] = j;
+      if (gather_map_[e][j] >= 0 && (inputs >> j & 1u)) block.columns[block.column_count++] = j;
     }
     for (int o = 0; o < 6; ++o) {
-      if (gather_map_[e][o < 3 ? o : o + 3] >= 0) block.rows[block.row_count++] = o;
+      if (gather_map_[e][o < 3 ? o : o + 3] >= 0 && (outputs >> o & 1u)) {
+        block.rows[block.row_count++] = o;
+      }
     }
   }
 }

@@ -83,6 +83,12 @@ class ForceElement {
   virtual void forces(double t, const double* z, double* f) const = 0;
   /// The same with derivatives.
   virtual void forces(double t, const ElementAd* z, ElementAd* f) const = 0;
+  /// The element's Jacobian structure as bit masks: bit o of jacobian_outputs() for each
+  /// force f[o] (0..5) that can be non-zero, bit j of jacobian_inputs() for each input z[j]
+  /// (0..11) the forces depend on. The other derivatives are zero at every state and
+  /// are left out of the Jacobian. Default: all.
+  virtual unsigned jacobian_outputs() const { return 0x3Fu; }
+  virtual unsigned jacobian_inputs() const { return 0xFFFu; }
   /// True when the element certainly exerts no force at inputs z (coordinates only: it
   /// reads no rotation z[12..15]) in its current modes
   /// (its Jacobian block is then zero and is not differentiated).
@@ -313,6 +319,9 @@ class RotarySpringDamper : public ForceElementT<RotarySpringDamper> {
   void compute(double t, const S* z, S* f) const;
   double potential_energy(const double* z) const override;
   double dissipated_power(double t, const double* z) const override;
+  /// Torques on the two angles from the angles and speeds.
+  unsigned jacobian_outputs() const override { return 1u << 2 | 1u << 5; }
+  unsigned jacobian_inputs() const override { return 1u << 2 | 1u << 5 | 1u << 8 | 1u << 11; }
 
  private:
   double k_, c_, rest_;
@@ -331,6 +340,9 @@ class AppliedTorque : public ForceElementT<AppliedTorque> {
   AppliedTorque(int body, Law law);
   template <typename S>
   void compute(double t, const S* z, S* f) const;
+  /// A torque on the body's angle from its angle and speed.
+  unsigned jacobian_outputs() const override { return 1u << 2; }
+  unsigned jacobian_inputs() const override { return 1u << 2 | 1u << 5; }
 
  private:
   Law law_;
