@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/SparseCore>
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 
 #include "beltcore/integrator/ida_integrator.hpp"
 
@@ -170,6 +172,28 @@ INSTANTIATE_TEST_SUITE_P(Modes, PinnedChainModes, ::testing::Values(1, 2, 3));
 
 namespace beltcore {
 namespace {
+
+// The rotation turned by a small angle without the math library, against the library's
+// cosine and sine of the sum in extended precision, over angles of many turns.
+TEST(Planar, TurnedByMatchesTheLibrary) {
+  double worst = 0.0;
+  for (int i = -200; i <= 200; ++i) {
+    const double theta0 = 0.2537 * i;  // up to 51 rad
+    const planar::Rotation<double> r0 = planar::rotation(theta0);
+    for (int j = -64; j <= 64; ++j) {
+      const double d = planar::kTurnSeriesAngle * j / 64.0;
+      const planar::Rotation<double> r = planar::turned_by(r0, d);
+      const long double sum = static_cast<long double>(theta0) + static_cast<long double>(d);
+      worst = std::max({worst, std::abs(static_cast<double>(r.c - std::cos(sum))),
+                        std::abs(static_cast<double>(r.s - std::sin(sum)))});
+    }
+  }
+  RecordProperty("worst_in_epsilons",
+                 std::to_string(worst / std::numeric_limits<double>::epsilon()));
+  // The reference's own rounding (half an ulp each of cos and sin) through two products
+  // and a sum: an ulp or two of 1 (epsilon 2.2e-16). Measured: 0.89 epsilon.
+  EXPECT_LT(worst, 2.0 * std::numeric_limits<double>::epsilon()) << worst;
+}
 
 // The pinned chain ringing in its first mode, run twice with options that should not
 // change the solution (`vary` sets them for the second run): each run's velocity probe

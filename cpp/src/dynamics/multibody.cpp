@@ -1,6 +1,8 @@
 #include "beltcore/dynamics/multibody.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include "beltcore/common/error.hpp"
@@ -68,6 +70,11 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   }
   rotation_flat_.assign(2 * angle_flat_.size(), 0.0);
   rotation_flat_[2 * bodies_.size()] = 1.0;  // the missing body's angle 0, for every pass
+  // No reference yet (NaN angles): the first rotation of each body is the library's.
+  reference_angle_.assign(angle_flat_.size(), std::numeric_limits<double>::quiet_NaN());
+  reference_cos_.assign(angle_flat_.size(), 1.0);
+  reference_sin_.assign(angle_flat_.size(), 0.0);
+  angles_.assign(angle_flat_.size(), 0.0);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int ends[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
     for (int j = 0; j < 12; ++j) {
@@ -208,7 +215,10 @@ void MultibodySystem::body_state(int body, double t, const double* y, double* q,
 
 void MultibodySystem::gather(int element, double t, const double* y, double* z) const {
   gather_coordinates(element, t, y, z);
-  fill_input_rotations(z);
+  const std::array<int, 2>& at = rotation_map_[element];
+  rotate_body(at[0] / 2, z[2]);
+  rotate_body(at[1] / 2, z[8]);
+  rotations_of(element, z);
 }
 
 void MultibodySystem::gather_coordinates(int element, double t, const double* y, double* z) const {
@@ -326,6 +336,45 @@ void MultibodySystem::list_watched() {
   }
 }
 
+void MultibodySystem::rotate_body(std::size_t b, double angle) const {
+  // Teeth turn at most about 1/64 rad in ten steps (a tooth on the crank at 2000 r/min),
+  // so the library is called rarely.
+  const double d = angle - reference_angle_[b];
+  if (!(std::abs(d) <= planar::kTurnSeriesAngle)) {
+    // Beyond the series (or no reference yet): the library's value, the new reference.
+    reference_angle_[b] = angle;
+    reference_cos_[b] = rotation_flat_[2 * b] = std::cos(angle);
+    reference_sin_[b] = rotation_flat_[2 * b + 1] = std::sin(angle);
+    return;
+  }
+  const planar::Rotation<double> r = planar::turned_by({reference_cos_[b], reference_sin_[b]}, d);
+  rotation_flat_[2 * b] = r.c;
+  rotation_flat_[2 * b + 1] = r.s;
+}
+
+void MultibodySystem::rotate_bodies() const {
+  const std::size_t count = angles_.size();
+  // New references where the series would not do, then the series for all (from a
+  // reference just set, d = 0: its exact cosine and sine).
+  for (std::size_t b = 0; b < count; ++b) {
+    if (!(std::abs(angles_[b] - reference_angle_[b]) <= planar::kTurnSeriesAngle)) {
+      reference_angle_[b] = angles_[b];
+      reference_cos_[b] = std::cos(angles_[b]);
+      reference_sin_[b] = std::sin(angles_[b]);
+    }
+  }
+  const double* angle = angles_.data();
+  const double* a0 = reference_angle_.data();
+  const double* c0 = reference_cos_.data();
+  const double* s0 = reference_sin_.data();
+  double* cs = rotation_flat_.data();
+  for (std::size_t b = 0; b < count; ++b) {
+    const planar::Rotation<double> r = planar::turned_by({c0[b], s0[b]}, angle[b] - a0[b]);
+    cs[2 * b] = r.c;
+    cs[2 * b + 1] = r.s;
+  }
+}
+
 void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, double* g) {
   double z[kElementInputs];
   // Free pool slots (and the unused ends of blocks) hold a constant positive value.
@@ -334,9 +383,7 @@ void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, dou
   update_prescribed(t);
   for (const int b : watched_bodies_) {
     const int i = index_[3 * b + 2];
-    const double angle = i >= 0 ? y[i] : prescribed_state_[6 * b + 2];
-    rotation_flat_[2 * b] = std::cos(angle);
-    rotation_flat_[2 * b + 1] = std::sin(angle);
+    rotate_body(b, i >= 0 ? y[i] : prescribed_state_[6 * b + 2]);
   }
   for (const int e : watched_elements_) {
     gather_coordinates(e, t, y, z);
@@ -456,11 +503,8 @@ void MultibodySystem::generalized_forces(double t, const double* y, double* f_to
   std::copy(y, y + n2, flat_.begin());
   std::copy(prescribed_state_.begin(), prescribed_state_.end(), flat_.begin() + n2);
   // Every body's rotation once (each tooth's joints and contacts share it).
-  for (std::size_t b = 0; b < angle_flat_.size(); ++b) {
-    const double angle = flat_[angle_flat_[b]];
-    rotation_flat_[2 * b] = std::cos(angle);
-    rotation_flat_[2 * b + 1] = std::sin(angle);
-  }
+  for (std::size_t b = 0; b < angle_flat_.size(); ++b) angles_[b] = flat_[angle_flat_[b]];
+  rotate_bodies();
   double z[kElementInputs];
   double f[6];
   for (std::size_t e = 0; e < elements_.size(); ++e) {

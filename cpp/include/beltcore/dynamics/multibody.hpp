@@ -268,6 +268,13 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> angle_flat_;
   mutable std::vector<double> rotation_flat_;
   std::vector<std::array<int, 2>> rotation_map_;
+  // Body b's cosine and sine at `angle` into rotation_flat_, from the reference kept for
+  // it: the angle, cosine and sine the math library last gave (reference_angle_, _cos_,
+  // _sin_, per body), rotated by the difference's power series while that stays small.
+  void rotate_body(std::size_t b, double angle) const;
+  // The same for every body, at the angles in angles_ (per body).
+  void rotate_bodies() const;
+  mutable std::vector<double> reference_angle_, reference_cos_, reference_sin_, angles_;
   // An element's z[12..15] from rotation_flat_ (filled for its bodies).
   void rotations_of(int element, double* z) const {
     const std::array<int, 2>& at = rotation_map_[element];

@@ -58,6 +58,26 @@ Rotation<S> rotation(const S& theta) {
   return {cos(theta), sin(theta)};
 }
 
+/// Largest angle step of turned_by: below it the series' first term left out is under
+/// 1e-22 of sin d and cos d.
+inline constexpr double kTurnSeriesAngle = 1.0 / 64.0;
+
+/// The rotation r0 turned further by the angle d, |d| <= kTurnSeriesAngle, without the
+/// math library: sin d and cos d by their series to d^9 and d^8, so the result is
+/// cos(theta0 + d), sin(theta0 + d) within the rounding of the last products (an ulp or
+/// two of 1) when r0 is the rotation of theta0.
+inline Rotation<double> turned_by(const Rotation<double>& r0, double d) {
+  const double d2 = d * d;
+  const double s =
+      d *
+      (1.0 - d2 * (1.0 / 6.0) *
+                 (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0) * (1.0 - d2 * (1.0 / 72.0)))));
+  const double c =
+      1.0 -
+      d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+  return {r0.c * c - r0.s * s, r0.s * c + r0.c * s};
+}
+
 /// Body-fixed vector (local, in the body frame) rotated into the global frame.
 template <typename S>
 Vec<S> rotate(const Rotation<S>& r, double local_x, double local_y) {
