@@ -49,6 +49,7 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   // cache (a missing body b reads the cache's trailing zero).
   dormant_.resize(elements_.size());
   for (std::size_t e = 0; e < elements_.size(); ++e) dormant_[e] = elements_[e]->dormant();
+  list_awake();
   const int zero = static_cast<int>(6 * bodies_.size());
   prescribed_state_.assign(6 * bodies_.size() + 1, 0.0);
   for (int c = 0; c < static_cast<int>(index_.size()); ++c) {
@@ -428,7 +429,7 @@ void MultibodySystem::root_directions(int* direction) const {
 bool MultibodySystem::handle_event(double t, const int* found, double* y, double* /*yp*/) {
   // Only the modes change: the state is continuous across an event. A re-initialisation
   // restarts IDA on the new (smooth) force law.
-  bool changed = false;
+  bool changed = false, woken = false;
   double z[kElementInputs];
   for (const int e : watched_elements_) {
     const int count = elements_[e]->root_count();
@@ -438,9 +439,19 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
     if (!any) continue;
     gather(e, t, y, z);
     changed |= elements_[e]->update_modes(t, mine, z);
-    dormant_[e] = elements_[e]->dormant();
+    const char dormant = elements_[e]->dormant() ? 1 : 0;
+    woken |= dormant != dormant_[e];
+    dormant_[e] = dormant;
   }
+  if (woken) list_awake();
   return changed;
+}
+
+void MultibodySystem::list_awake() {
+  awake_.clear();
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    if (!dormant_[e]) awake_.push_back(static_cast<int>(e));
+  }
 }
 
 void MultibodySystem::initialise_modes(double t, const double* y) {
@@ -451,6 +462,7 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
     elements_[e]->initialise_modes(t, z);
     dormant_[e] = elements_[e]->dormant();
   }
+  list_awake();
   if (block_size_ == 0) return;  // every root watched all the time
   // Watch afresh: the roots of the elements near their partners now.
   for (std::size_t e = 0; e < elements_.size(); ++e) {
@@ -507,8 +519,7 @@ void MultibodySystem::generalized_forces(double t, const double* y, double* f_to
   rotate_bodies();
   double z[kElementInputs];
   double f[6];
-  for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (dormant_[e]) continue;
+  for (const int e : awake_) {
     const std::array<int, 12>& from = flat_map_[e];
     for (int j = 0; j < 12; ++j) z[j] = flat_[from[j]];
     rotations_of(static_cast<int>(e), z);

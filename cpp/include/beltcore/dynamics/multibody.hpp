@@ -292,8 +292,11 @@ class MultibodySystem : public DaeSystem {
   };
   std::vector<JacobianBlock> jacobian_blocks_;
   // Each element's dormant(), kept where modes change (construction, initialise_modes,
-  // handle_event): the force loops skip dormant elements without asking each of them.
+  // handle_event): the force loops skip dormant elements without asking each of them;
+  // the others in order (awake_), listed again when a flag changes.
   std::vector<char> dormant_;
+  std::vector<int> awake_;
+  void list_awake();
   int free_count_ = 0;
   int root_total_ = 0;
 };
