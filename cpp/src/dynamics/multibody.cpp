@@ -116,6 +116,13 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
       }
     }
   }
+  // visit_jacobian's order: 3 n kinematic and inertial entries, then the blocks.
+  jacobian_offsets_.assign(elements_.size() + 1, 3 * free_count_);
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    jacobian_offsets_[e + 1] =
+        jacobian_offsets_[e] + jacobian_blocks_[e].row_count * jacobian_blocks_[e].column_count;
+  }
+  differentiated_.assign(elements_.size(), 1);
 }
 
 void MultibodySystem::watch_all_roots() {
@@ -263,6 +270,7 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
       gather_coordinates(static_cast<int>(e), t, y, z);
       live = !element.inert(z);
     }
+    if (y != nullptr) differentiated_[e] = live ? 1 : 0;
     if (live) {
       for (int j = 0; j < 12; ++j) {
         z_ad[j].value() = z[j];
@@ -301,6 +309,19 @@ void MultibodySystem::jacobian_values(double t, double cj, const double* y, cons
                                       double* values) {
   std::size_t k = 0;
   visit_jacobian(t, cj, y, [&](int, int, double v) { values[k++] = v; });
+}
+
+void MultibodySystem::jacobian_zero_runs(std::vector<std::pair<int, int>>& runs) const {
+  runs.clear();
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const int begin = jacobian_offsets_[e], end = jacobian_offsets_[e + 1];
+    if (differentiated_[e] || begin == end) continue;
+    if (!runs.empty() && runs.back().second == begin) {
+      runs.back().second = end;
+    } else {
+      runs.emplace_back(begin, end);
+    }
+  }
 }
 
 bool MultibodySystem::jacobian_cj_coefficients(double* coefficients) {

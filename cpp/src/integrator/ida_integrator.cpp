@@ -114,11 +114,16 @@ struct CallbackData {
   Eigen::SparseMatrix<double, Eigen::ColMajor, sunindextype> matrix;
   // Fixed pattern (DaeSystem::jacobian_structure): the compressed columns once, and the
   // slot of each entry in them. The matrix keeps the pattern once written (its zeroing
-  // leaves it alone); the first entry of each slot is assigned, the others added, in the
-  // entries' order.
+  // leaves it alone); its values are zeroed, then the entries added in their order
+  // (those of dF/dy' first: cj_entries), but for the system's zero runs of the entries
+  // last evaluated, found by the place in `ordered` of the first entry at or after each
+  // entry (ordered_at, entries + 1).
   bool fixed = false, pattern_written = false;
   std::vector<sunindextype> fixed_pointers, fixed_indices, slots;
-  std::vector<std::pair<int, int>> firsts, repeats;  // (entry, slot)
+  std::vector<char> first_of_slot;           // (entries) the first entry of its slot
+  std::vector<std::pair<int, int>> ordered;  // (entry, slot), but cj_entries
+  std::vector<int> ordered_at;
+  std::vector<std::pair<int, int>> zero_runs;
   std::vector<double> values;
   // dF/dy' constant (DaeSystem::jacobian_cj_coefficients): the matrix is dF/dy + cj dF/dy',
   // and a setup for a new cj alone reuses the dF/dy last evaluated. It is evaluated afresh
@@ -126,8 +131,7 @@ struct CallbackData {
   // Newton retries at once with a new matrix (counted by the Newton solver), or one that
   // fails the step (counted by IDA, which retries with a shorter step and sets up anew).
   bool cj_split = false, reuse_dfdy = false;  // reuse_dfdy: the option
-  // The entries of dF/dy' (each the first of its slot: firsts holds the others) with
-  // their slot and value.
+  // The entries of dF/dy' (each the first of its slot) with their slot and value.
   struct CjEntry {
     int entry, slot;
     double coefficient;
@@ -179,6 +183,7 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
         if (!data->reuse_dfdy || data->dfdy_life != data->life || data->dfdy_fails != fails) {
           data->system->jacobian_values(t, 0.0, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                         data->dfdy.data());
+          data->system->jacobian_zero_runs(data->zero_runs);
           data->dfdy_life = data->life;
           data->dfdy_fails = fails;
         } else {
@@ -188,15 +193,25 @@ int jacobian_callback(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_
       } else {
         data->system->jacobian_values(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                       data->values.data());
+        data->system->jacobian_zero_runs(data->zero_runs);
       }
       if (!data->pattern_written) {
         std::copy(data->fixed_pointers.begin(), data->fixed_pointers.end(), pointers);
         std::copy(data->fixed_indices.begin(), data->fixed_indices.end(), indices);
         data->pattern_written = true;
       }
+      std::fill(values, values + data->fixed_indices.size(), 0.0);
       for (const auto& c : data->cj_entries) values[c.slot] = entries[c.entry] + cj * c.coefficient;
-      for (const auto& [k, slot] : data->firsts) values[slot] = entries[k];
-      for (const auto& [k, slot] : data->repeats) values[slot] += entries[k];
+      std::size_t next = 0;  // in ordered
+      const auto add_to = [&](std::size_t end) {
+        for (; next < end; ++next)
+          values[data->ordered[next].second] += entries[data->ordered[next].first];
+      };
+      for (const auto& [begin, end] : data->zero_runs) {
+        add_to(data->ordered_at[begin]);
+        next = std::max<std::size_t>(next, data->ordered_at[end]);
+      }
+      add_to(data->ordered.size());
       return 0;
     }
     // Triplets from the system, summed into compressed columns.
@@ -252,15 +267,15 @@ void compress_structure(int n, const std::vector<int>& rows, const std::vector<i
     }
     data.slots[k] = static_cast<sunindextype>(data.fixed_indices.size()) - 1;
   }
-  // Each slot's first entry in the entries' order assigns it, the later ones add.
+  // The entries in their order, each slot's first marked.
   std::vector<char> seen(data.fixed_indices.size(), 0);
-  data.firsts.clear();
-  data.repeats.clear();
+  data.first_of_slot.assign(rows.size(), 0);
+  data.ordered.clear();
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const sunindextype slot = data.slots[k];
-    (seen[slot] ? data.repeats : data.firsts)
-        .emplace_back(static_cast<int>(k), static_cast<int>(slot));
+    data.first_of_slot[k] = seen[slot] ? 0 : 1;
     seen[slot] = 1;
+    data.ordered.emplace_back(static_cast<int>(k), static_cast<int>(slot));
   }
   for (int c = 0; c < n; ++c) data.fixed_pointers[c + 1] += data.fixed_pointers[c];
   data.values.assign(rows.size(), 0.0);
@@ -374,25 +389,31 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   if (data.fixed) {
     std::vector<double> coefficients(data.values.size(), 0.0);
     data.cj_split = system.jacobian_cj_coefficients(coefficients.data());
-    // dF/dy' apart from the firsts; a coefficient on a slot's later entry (not the case
-    // for the systems here) evaluates every setup at its cj instead.
-    std::vector<std::pair<int, int>> firsts;
-    for (const auto& [k, slot] : data.firsts) {
-      if (coefficients[k] != 0.0) {
-        data.cj_entries.push_back({k, slot, coefficients[k]});
-        coefficients[k] = 0.0;
-      } else {
-        firsts.emplace_back(k, slot);
-      }
+    // dF/dy' on the first entries of their slots, apart; a coefficient on a slot's later
+    // entry (not the case for the systems here) evaluates every setup at its cj instead.
+    for (std::size_t k = 0; k < coefficients.size(); ++k) {
+      if (coefficients[k] != 0.0 && !data.first_of_slot[k]) data.cj_split = false;
     }
-    data.cj_split = data.cj_split && std::all_of(coefficients.begin(), coefficients.end(),
-                                                 [](double c) { return c == 0.0; });
     if (data.cj_split) {
-      data.firsts = std::move(firsts);
+      std::vector<std::pair<int, int>> ordered;
+      for (const auto& [k, slot] : data.ordered) {
+        if (coefficients[k] != 0.0) {
+          data.cj_entries.push_back({k, slot, coefficients[k]});
+        } else {
+          ordered.emplace_back(k, slot);
+        }
+      }
+      data.ordered = std::move(ordered);
       data.dfdy.assign(data.values.size(), 0.0);
       data.values = {};  // (dfdy holds the entries)
-    } else {
-      data.cj_entries.clear();
+    }
+    data.ordered_at.assign(data.slots.size() + 1, 0);
+    std::size_t place = 0;
+    for (std::size_t k = 0; k < data.ordered_at.size(); ++k) {
+      while (place < data.ordered.size() && data.ordered[place].first < static_cast<int>(k)) {
+        ++place;
+      }
+      data.ordered_at[k] = static_cast<int>(place);
     }
     data.reuse_dfdy = options.reuse_jacobian;
   }

@@ -165,6 +165,7 @@ class MultibodySystem : public DaeSystem {
   bool jacobian_structure(std::vector<int>& rows, std::vector<int>& columns) override;
   void jacobian_values(double t, double cj, const double* y, const double* yp,
                        double* values) override;
+  void jacobian_zero_runs(std::vector<std::pair<int, int>>& runs) const override;
   bool jacobian_cj_coefficients(double* coefficients) override;
   void differential_ids(double* id) const override;
   int root_count() const override { return root_total_; }
@@ -291,6 +292,10 @@ class MultibodySystem : public DaeSystem {
     int row_count = 0, column_count = 0;
   };
   std::vector<JacobianBlock> jacobian_blocks_;
+  // Where each element's block starts in the entries (elements + 1), and whether the
+  // last Jacobian with a state differentiated it (a block not differentiated is zero).
+  std::vector<int> jacobian_offsets_;
+  mutable std::vector<char> differentiated_;
   // Each element's dormant(), kept where modes change (construction, initialise_modes,
   // handle_event): the force loops skip dormant elements without asking each of them;
   // the others in order (awake_), listed again when a flag changes.

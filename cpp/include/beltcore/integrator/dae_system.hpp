@@ -7,6 +7,7 @@
 /// SUNDIALS and rethrows after IDASolve (../shared/STYLE.md item 6).
 
 #include <Eigen/SparseCore>
+#include <utility>
 #include <vector>
 
 namespace beltcore {
@@ -46,6 +47,12 @@ class DaeSystem {
   /// With a fixed structure: the values of its entries, in its order (as many values).
   virtual void jacobian_values(double /*t*/, double /*cj*/, const double* /*y*/,
                                const double* /*yp*/, double* /*values*/) {}
+
+  /// With a fixed structure: the runs [begin, end) of entries, ascending and disjoint, that
+  /// the last jacobian_values call wrote as zeros because a whole block of them is zero
+  /// at that state (an element exerting no force): the integrator need not add them.
+  /// Default: none.
+  virtual void jacobian_zero_runs(std::vector<std::pair<int, int>>& runs) const { runs.clear(); }
 
   /// With a fixed structure: whether dF/dy' is constant; if so writes it (the
   /// coefficients of cj) into `coefficients`, in the fixed order. The integrator may then
