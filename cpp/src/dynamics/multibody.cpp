@@ -223,7 +223,7 @@ void MultibodySystem::body_state(int body, double t, const double* y, double* q,
 
 void MultibodySystem::gather(int element, double t, const double* y, double* z) const {
   gather_coordinates(element, t, y, z);
-  const std::array<int, 2>& at = rotation_map_[element];
+  const std::array<int, 2>& at = rotation_map_[element];  // 2 x each body (or the missing)
   rotate_body(at[0] / 2, z[2]);
   rotate_body(at[1] / 2, z[8]);
   rotations_of(element, z);
@@ -358,18 +358,25 @@ void MultibodySystem::list_watched() {
   }
 }
 
-void MultibodySystem::rotate_body(std::size_t b, double angle) const {
+bool MultibodySystem::rereference(std::size_t b, double angle) const {
   // Teeth turn at most about 1/64 rad in ten steps (a tooth on the crank at 2000 r/min),
   // so the library is called rarely.
-  const double d = angle - reference_angle_[b];
-  if (!(std::abs(d) <= planar::kTurnSeriesAngle)) {
-    // Beyond the series (or no reference yet): the library's value, the new reference.
-    reference_angle_[b] = angle;
-    reference_cos_[b] = rotation_flat_[2 * b] = std::cos(angle);
-    reference_sin_[b] = rotation_flat_[2 * b + 1] = std::sin(angle);
+  if (std::abs(angle - reference_angle_[b]) <= planar::kTurnSeriesAngle) return false;
+  // Beyond the series (or no reference yet: NaN): the library's value, the new reference.
+  reference_angle_[b] = angle;
+  reference_cos_[b] = std::cos(angle);
+  reference_sin_[b] = std::sin(angle);
+  return true;
+}
+
+void MultibodySystem::rotate_body(std::size_t b, double angle) const {
+  if (rereference(b, angle)) {
+    rotation_flat_[2 * b] = reference_cos_[b];
+    rotation_flat_[2 * b + 1] = reference_sin_[b];
     return;
   }
-  const planar::Rotation<double> r = planar::turned_by({reference_cos_[b], reference_sin_[b]}, d);
+  const planar::Rotation<double> r =
+      planar::turned_by({reference_cos_[b], reference_sin_[b]}, angle - reference_angle_[b]);
   rotation_flat_[2 * b] = r.c;
   rotation_flat_[2 * b + 1] = r.s;
 }
@@ -378,13 +385,7 @@ void MultibodySystem::rotate_bodies() const {
   const std::size_t count = angles_.size();
   // New references where the series would not do, then the series for all (from a
   // reference just set, d = 0: its exact cosine and sine).
-  for (std::size_t b = 0; b < count; ++b) {
-    if (!(std::abs(angles_[b] - reference_angle_[b]) <= planar::kTurnSeriesAngle)) {
-      reference_angle_[b] = angles_[b];
-      reference_cos_[b] = std::cos(angles_[b]);
-      reference_sin_[b] = std::sin(angles_[b]);
-    }
-  }
+  for (std::size_t b = 0; b < count; ++b) rereference(b, angles_[b]);
   const double* angle = angles_.data();
   const double* a0 = reference_angle_.data();
   const double* c0 = reference_cos_.data();
@@ -450,7 +451,7 @@ void MultibodySystem::root_directions(int* direction) const {
 bool MultibodySystem::handle_event(double t, const int* found, double* y, double* /*yp*/) {
   // Only the modes change: the state is continuous across an event. A re-initialisation
   // restarts IDA on the new (smooth) force law.
-  bool changed = false, woken = false;
+  bool changed = false, flags_changed = false;
   double z[kElementInputs];
   for (const int e : watched_elements_) {
     const int count = elements_[e]->root_count();
@@ -461,10 +462,10 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
     gather(e, t, y, z);
     changed |= elements_[e]->update_modes(t, mine, z);
     const char dormant = elements_[e]->dormant() ? 1 : 0;
-    woken |= dormant != dormant_[e];
+    flags_changed |= dormant != dormant_[e];
     dormant_[e] = dormant;
   }
-  if (woken) list_awake();
+  if (flags_changed) list_awake();
   return changed;
 }
 
@@ -510,9 +511,9 @@ double MultibodySystem::kinetic_energy(double t, const double* y) const {
 double MultibodySystem::potential_energy(double t, const double* y) const {
   double energy = 0.0;
   double z[kElementInputs];
-  for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (dormant_[e]) continue;  // no force, no stored energy (a contact out of touch)
-    gather(static_cast<int>(e), t, y, z);
+  // (A dormant element has no force and stores no energy: a contact out of touch.)
+  for (const int e : awake_) {
+    gather(e, t, y, z);
     energy += elements_[e]->potential_energy(z);
   }
   return energy;

@@ -273,6 +273,8 @@ class MultibodySystem : public DaeSystem {
   // it: the angle, cosine and sine the math library last gave (reference_angle_, _cos_,
   // _sin_, per body), rotated by the difference's power series while that stays small.
   void rotate_body(std::size_t b, double angle) const;
+  // A new reference for body b at `angle` if the series would not reach it; true if so.
+  bool rereference(std::size_t b, double angle) const;
   // The same for every body, at the angles in angles_ (per body).
   void rotate_bodies() const;
   mutable std::vector<double> reference_angle_, reference_cos_, reference_sin_, angles_;
