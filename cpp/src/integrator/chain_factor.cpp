@@ -104,7 +104,6 @@ bool ChainFactor::analyse(sunindextype n, const sunindextype* p, const sunindext
   work_.setZero(rows);
   border_work_.setZero(m);
   product_.setZero(rows + m);
-  columns_.setZero(rows);
   return true;
 }
 
@@ -132,6 +131,7 @@ bool ChainFactor::factor(const double* x) {
     }
   }
   if (m == 0) return true;
+  coupled_blocks(values_.data(), coupled_);
   // T^-1 B column by column, and the border's Schur complement Z - C T^-1 B.
   tb_ = Eigen::Map<const Eigen::MatrixXd>(values_.data() + b_at_, rows, m);
   for (int j = 0; j < m; ++j) chain_solve(tb_.col(j).data());
@@ -170,8 +170,7 @@ void ChainFactor::solve(double* b) const {
   if (m > 0) {
     // x_b = Z'^-1 (b_b - C T^-1 b), x = T^-1 b - (T^-1 B) x_b.
     for (int j = 0; j < m; ++j) border_work_[j] = b[border_unknowns_[j]];
-    border_work_.noalias() -=
-        Eigen::Map<const Eigen::MatrixXd>(values_.data() + c_at_, rows, m).transpose() * work_;
+    subtract_border_rows(values_.data(), coupled_, work_.data(), border_work_.data());
     const Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxBorder, 1> xb =
         border_lu_.solve(border_work_);
     work_.noalias() -= tb_ * xb;
@@ -180,7 +179,36 @@ void ChainFactor::solve(double* b) const {
   for (int k = 0; k < rows; ++k) b[chain_unknowns_[k]] = work_[k];
 }
 
-void ChainFactor::multiply_subtract(const double* mv, const double* x, double* y) const {
+void ChainFactor::coupled_blocks(const double* mv, std::vector<int>& blocks) const {
+  const int rows = blocks_ * kBlock;
+  blocks.clear();
+  for (int k = 0; k < blocks_; ++k) {
+    bool any = false;
+    for (int j = 0; j < border_ && !any; ++j) {
+      for (int s = 0; s < kBlock; ++s) {
+        const std::size_t at = static_cast<std::size_t>(rows) * j + k * kBlock + s;
+        any |= mv[b_at_ + at] != 0.0 || mv[c_at_ + at] != 0.0;
+      }
+    }
+    if (any) blocks.push_back(k);
+  }
+}
+
+void ChainFactor::subtract_border_rows(const double* mv, const std::vector<int>& coupled,
+                                       const double* chain, double* border) const {
+  // border -= C chain over the coupled blocks (C stored transposed, 3 blocks x border).
+  const int rows = blocks_ * kBlock;
+  for (const int k : coupled) {
+    const double* v = chain + k * kBlock;
+    for (int j = 0; j < border_; ++j) {
+      const double* c = mv + c_at_ + static_cast<std::size_t>(rows) * j + k * kBlock;
+      border[j] -= c[0] * v[0] + c[1] * v[1] + c[2] * v[2];
+    }
+  }
+}
+
+void ChainFactor::multiply_subtract(const double* mv, const std::vector<int>& coupled,
+                                    const double* x, double* y) const {
   const int nb = blocks_, m = border_, nn = kBlock * kBlock, rows = nb * kBlock;
   // x by chain places then border places; M x in the same order.
   double* xs = product_.data();
@@ -201,13 +229,25 @@ void ChainFactor::multiply_subtract(const double* mv, const double* x, double* y
     for (int s = 0; s < kBlock; ++s) y[unknowns[s]] -= sum[s];
   }
   if (m == 0) return;
-  const Eigen::Map<const Eigen::VectorXd> chain(xs, rows), border(xs + rows, m);
-  columns_.noalias() = Eigen::Map<const Eigen::MatrixXd>(mv + b_at_, rows, m) * border;
-  for (int k = 0; k < rows; ++k) y[chain_unknowns_[k]] -= columns_[k];
-  const Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxBorder, 1> rows_part =
-      Eigen::Map<const Eigen::MatrixXd>(mv + c_at_, rows, m).transpose() * chain +
-      Eigen::Map<const Eigen::MatrixXd>(mv + z_at_, m, m) * border;
-  for (int j = 0; j < m; ++j) y[border_unknowns_[j]] -= rows_part[j];
+  // The border's columns and rows, over the coupled blocks alone.
+  const double* xb = xs + rows;
+  for (const int k : coupled) {
+    const int* unknowns = chain_unknowns_.data() + k * kBlock;
+    for (int s = 0; s < kBlock; ++s) {
+      double sum = 0.0;
+      for (int j = 0; j < m; ++j)
+        sum += mv[b_at_ + static_cast<std::size_t>(rows) * j + k * kBlock + s] * xb[j];
+      y[unknowns[s]] -= sum;
+    }
+  }
+  double border[kMaxBorder];
+  for (int j = 0; j < m; ++j) {
+    double sum = 0.0;
+    for (int i = 0; i < m; ++i) sum += mv[z_at_ + static_cast<std::size_t>(m) * i + j] * xb[i];
+    border[j] = -sum;
+  }
+  subtract_border_rows(mv, coupled, xs, border);
+  for (int j = 0; j < m; ++j) y[border_unknowns_[j]] += border[j];
 }
 
 }  // namespace beltcore

@@ -51,8 +51,13 @@ class ChainFactor {
   /// values, entry e (of the pattern's compressed columns) at place(e), zero elsewhere.
   std::size_t layout_size() const { return values_.size(); }
   int place(sunindextype e) const { return destination_[e]; }
-  /// y -= M x for such a matrix M (x, y of length n, distinct).
-  void multiply_subtract(const double* m, const double* x, double* y) const;
+  /// The chain blocks of such a matrix M with a non-zero in the border's rows or columns
+  /// (ascending).
+  void coupled_blocks(const double* m, std::vector<int>& blocks) const;
+  /// y -= M x for such a matrix M whose coupled blocks are `coupled` (x, y of length n,
+  /// distinct).
+  void multiply_subtract(const double* m, const std::vector<int>& coupled, const double* x,
+                         double* y) const;
 
   /// Chain blocks and border unknowns of the analysed pattern.
   int blocks() const { return blocks_; }
@@ -61,6 +66,10 @@ class ChainFactor {
  private:
   // T^-1 applied in place to v (3 blocks_ values, the chain's unknowns in order).
   void chain_solve(double* v) const;
+  // border -= C chain for a matrix in the layout (chain: 3 blocks_ values in chain
+  // order; border: border_ values), over its coupled blocks.
+  void subtract_border_rows(const double* m, const std::vector<int>& coupled, const double* chain,
+                            double* border) const;
 
   int blocks_ = 0, border_ = 0;
   std::vector<int> chain_unknowns_;   // (3 blocks) the unknown of each chain place
@@ -73,11 +82,12 @@ class ChainFactor {
   std::vector<double> values_;
   std::size_t b_at_ = 0, c_at_ = 0, z_at_ = 0;
   // The factorisation: per block the inverse pivot block P^-1 and G = P^-1 U; T^-1 B
-  // (3 blocks x border); the LU of the border's Schur complement.
+  // (3 blocks x border); the LU of the border's Schur complement; the coupled blocks.
   std::vector<double> inverse_, g_;
+  std::vector<int> coupled_;
   Eigen::MatrixXd tb_, schur_;
   Eigen::PartialPivLU<Eigen::MatrixXd> border_lu_;
-  mutable Eigen::VectorXd work_, border_work_, product_, columns_;
+  mutable Eigen::VectorXd work_, border_work_, product_;
 };
 
 }  // namespace beltcore

@@ -37,6 +37,7 @@ struct SecondOrder {
   std::vector<double> ad_values;
   const ChainFactor* chain = nullptr;
   std::vector<double> ad_layout;
+  std::vector<int> ad_coupled;  // its coupled chain blocks
 };
 
 struct KluContent {
@@ -131,7 +132,10 @@ bool reduce(const sunindextype* p, const sunindextype* i, const double* x, Secon
     }
     for (sunindextype k = p[h + j] + 1; k < p[h + j + 1]; ++k) r.values[r.slot[k]] += x[k];
   }
-  if (r.chain != nullptr) return true;
+  if (r.chain != nullptr) {
+    r.chain->coupled_blocks(r.ad_layout.data(), r.ad_coupled);
+    return true;
+  }
   // A D^-1 by rows: the columns visited in ascending order land in ascending order.
   for (sunindextype row = 0; row < h; ++row) r.ad_pointers[row + 1] += r.ad_pointers[row];
   r.ad_fill.assign(r.ad_pointers.begin(), r.ad_pointers.end() - 1);
@@ -240,7 +244,7 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*
   double* rhs = r.work.data();
   if (r.chain != nullptr) {
     std::copy(bd + h, bd + 2 * h, rhs);
-    r.chain->multiply_subtract(r.ad_layout.data(), bd, rhs);
+    r.chain->multiply_subtract(r.ad_layout.data(), r.ad_coupled, bd, rhs);
   }
   for (sunindextype row = 0; r.chain == nullptr && row < h; ++row) {
     double sum = bd[h + row];  // minus the row's terms in ascending column order
