@@ -14,6 +14,11 @@
 /// A = -df/dq, B = cj M - df/du), is not factorised whole: J x = b is solved exactly
 /// through its Schur complement S = B - A D^-1 E = cj M - df/du - df/dq / cj, of half the
 /// size and about half the non-zeros: S x2 = b2 - A D^-1 b1, x1 = D^-1 (b1 - E x2).
+///
+/// A matrix factorised (S, or J itself) whose pattern has the chain form of
+/// chain_factor.hpp (the tooth chain's) is factorised by 3 x 3 blocks instead, and A D^-1
+/// is then kept in the same block layout; KLU analyses such a pattern only if a block
+/// factorisation is refused (a pivot block singular or nearly so).
 
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
