@@ -302,7 +302,8 @@ def test_reused_jacobians_keep_newton_converging():
     # The engine refreshes the iteration matrix for a new step size from the last element
     # derivatives, afresh after any Newton failure. 10 ms of paper layout 3 at 2000 r/min
     # with IDA's own cj window (0.25) fails 26 times when every setup evaluates them; a
-    # reuse that missed IDA's failed steps retried them with the same matrix (1,014).
+    # reuse that missed IDA's failed steps retried them with the same matrix (1,014). With
+    # the reuse and the chain factorisation: 36.
     from beltcore.config import validate_config
 
     data = beltcore.load_config("paper-layout-3").model_dump(exclude_none=True)

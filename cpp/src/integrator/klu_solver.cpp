@@ -112,7 +112,7 @@ bool second_order_form(sunindextype n, const sunindextype* p, const sunindextype
 bool reduce(const sunindextype* p, const sunindextype* i, const double* x, SecondOrder& r) {
   const sunindextype h = r.h;
   std::fill(r.values.begin(), r.values.end(), 0.0);
-  r.ad_pointers.assign(h + 1, 0);
+  if (r.chain == nullptr) r.ad_pointers.assign(h + 1, 0);  // (counted below)
   for (sunindextype j = 0; j < h; ++j) {
     r.d[j] = x[r.diagonal[j]];
     r.e[j] = x[r.coupling[j]];
@@ -245,13 +245,14 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, sunrealtype /*
   if (r.chain != nullptr) {
     std::copy(bd + h, bd + 2 * h, rhs);
     r.chain->multiply_subtract(r.ad_layout.data(), r.ad_coupled, bd, rhs);
-  }
-  for (sunindextype row = 0; r.chain == nullptr && row < h; ++row) {
-    double sum = bd[h + row];  // minus the row's terms in ascending column order
-    for (sunindextype k = r.ad_pointers[row]; k < r.ad_pointers[row + 1]; ++k) {
-      sum -= r.ad_values[k] * bd[r.ad_columns[k]];
+  } else {
+    for (sunindextype row = 0; row < h; ++row) {
+      double sum = bd[h + row];  // minus the row's terms in ascending column order
+      for (sunindextype k = r.ad_pointers[row]; k < r.ad_pointers[row + 1]; ++k) {
+        sum -= r.ad_values[k] * bd[r.ad_columns[k]];
+      }
+      rhs[row] = sum;
     }
-    rhs[row] = sum;
   }
   if (c.chained) {
     c.chain.solve(rhs);
