@@ -70,6 +70,9 @@ SPAN_ARRAYS = (
     "velocity_amplitude_m_per_s",
 )
 COMPLEX_SPAN_ARRAYS = ("displacement_amplitude_m", "velocity_amplitude_m_per_s")
+# The results file's filters, as the C++ writer's (cpp/src/io/results_h5.cpp): byte
+# shuffle, then deflate at level 1 (smaller and faster than deflate 4 alone on these data).
+COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
 
 
 @dataclass
@@ -121,7 +124,7 @@ class Result:
 
         with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
             for name in ARRAYS:
-                f.create_dataset(name, data=self.arrays[name], compression="gzip")
+                f.create_dataset(name, data=self.arrays[name], **COMPRESSION)
             f.attrs["config_toml"] = self.config_toml
             f.attrs["model_spec_json"] = json.dumps(self.spec)
             f.attrs["solver_json"] = json.dumps(self.solver)
@@ -130,7 +133,9 @@ class Result:
             f.attrs["acoustics_json"] = json.dumps(self.acoustics)
             f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
             f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
-            f.create_dataset("analysis_frequencies_hz", data=self.analysis_frequencies_hz)
+            f.create_dataset(
+                "analysis_frequencies_hz", data=self.analysis_frequencies_hz, **COMPRESSION
+            )
             group = f.create_group("spans")
             for i, span in enumerate(self.spans):
                 g = group.create_group(str(i))
@@ -141,7 +146,7 @@ class Result:
                     data = span.arrays[name]
                     if name in COMPLEX_SPAN_ARRAYS:
                         data = np.stack([data.real, data.imag], axis=-1)
-                    g.create_dataset(name, data=data, compression="gzip")
+                    g.create_dataset(name, data=data, **COMPRESSION)
 
 
 def load_result(path: str | Path) -> Result:

@@ -232,6 +232,22 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
         k: v for k, v in result.solver.items() if k != "wall_s"
     }
     assert_same_spans(back, result)
+    # and the same filters: byte shuffle and deflate level 1, in chunks of at most 1 MiB
+    import h5py
+
+    mine = tmp_path / "python.h5"
+    result.save(mine)
+    for path in (out, mine):
+        with h5py.File(path) as f:
+            names: list[str] = []
+            f.visit(names.append)
+            stored = [f[n] for n in names if isinstance(f[n], h5py.Dataset)]
+            assert len(stored) > len(result.arrays)
+            for d in stored:
+                if d.size == 0:
+                    continue
+                assert (d.compression, d.compression_opts, d.shuffle) == ("gzip", 1, True), d.name
+                assert np.prod(d.chunks) * d.dtype.itemsize <= 2**20, d.name
 
 
 def test_the_static_stage_is_reported_with_the_solver(small_run):

@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <complex>
 #include <cstdio>
 #include <filesystem>
@@ -23,7 +24,15 @@ hid_t check_id(hid_t id, const char* what) {
   return id;
 }
 
-// One dataset, gzip-compressed and chunked whole (the Python writer does the same).
+// Datasets are stored in chunks of whole rows (time samples) of at most kChunkBytes (one
+// row if longer), byte shuffled and deflated at level 1. The shuffle groups the bytes of
+// equal significance before deflate: a 27 MB results file took 16.1 MB in 0.45 s so,
+// against 18.8 MB in 0.72 s with deflate 4 alone.
+// Chunks of rows keep a sample range readable without inflating the whole dataset, and
+// below HDF5's 4 GB limit on a chunk however long the run. The Python writer uses the
+// same filters, with h5py's chunk shapes.
+constexpr hsize_t kChunkBytes = hsize_t{1} << 20;
+
 template <typename T>
 void dataset(hid_t file, const char* name, hid_t type, const std::vector<T>& data,
              std::vector<hsize_t> shape) {
@@ -35,8 +44,12 @@ void dataset(hid_t file, const char* name, hid_t type, const std::vector<T>& dat
   const hid_t plist = check_id(H5Pcreate(H5P_DATASET_CREATE), "H5Pcreate");
   bool empty = count == 0;
   if (!empty) {
-    check(H5Pset_chunk(plist, static_cast<int>(shape.size()), shape.data()), "H5Pset_chunk");
-    check(H5Pset_deflate(plist, 4), "H5Pset_deflate");
+    std::vector<hsize_t> chunk = shape;
+    const hsize_t row_bytes = count / shape[0] * sizeof(T);
+    chunk[0] = std::clamp<hsize_t>(kChunkBytes / row_bytes, 1, shape[0]);
+    check(H5Pset_chunk(plist, static_cast<int>(chunk.size()), chunk.data()), "H5Pset_chunk");
+    check(H5Pset_shuffle(plist), "H5Pset_shuffle");
+    check(H5Pset_deflate(plist, 1), "H5Pset_deflate");
   }
   const hid_t set =
       check_id(H5Dcreate2(file, name, type, space, H5P_DEFAULT, plist, H5P_DEFAULT), name);
