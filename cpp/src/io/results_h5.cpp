@@ -26,11 +26,11 @@ hid_t check_id(hid_t id, const char* what) {
 
 // Datasets are stored in chunks of whole rows (time samples) of at most kChunkBytes (one
 // row if longer), byte shuffled and deflated at level 1. The shuffle groups the bytes of
-// equal significance before deflate: a 27 MB results file took 16.1 MB in 0.45 s so,
-// against 18.8 MB in 0.72 s with deflate 4 alone.
-// Chunks of rows keep a sample range readable without inflating the whole dataset, and
-// below HDF5's 4 GB limit on a chunk however long the run. The Python writer uses the
-// same filters, with h5py's chunk shapes.
+// equal significance before deflate: the 27 MB of a 50 ms layout-3 run took 16.1 MB and
+// 0.45 s so (written by h5py), against 18.8 MB and 0.72 s with deflate 4 alone. Chunks
+// of rows keep a sample range readable without inflating the whole dataset, and below
+// HDF5's 4 GB limit on a chunk however long the run. The Python writer uses the same
+// filters, with h5py's chunk shapes.
 constexpr hsize_t kChunkBytes = hsize_t{1} << 20;
 
 template <typename T>
