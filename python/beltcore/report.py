@@ -444,11 +444,11 @@ def transmission_error(result: Result, layout: dict) -> list[dict[str, Any]]:
 def peak_loads(result: Result) -> list[dict[str, Any]]:
     """Per pulley: peak tooth load (N, all contact kinds of one tooth with it) and the hub
     force's mean and peak magnitude (N)."""
-    force = result.contact_force_n
-    pulley = result.contact_pulley
+    force = result.contact_force_peak_n
+    pulley = result.contact_peak_pulley
     out = []
     for j, name in enumerate(result.pulley_names):
-        per_tooth = np.where(pulley == j, force, 0.0).sum(axis=2)
+        per_tooth = np.where(pulley == j, force, 0.0)
         hub = np.hypot(result.hub_force_n[:, j, 0], result.hub_force_n[:, j, 1])
         out.append(
             {

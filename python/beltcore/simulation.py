@@ -8,6 +8,12 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
 - ``contact_force_n`` (samples, teeth, 4): normal contact force on each tooth by kind,
   flank, tip, land, back (N); ``contact_pulley`` (same shape): the pulley each acts with,
   -1 for none;
+- ``contact_force_peak_n`` (samples, teeth): the largest total normal contact force on
+  each tooth since the previous sample (at the first, its value there), over every state
+  the integration accepted (each step's end and each event), so that the engagement
+  impacts of a few microseconds count between the samples too (N);
+  ``contact_peak_pulley`` (same shape): the pulley that peak acted with, -1 for none
+  (files written before these existed: filled from the samples on loading);
 - ``cord_force_n`` (samples, teeth): cord tension at the joint after each tooth (N);
 - ``pulley_angle_rad``, ``pulley_speed_rad_per_s``, ``pulley_torque_n_m`` (samples,
   pulleys): rotation, speed and the belt's torque on each pulley (N m);
@@ -50,6 +56,8 @@ ARRAYS = (
     "tooth_state",
     "contact_force_n",
     "contact_pulley",
+    "contact_force_peak_n",
+    "contact_peak_pulley",
     "cord_force_n",
     "pulley_angle_rad",
     "pulley_speed_rad_per_s",
@@ -149,12 +157,28 @@ class Result:
                     g.create_dataset(name, data=data, **COMPRESSION)
 
 
+PEAK_ARRAYS = ("contact_force_peak_n", "contact_peak_pulley")
+
+
+def _sampled_peaks(force: np.ndarray, pulley: np.ndarray) -> dict[str, np.ndarray]:
+    """The peak arrays of a results file written before they existed: each tooth's total
+    at the samples alone, with the pulley of its largest kind."""
+    strongest = np.take_along_axis(pulley, force.argmax(axis=2)[..., None], axis=2)[..., 0]
+    total = force.sum(axis=2)
+    return {
+        "contact_force_peak_n": total,
+        "contact_peak_pulley": np.where(total > 0.0, strongest, -1).astype(np.int8),
+    }
+
+
 def load_result(path: str | Path) -> Result:
     """Reads a results file written by ``Result.save``."""
     import h5py
 
     with h5py.File(path, "r") as f:
-        arrays = {name: f[name][()] for name in ARRAYS}
+        arrays = {name: f[name][()] for name in ARRAYS if name in f or name not in PEAK_ARRAYS}
+        if any(name not in arrays for name in PEAK_ARRAYS):
+            arrays.update(_sampled_peaks(arrays["contact_force_n"], arrays["contact_pulley"]))
         spec = json.loads(f.attrs["model_spec_json"])
         spans = []
         for i in range(len(f["spans"])):
@@ -285,7 +309,7 @@ def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
     return {
         "pulleys": pulleys,
         "spans": spans,
-        "peak_tooth_load_n": float(result.contact_force_n.sum(axis=2).max()),
+        "peak_tooth_load_n": float(result.contact_force_peak_n.max()),
         "static_tension_n": result.static_tension_n,
         "solver": solver,
     }

@@ -250,6 +250,50 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
                 assert np.prod(d.chunks) * d.dtype.itemsize <= 2**20, d.name
 
 
+def test_peak_tooth_load_counts_the_impacts_between_samples(small_run):
+    # A tooth landing on a pulley at v meets the radial damper's c v at once, decaying in
+    # m / c = 2 us: the samples (every 25-200 us here) miss it, the peak over every state
+    # the integration accepted does not. At 5 and 40 kHz the trajectories differ only by
+    # where the sample times split the root checks (a few steps); the onset's force c v
+    # then moves with v at the velocity tolerance, 1 mm/s on about 0.15 m/s: 0.7 %.
+    peaks, sampled = [], []
+    for rate in (5000.0, 40000.0):
+        text = SMALL.replace("sample_rate_hz = 20000.0", f"sample_rate_hz = {rate}")
+        result = simulate(beltcore.parse_config(text, "small.toml"))
+        peak = result.contact_force_peak_n
+        total = result.contact_force_n.sum(axis=2)
+        assert peak.shape == total.shape == result.contact_peak_pulley.shape
+        # each sample's own state is among those tracked, with the pulley it acts with
+        assert (peak >= total).all()
+        touching = total > 0.0
+        assert (result.contact_peak_pulley[touching] >= 0).all()
+        assert (result.contact_peak_pulley[peak == 0.0] == -1).all()
+        peaks.append(peak.max())
+        sampled.append(total.max())
+    assert peaks[0] == pytest.approx(peaks[1], rel=0.015)
+    assert max(sampled) < 0.9 * peaks[0]  # the samples' largest load: 110 N of 154 N
+    # the summary reports the peak
+    result, layout = small_run
+    assert summarize(result, layout)["peak_tooth_load_n"] == result.contact_force_peak_n.max()
+
+
+def test_results_files_without_the_peaks_load_with_the_sampled_loads(small_run, tmp_path):
+    import h5py
+
+    result, _ = small_run
+    path = tmp_path / "old.h5"
+    result.save(path)
+    with h5py.File(path, "a") as f:  # as written before the peaks existed
+        del f["contact_force_peak_n"], f["contact_peak_pulley"]
+    back = load_result(path)
+    total = result.contact_force_n.sum(axis=2)
+    np.testing.assert_array_equal(back.contact_force_peak_n, total)
+    strongest = np.take_along_axis(
+        result.contact_pulley, result.contact_force_n.argmax(axis=2)[..., None], axis=2
+    )[..., 0]
+    np.testing.assert_array_equal(back.contact_peak_pulley, np.where(total > 0, strongest, -1))
+
+
 def test_the_static_stage_is_reported_with_the_solver(small_run):
     result, _ = small_run
     solver = result.solver

@@ -317,7 +317,8 @@ void accumulate(IntegratorStats& stats, const Counters& now, const Counters& sin
 IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
                           std::vector<double>& yp0, double t_first, double dt, long samples,
                           const IntegratorOptions& options, const SampleObserver& observer,
-                          const std::function<bool(double)>& interrupted) {
+                          const std::function<bool(double)>& interrupted,
+                          const MarchObserver& accepted) {
   const auto wall_start = std::chrono::steady_clock::now();
   const int n = system.size();
   BELTCORE_DEMAND(n > 0 && static_cast<int>(y0.size()) == n && static_cast<int>(yp0.size()) == n,
@@ -552,6 +553,10 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   size_roots();
   refresh_roots_at(t0);
   if (roots > 0) evaluate_roots(t0, y_cur.get(), yp_cur.get(), g_lo.data());
+  auto accept = [&](double t) {
+    if (accepted) accepted(t, N_VGetArrayPointer(y_cur.get()), N_VGetArrayPointer(yp_cur.get()));
+  };
+  accept(t0);
 
   // The state on IDA's interpolant at t (within its last step).
   auto interpolate = [&](double t, N_Vector ys, N_Vector yps, bool derivative = true) {
@@ -660,6 +665,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         std::swap(y_cur, y_hi);
         std::swap(yp_cur, yp_hi);
         std::swap(g_lo, g_hi);
+        accept(t_cur);
         continue;
       }
       // An event: the first crossing, and any root that crossed before it unseen (out and
@@ -704,6 +710,7 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         end_known = false;
         // The roots under the new modes (of a state the initial conditions may move).
         evaluate_roots(t_cur, y_cur.get(), yp_cur.get(), g_lo.data());
+        accept(t_cur);
       } else {
         // The roots under the new modes, from those under the old (g_mid, at the event).
         for (int i = 0; i < roots; ++i) {

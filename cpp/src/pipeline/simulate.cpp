@@ -1,5 +1,6 @@
 #include "beltcore/pipeline/simulate.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "beltcore/common/error.hpp"
@@ -41,6 +42,8 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   r.tooth_state.reserve(static_cast<std::size_t>(samples) * N * 6);
   r.contact_force_n.reserve(static_cast<std::size_t>(samples) * N * kContactKinds);
   r.contact_pulley.reserve(static_cast<std::size_t>(samples) * N * kContactKinds);
+  r.contact_force_peak_n.reserve(static_cast<std::size_t>(samples) * N);
+  r.contact_peak_pulley.reserve(static_cast<std::size_t>(samples) * N);
   r.cord_force_n.reserve(static_cast<std::size_t>(samples) * N);
   r.energy_j.reserve(samples);
 
@@ -67,6 +70,46 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   std::vector<double> y = model.y0, yp = model.yp0;
   sys.initialise_modes(0.0, y.data());
   const double t_end = t_first_s + dt_s * static_cast<double>(samples - 1);
+
+  // Each tooth's largest total normal contact force since the last sample, and the
+  // pulley with the larger part of it, over the states the march accepts from the first
+  // sample on: the contacts in touch (awake) at each.
+  std::vector<double> peak(N, 0.0), load(N, 0.0), part(N, 0.0);
+  std::vector<std::int8_t> peak_with(N, -1), load_with(N, -1);
+  std::vector<int> touched;
+  const int contacts_end = model.first_contact + N * P;
+  auto track = [&](double t, const double* ys, const double*) {
+    if (t < t_first_s) return;
+    double z[kElementInputs], normals[ToothPulleyContact::kMaxPoints];
+    touched.clear();
+    // (The awake list ascends; the contacts are the elements [first_contact, contacts_end).)
+    const std::vector<int>& awake = sys.awake_elements();
+    const auto end = std::lower_bound(awake.begin(), awake.end(), contacts_end);
+    for (auto it = std::lower_bound(awake.begin(), end, model.first_contact); it != end; ++it) {
+      const int e = *it;
+      const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
+      sys.element_inputs(e, t, ys, z);
+      contact.normal_forces(z, normals);
+      double sum = 0.0;
+      for (int k = 0; k < contact.point_count(); ++k) sum += std::max(normals[k], 0.0);
+      if (!(sum > 0.0)) continue;
+      const int i = (e - model.first_contact) / P;
+      if (load_with[i] < 0) touched.push_back(i);
+      if (sum > part[i]) {
+        part[i] = sum;
+        load_with[i] = static_cast<std::int8_t>((e - model.first_contact) % P);
+      }
+      load[i] += sum;
+    }
+    for (const int i : touched) {
+      if (load[i] > peak[i]) {
+        peak[i] = load[i];
+        peak_with[i] = load_with[i];
+      }
+      load[i] = part[i] = 0.0;
+      load_with[i] = -1;
+    }
+  };
 
   // One sample: states, per-tooth contact forces by kind, cord forces, pulley loads.
   auto observe = [&](long, double t, const double* ys, const double*) {
@@ -111,6 +154,10 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
       const double along = f[0] * z[12] + f[1] * z[13];  // along element i's axis
       r.cord_force_n.push_back(std::copysign(std::hypot(f[0], f[1]), along));
     }
+    r.contact_force_peak_n.insert(r.contact_force_peak_n.end(), peak.begin(), peak.end());
+    r.contact_peak_pulley.insert(r.contact_peak_pulley.end(), peak_with.begin(), peak_with.end());
+    std::fill(peak.begin(), peak.end(), 0.0);
+    std::fill(peak_with.begin(), peak_with.end(), std::int8_t{-1});
     for (int j = 0; j < P; ++j) {
       double q[3], u[3];
       sys.body_state(N + j, t, ys, q, u);
@@ -126,7 +173,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     if (progress) progress(t, t_end);
     return interrupted ? interrupted(t) : false;
   };
-  r.stats = integrate(sys, 0.0, y, yp, t_first_s, dt_s, samples, options, observe, poll);
+  r.stats = integrate(sys, 0.0, y, yp, t_first_s, dt_s, samples, options, observe, poll, track);
   r.static_relaxation_iterations = model.static_relaxation.iterations;
   r.static_relaxation_residual = model.static_relaxation.residual;
   r.static_relaxation_converged = model.static_relaxation.residual < kRelaxTolerance;

@@ -213,6 +213,8 @@ class MultibodySystem : public DaeSystem {
   /// Derivatives consistent with state y at time t: y' = [u ; M^-1 f(t, q, u)] (2 n),
   /// with the elements' current modes.
   std::vector<double> consistent_derivatives(double t, const double* y) const;
+  /// The elements not dormant under the current modes, in order.
+  const std::vector<int>& awake_elements() const { return awake_; }
   /// Total generalized force on every free coordinate (length n), for diagnostics.
   void generalized_forces(double t, const double* y, double* f) const;
 

@@ -67,16 +67,25 @@ class IntegrationError : public std::runtime_error {
 
 /// Observer of output samples: sample index k, time t_k, y and y' there (length n).
 using SampleObserver = std::function<void(long k, double t, const double* y, const double* yp)>;
+/// Called at every state the march accepts (see integrate()).
+using MarchObserver = std::function<void(double t, const double* y, const double* yp)>;
 
 /// Integrates `system` from t0 with initial y0, y'0 (length n; updated to the final state)
 /// and calls `observer` at t_k = t_first + k dt, k = 0 .. samples - 1 (t_first >= t0,
 /// dt > 0). `interrupted(t)`, if given, is polled after every sample and every 200
 /// residual evaluations in between (so also through long stretches without samples);
 /// when it returns true the run stops and IntegrationError("interrupted ...") is thrown.
-/// Exceptions from the system's callbacks are rethrown unchanged.
+/// `accepted(t, y, y')`, if given, is called at the states the march accepts between t0
+/// and the last sample, in time order: t0, the end of every interval checked for roots
+/// (an IDA step's end, or a sample inside the step; at a sample before `observer`), and
+/// every re-initialisation's state (an event after which the system's forces jump) under
+/// its new modes. For running extremes between the samples: IDA's steps follow the
+/// dynamics to the tolerances, and a jump's far side is the one state not at a step's
+/// end. Exceptions from the system's callbacks are rethrown unchanged.
 IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
                           std::vector<double>& yp0, double t_first, double dt, long samples,
                           const IntegratorOptions& options, const SampleObserver& observer,
-                          const std::function<bool(double)>& interrupted = {});
+                          const std::function<bool(double)>& interrupted = {},
+                          const MarchObserver& accepted = {});
 
 }  // namespace beltcore

@@ -26,6 +26,13 @@ struct SimulationResult {
   std::vector<double> contact_force_n;
   /// (samples x teeth x 4) pulley each force acts with, -1 for none.
   std::vector<std::int8_t> contact_pulley;
+  /// (samples x teeth) largest total normal contact force on each tooth since the previous
+  /// sample (at the first, its value there), N, over every state the integration accepted
+  /// (each IDA step's end and each event): the engagement impacts, which last a few
+  /// microseconds, between the samples too.
+  std::vector<double> contact_force_peak_n;
+  /// (samples x teeth) pulley that peak acted with (the larger part of it), -1 for none.
+  std::vector<std::int8_t> contact_peak_pulley;
   /// (samples x teeth) cord tension at the joint after each element, N.
   std::vector<double> cord_force_n;
   std::vector<double> pulley_angle_rad;        ///< (samples x pulleys)
