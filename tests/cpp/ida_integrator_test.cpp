@@ -1,9 +1,11 @@
-// IDA driver against closed forms: oscillator, index-1 DAE, bouncing ball events,
-// exceptions through callbacks, a growing Jacobian pattern and interruption.
+// IDA driver against closed forms: oscillator, index-1 DAE, bouncing ball events and the
+// states the march accepts, exceptions through callbacks, a growing Jacobian pattern and
+// interruption.
 #include "beltcore/integrator/ida_integrator.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -162,6 +164,47 @@ TEST(IdaIntegrator, EventsAtClosedFormTimes) {
   }
   EXPECT_EQ(stats.events, expected);
   EXPECT_EQ(stats.reinitialisations, expected);
+}
+
+TEST(IdaIntegrator, AcceptedStatesInTimeOrderWithEachRestart) {
+  // The march reports t0, every checked interval's end and every re-initialisation's
+  // state under its new modes (here: just after an impact, the velocity reversed).
+  Ball ball;
+  std::vector<double> y{1.0, 0.0}, yp{0.0, -ball.g};
+  IntegratorOptions options;
+  options.relative_tolerance = 1e-10;
+  options.absolute_tolerance = 1e-12;
+  std::vector<double> times, heights, speeds;
+  std::vector<double> sampled;
+  const IntegratorStats stats = integrate(
+      ball, 0.0, y, yp, 0.0, 0.01, 201, options,
+      [&](long, double t, auto, auto) { sampled.push_back(t); }, {},
+      [&](double t, const double* ys, const double*) {
+        // The samples before t observed (at a sample, the observer comes after).
+        const double before = t > 0.0 ? std::max(1.0, std::ceil(t / 0.01 - 1e-9)) : 0.0;
+        EXPECT_EQ(sampled.size(), static_cast<std::size_t>(before)) << "at t = " << t;
+        times.push_back(t);
+        heights.push_back(ys[0]);
+        speeds.push_back(ys[1]);
+      });
+  ASSERT_FALSE(times.empty());
+  EXPECT_EQ(times.front(), 0.0);
+  EXPECT_TRUE(std::is_sorted(times.begin(), times.end()));
+  EXPECT_DOUBLE_EQ(times.back(), 2.0);
+  // One state per IDA step at least (a sample inside a step splits it), plus t0 and the
+  // restarts.
+  EXPECT_GE(static_cast<long>(times.size()), 1 + stats.steps + stats.reinitialisations);
+  ASSERT_EQ(ball.impacts.size(), 3u);        // within 2 s: at 0.45, 1.17 and 1.75 s
+  double rising = ball.g * ball.impacts[0];  // the first impact's speed
+  for (const double impact : ball.impacts) {
+    const auto at = std::find(times.begin(), times.end(), impact);
+    ASSERT_NE(at, times.end()) << "impact at " << impact;
+    const std::size_t k = static_cast<std::size_t>(at - times.begin());
+    // The restart's state: on the ground, rising at e times the impact speed.
+    rising *= ball.e;
+    EXPECT_EQ(heights[k], 0.0);
+    EXPECT_NEAR(speeds[k], rising, 1e-6) << "impact at " << impact;
+  }
 }
 
 // A clock y = t with four roots: t - 0.25 (rising), 0.5 - t (falling), t - (0.5 + 1e-6)
