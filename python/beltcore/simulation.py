@@ -10,7 +10,7 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
   -1 for none;
 - ``contact_force_peak_n`` (samples, teeth): the largest total normal contact force on
   each tooth since the previous sample (at the first, its value there), over every state
-  the integration accepted (each step's end and each event), so that the engagement
+  the integration accepted (each step's end and each restart), so that the engagement
   impacts of a few microseconds count between the samples too (N);
   ``contact_peak_pulley`` (same shape): the pulley that peak acted with, -1 for none
   (files written before these existed: filled from the samples on loading);

@@ -28,7 +28,7 @@ struct SimulationResult {
   std::vector<std::int8_t> contact_pulley;
   /// (samples x teeth) largest total normal contact force on each tooth since the previous
   /// sample (at the first, its value there), N, over every state the integration accepted
-  /// (each IDA step's end and each event): the engagement impacts, which last a few
+  /// (each IDA step's end and each restart): the engagement impacts, which last a few
   /// microseconds, between the samples too.
   std::vector<double> contact_force_peak_n;
   /// (samples x teeth) pulley that peak acted with (the larger part of it), -1 for none.
