@@ -68,7 +68,7 @@ from beltcore.config import DriveFile, read_config_text, resolve_spec, validate_
 from beltcore.errors import ConfigError
 from beltcore.files import atomic_path, read_toml_model, write_text_atomically
 
-CACHE_VERSION = 2  # 2: the running-tension span modes
+CACHE_VERSION = 3  # 2: the running-tension span modes; 3: the peak tooth load between samples
 OutputKind = Literal["layout", "simulation"]
 
 
