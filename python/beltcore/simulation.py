@@ -176,8 +176,10 @@ def load_result(path: str | Path) -> Result:
     import h5py
 
     with h5py.File(path, "r") as f:
-        arrays = {name: f[name][()] for name in ARRAYS if name in f or name not in PEAK_ARRAYS}
-        if any(name not in arrays for name in PEAK_ARRAYS):
+        arrays = {name: f[name][()] for name in ARRAYS if name not in PEAK_ARRAYS}
+        if all(name in f for name in PEAK_ARRAYS):
+            arrays.update({name: f[name][()] for name in PEAK_ARRAYS})
+        else:  # written before the peaks existed
             arrays.update(_sampled_peaks(arrays["contact_force_n"], arrays["contact_pulley"]))
         spec = json.loads(f.attrs["model_spec_json"])
         spans = []
