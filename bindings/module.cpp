@@ -156,6 +156,13 @@ PYBIND11_MODULE(_core, m) {
         d["pulley_torque_n_m"] = to_array(std::move(r.pulley_torque_n_m), {S, P});
         d["hub_force_n"] = to_array(std::move(r.hub_force_n), {S, P, 2});
         d["energy_j"] = to_array(std::move(r.energy_j), {S});
+        const py::ssize_t E = static_cast<py::ssize_t>(r.onset_time_s.size());
+        d["onset_time_s"] = to_array(std::move(r.onset_time_s), {E});
+        d["onset_tooth"] = to_array(std::move(r.onset_tooth), {E});
+        d["onset_pulley"] = to_array(std::move(r.onset_pulley), {E});
+        d["onset_point"] = to_array(std::move(r.onset_point), {E});
+        d["onset_strike"] = to_array(std::move(r.onset_strike), {E});
+        d["onset_speed_m_per_s"] = to_array(std::move(r.onset_speed_m_per_s), {E});
         py::dict stats = stats_dict(r.stats);
         stats["static_relaxation_iterations"] = r.static_relaxation_iterations;
         stats["static_relaxation_residual"] = r.static_relaxation_residual;

@@ -113,7 +113,17 @@ def _format_summary(summary: dict, title: str) -> str:
         "",
     ]
     lines += format_table(
-        ["pulley", "speed_rpm", "fluct_%", "torque_nm", "hub_n"],
+        [
+            "pulley",
+            "speed_rpm",
+            "fluct_%",
+            "torque_nm",
+            "hub_n",
+            "impacts/pass",
+            "impact_mm_s",
+            "max_mm_s",
+            "eq1_mm_s",
+        ],
         [
             [
                 p["name"],
@@ -121,9 +131,17 @@ def _format_summary(summary: dict, title: str) -> str:
                 num(p["speed_fluctuation_pct"], 2),
                 num(p["torque_mean_nm"], 3),
                 num(p["hub_force_mean_n"], 1),
+                num(p["impacts_per_tooth_passage"], 2),
+                num(p["impact_speed_median_mm_per_s"], 0),
+                num(p["impact_speed_max_mm_per_s"], 0),
+                num(p["impact_speed_eq1_mm_per_s"], 0),
             ]
             for p in summary["pulleys"]
         ],
+    )
+    lines.append(
+        "(impacts: a tooth striking the pulley after being clear of it, per tooth passage, "
+        "median and largest closing speed; eq1: the paper's estimate)"
     )
     lines.append("")
     lines += format_table(

@@ -1205,6 +1205,35 @@ def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs
             ],
         )
     )
+    parts.append("<h2>Engagement impacts</h2>")
+    parts.append(
+        "<p>A tooth striking a pulley after being clear of it (an engagement, or the return "
+        "after a rebound), per tooth passage, and the speed at which it closes on the "
+        "pulley: the polygonal action's impact, a source of noise beside the spans' "
+        "vibration. The paper's eq. 1 estimates that speed for a toothed pulley from its "
+        "kinematics alone.</p>"
+    )
+    parts.append(
+        _table(
+            [
+                "pulley",
+                "impacts_per_tooth_passage",
+                "impact_speed_median_mm_per_s",
+                "impact_speed_max_mm_per_s",
+                "impact_speed_eq1_mm_per_s",
+            ],
+            [
+                [
+                    p["name"],
+                    p["impacts_per_tooth_passage"],
+                    p["impact_speed_median_mm_per_s"],
+                    p["impact_speed_max_mm_per_s"],
+                    p["impact_speed_eq1_mm_per_s"],
+                ]
+                for p in summary["pulleys"]
+            ],
+        )
+    )
     parts.append("<h2>Sound power</h2>")
     a = sound.summary()
     weights = 10.0 ** (sound.a_weighting_db / 10.0)

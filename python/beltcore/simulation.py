@@ -14,6 +14,14 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
   impacts of a few microseconds count between the samples too (N);
   ``contact_peak_pulley`` (same shape): the pulley that peak acted with, -1 for none
   (files written before these existed: filled from the samples on loading);
+- ``onset_time_s``, ``onset_tooth``, ``onset_pulley``, ``onset_point``, ``onset_strike``,
+  ``onset_speed_m_per_s`` (onsets): every contact point that came into contact from the
+  first sample on, in time order, at its event: the time (s), the tooth and pulley
+  indices, the point (an index into the ``onset_points`` attribute's names), 1 if it is
+  a strike (no other point of that tooth touched that pulley just before: an engagement,
+  or the return after a rebound; 0 for a further point touching), and the closing speed
+  -dgap/dt (m/s, >= 0: the impact speed of the paper's eq. 1) (files written before
+  these existed have none);
 - ``cord_force_n`` (samples, teeth): cord tension at the joint after each tooth (N);
 - ``pulley_angle_rad``, ``pulley_speed_rad_per_s``, ``pulley_torque_n_m`` (samples,
   pulleys): rotation, speed and the belt's torque on each pulley (N m);
@@ -33,7 +41,7 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
 Attributes: ``config_toml`` (the configuration as given), ``acoustics_json`` (its
 ``[acoustics]`` table with defaults filled in), ``model_spec_json`` (the
 resolved SI spec), ``solver_json`` (solver statistics), ``settle_s``,
-``static_tension_n``, ``beltcore_version``, ``contact_kinds``.
+``static_tension_n``, ``beltcore_version``, ``contact_kinds``, ``onset_points``.
 """
 
 from __future__ import annotations
@@ -66,6 +74,17 @@ ARRAYS = (
     "energy_j",
 )
 CONTACT_KINDS = ("flank", "tip", "land", "back")
+# The onset record (rows: onsets, not samples) and its contact points, in the engine's
+# order (ContactPoint, cpp/include/beltcore/dynamics/tooth_contact.hpp).
+ONSET_ARRAYS = (
+    "onset_time_s",
+    "onset_tooth",
+    "onset_pulley",
+    "onset_point",
+    "onset_strike",
+    "onset_speed_m_per_s",
+)
+ONSET_POINTS = ("land_rear", "land_front", "tip", "flank_front", "flank_rear", "back", "plain_tip")
 SPAN_ARRAYS = (
     "start_m",
     "end_m",
@@ -133,6 +152,10 @@ class Result:
         with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
             for name in ARRAYS:
                 f.create_dataset(name, data=self.arrays[name], **COMPRESSION)
+            for name in ONSET_ARRAYS:
+                if name in self.arrays:
+                    data = self.arrays[name]
+                    f.create_dataset(name, data=data, **(COMPRESSION if data.size else {}))
             f.attrs["config_toml"] = self.config_toml
             f.attrs["model_spec_json"] = json.dumps(self.spec)
             f.attrs["solver_json"] = json.dumps(self.solver)
@@ -141,6 +164,7 @@ class Result:
             f.attrs["acoustics_json"] = json.dumps(self.acoustics)
             f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
             f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
+            f.attrs["onset_points"] = ",".join(ONSET_POINTS)
             f.create_dataset(
                 "analysis_frequencies_hz", data=self.analysis_frequencies_hz, **COMPRESSION
             )
@@ -181,6 +205,8 @@ def load_result(path: str | Path) -> Result:
             arrays.update({name: f[name][()] for name in PEAK_ARRAYS})
         else:  # written before the peaks existed
             arrays.update(_sampled_peaks(arrays["contact_force_n"], arrays["contact_pulley"]))
+        if all(name in f for name in ONSET_ARRAYS):  # (none in files from before them)
+            arrays.update({name: f[name][()] for name in ONSET_ARRAYS})
         spec = json.loads(f.attrs["model_spec_json"])
         spans = []
         for i in range(len(f["spans"])):
@@ -242,7 +268,7 @@ def simulate(
         for s in raw["spans"]
     ]
     return Result(
-        arrays={name: raw[name] for name in ARRAYS},
+        arrays={name: raw[name] for name in ARRAYS + ONSET_ARRAYS},
         spec=spec,
         config_toml=text,
         solver=dict(raw["stats"]),
@@ -253,6 +279,36 @@ def simulate(
         acoustics=config.acoustics.model_dump(),
         analysis_frequencies_hz=np.asarray(spec["acoustics"]["analysis_frequencies_hz"]),
     )
+
+
+def _impacts(result: Result, layout: dict[str, Any], duration_s: float) -> list[dict[str, Any]]:
+    """Per pulley, the teeth's strikes on it over the record (``onset_strike``: a tooth
+    coming into contact after being clear of that pulley): strikes per tooth passage (the
+    meshing frequency times the record's length), the median and largest closing speed,
+    and the paper's eq. 1 estimate of that speed (toothed pulleys). None where the
+    results have no onset record (files from before it) or the record has no length."""
+    eq1 = [p.get("impact_velocity_mm_per_s") for p in layout["pulleys"]]
+    names = (
+        "impacts_per_tooth_passage",
+        "impact_speed_median_mm_per_s",
+        "impact_speed_max_mm_per_s",
+    )
+    if "onset_strike" not in result.arrays or not duration_s > 0.0:
+        return [{**dict.fromkeys(names), "impact_speed_eq1_mm_per_s": e} for e in eq1]
+    strike = result.onset_strike == 1
+    passages = layout["meshing_frequency_hz"] * duration_s
+    out = []
+    for j, estimate in enumerate(eq1):
+        speeds = result.onset_speed_m_per_s[strike & (result.onset_pulley == j)] * 1e3
+        out.append(
+            {
+                "impacts_per_tooth_passage": float(speeds.size / passages),
+                "impact_speed_median_mm_per_s": float(np.median(speeds)) if speeds.size else None,
+                "impact_speed_max_mm_per_s": float(speeds.max()) if speeds.size else None,
+                "impact_speed_eq1_mm_per_s": estimate,
+            }
+        )
+    return out
 
 
 def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
@@ -289,6 +345,8 @@ def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
             }
         )
     speed = result.pulley_speed_rad_per_s
+    duration = float(result.time_s[-1] - result.time_s[0]) if result.time_s.size > 1 else 0.0
+    impacts = _impacts(result, layout, duration)
     pulleys = []
     for j, name in enumerate(result.pulley_names):
         w = np.abs(speed[:, j])
@@ -303,9 +361,9 @@ def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
                 else 0.0,
                 "torque_mean_nm": float(result.pulley_torque_n_m[:, j].mean()),
                 "hub_force_mean_n": float(hub.mean()),
+                **impacts[j],
             }
         )
-    duration = float(result.time_s[-1] - result.time_s[0]) if result.time_s.size > 1 else 0.0
     solver = dict(result.solver)
     solver["simulated_s"] = float(result.settle_s + duration)
     return {

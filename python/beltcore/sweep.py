@@ -40,7 +40,9 @@ frequency), ``.f1_running_hz`` (the axially moving string's first mode at the ru
 tension ``tension_mean_n``) and ``.running_mode_offset`` (how far the meshing frequency
 lies from the nearest mode n f1_running, in mode spacings: 0 on a mode, 0.5 midway),
 ``min_running_mode_offset`` (the smallest over the spans), ``total_sound_power_db``,
-``total_linear_db``, ``total_a_weighted_db``, ``peak_tooth_load_n`` and the solver's
+``total_linear_db``, ``total_a_weighted_db``, ``peak_tooth_load_n``, per pulley
+``pulley[NAME].impacts_per_tooth_passage`` and ``.impact_speed_median_mm_per_s`` (the
+run summary's engagement impacts) and the solver's
 ``solver.steps``, ``solver.events``, ``solver.wall_s``, ... (all deterministic except the
 wall-clock ``solver.wall_s``).
 """
@@ -68,7 +70,9 @@ from beltcore.config import DriveFile, read_config_text, resolve_spec, validate_
 from beltcore.errors import ConfigError
 from beltcore.files import atomic_path, read_toml_model, write_text_atomically
 
-CACHE_VERSION = 3  # 2: the running-tension span modes; 3: the peak tooth load between samples
+# 2: the running-tension span modes; 3: the peak tooth load between samples; 4: the
+# pulleys' engagement impacts
+CACHE_VERSION = 4
 OutputKind = Literal["layout", "simulation"]
 
 
@@ -166,6 +170,9 @@ def _dynamics(config: DriveFile, outputs: OutputKind, source: str) -> tuple[dict
             offsets.append(offset)
     out["min_running_mode_offset"] = min(offsets) if offsets else None
     out["peak_tooth_load_n"] = summary["peak_tooth_load_n"]
+    for p in summary["pulleys"]:
+        for key in ("impacts_per_tooth_passage", "impact_speed_median_mm_per_s"):
+            out[f"pulley[{p['name']}].{key}"] = p[key]
     for key, value in summary["solver"].items():
         if isinstance(value, (int, float)):
             out[f"solver.{key}"] = value

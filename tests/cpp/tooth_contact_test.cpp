@@ -152,6 +152,43 @@ TEST(ToothContact, PenetratingPointPushesAgainWhenItTurnsBack) {
   EXPECT_NEAR(normal[1], push, 1e-9 * push);
 }
 
+// An onset reports the point and its closing speed -g', the land gap's rate for the
+// centre moving radially in at v: (ry / r_land) v; it is a strike when no other point of
+// the pair touched before, not when a second point comes into contact after the first.
+TEST(ToothContact, OnsetsReportTheClosingSpeedAndWhetherTheyStrike) {
+  Fixture fx;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  const double speed = 0.4;
+  double clear[kElementInputs], z[kElementInputs];
+  fx.seated(0.0, 10e-6, clear);
+  contact.initialise_modes(0.0, clear);
+  ASSERT_TRUE(contact.dormant());
+  ContactOnset onsets[ToothPulleyContact::kMaxPoints];
+  EXPECT_EQ(contact.last_onsets(onsets, ToothPulleyContact::kMaxPoints), 0);
+  fx.seated(0.0, 0.0, z);
+  z[3] = -speed;  // moving in, radially
+  const double ry = fx.Rc * std::cos(fx.psi) - fx.element.land_m;
+  const double closing = ry / std::hypot(fx.Rc * std::sin(fx.psi), ry) * speed;
+  int found[10] = {0};
+  found[0] = -1;                                     // the rear land's onset root falls
+  EXPECT_TRUE(contact.update_modes(0.0, found, z));  // the damper's force jumps: restart
+  ASSERT_EQ(contact.last_onsets(onsets, ToothPulleyContact::kMaxPoints), 1);
+  EXPECT_EQ(onsets[0].point, 0);
+  EXPECT_NEAR(onsets[0].speed_m_per_s, closing, 1e-12 * closing);
+  EXPECT_TRUE(onsets[0].strike);
+  found[0] = 0;
+  found[2] = -1;  // then the front land's
+  EXPECT_TRUE(contact.update_modes(0.0, found, z));
+  ASSERT_EQ(contact.last_onsets(onsets, ToothPulleyContact::kMaxPoints), 1);
+  EXPECT_EQ(onsets[0].point, 1);
+  EXPECT_NEAR(onsets[0].speed_m_per_s, closing, 1e-12 * closing);
+  EXPECT_FALSE(onsets[0].strike);
+  // A separation is no onset; the last update's list is replaced, not kept.
+  found[2] = 1;
+  EXPECT_FALSE(contact.update_modes(0.0, found, z));
+  EXPECT_EQ(contact.last_onsets(onsets, ToothPulleyContact::kMaxPoints), 0);
+}
+
 // A point in contact with no normal force (the damper would pull) has no friction: it
 // slips at once, and when its slip stops it slips on the other way instead of sticking
 // (a stick spring would hold it with no normal force to bound it).

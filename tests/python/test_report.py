@@ -62,6 +62,19 @@ def test_report_writes_the_page_and_every_figure(small_report):
     for heading in ("Geometry", "Span tensions", "Sound power", "Design advice"):
         assert f"<h2>{heading}" in page
     assert "Solver statistics" in page and "Input configuration" in page
+    # the engagement impacts: the crank's strikes from the results file, beside eq. 1
+    from beltcore.simulation import load_result, summarize
+
+    result = load_result(small_report / "results.h5")
+    crank = summarize(result, beltcore.check_layout(beltcore.parse_config(SMALL, "s.toml")))
+    crank = crank["pulleys"][0]
+    row = (
+        f"<tr><td>crank</td><td>{crank['impacts_per_tooth_passage']:.2f}</td>"
+        f"<td>{crank['impact_speed_median_mm_per_s']:.2f}</td>"
+        f"<td>{crank['impact_speed_max_mm_per_s']:.2f}</td>"
+        f"<td>{crank['impact_speed_eq1_mm_per_s']:.2f}</td></tr>"
+    )
+    assert "<h2>Engagement impacts" in page and row in page
     assert "name = &quot;crank&quot;" in page  # the configuration as given (escaped)
     assert not [p for p in small_report.iterdir() if p.name.startswith(".")]  # no temporaries
 

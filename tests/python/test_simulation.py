@@ -10,7 +10,7 @@ import pytest
 from drives import SMALL
 
 import beltcore
-from beltcore.simulation import load_result, simulate, summarize
+from beltcore.simulation import ONSET_ARRAYS, ONSET_POINTS, load_result, simulate, summarize
 
 
 @pytest.fixture(scope="module")
@@ -376,3 +376,59 @@ def test_reused_jacobians_keep_newton_converging():
     solver = simulate(validate_config(data)).solver
     assert solver["jacobian_reuses"] > solver["jacobian_evaluations"] / 2
     assert solver["nonlinear_convergence_failures"] <= 2 * 26
+
+
+def test_onsets_record_one_strike_per_tooth_passage(small_run):
+    # Synchronous meshing: each tooth strikes each toothed pulley once as it engages, the
+    # teeth in belt order, one every 1 / f_mesh = 60 / (200 x 22) s (the crank is driven at
+    # exactly 200 r/min). Each interval within 0.5 %: the strike's instant moves with the
+    # tooth's approach, a few um of vibration at 0.08-0.15 m/s shifting it by tens of us
+    # of the 13.6 ms (measured: up to 0.28 %). The 75 ms record holds 5.5 passages.
+    result, layout = small_run
+    t, strike = result.onset_time_s, result.onset_strike == 1
+    assert (np.diff(t) >= 0).all()
+    assert t[0] >= result.time_s[0] and t[-1] <= result.time_s[-1]
+    assert (result.onset_speed_m_per_s >= 0).all()
+    period = 60.0 / (200.0 * 22)
+    passages = (result.time_s[-1] - result.time_s[0]) / period
+    for j in range(2):
+        mine = strike & (result.onset_pulley == j)
+        assert mine.sum() in (math.floor(passages), math.ceil(passages))
+        teeth = result.onset_tooth[mine]
+        steps = np.diff(teeth)
+        assert (steps == steps[0]).all() and abs(steps[0]) == 1, teeth
+        np.testing.assert_allclose(np.diff(t[mine]), period, rtol=0.005)
+    # The radial damper answers a land's onset at once with c v: the tooth's peak load
+    # over that sample interval (which holds the restart's state) is at least that.
+    c = result.spec["contact"]["radial_damping_n_s_per_m"]
+    land = [ONSET_POINTS.index("land_rear"), ONSET_POINTS.index("land_front")]
+    sample = np.searchsorted(result.time_s, t)  # the first sample at or after the onset
+    for k in np.where(np.isin(result.onset_point, land))[0]:
+        peak = result.contact_force_peak_n[sample[k], result.onset_tooth[k]]
+        assert peak >= c * result.onset_speed_m_per_s[k] * (1 - 1e-9)
+    # The summary: strikes per tooth passage and their closing speeds, beside eq. 1.
+    summary = summarize(result, layout)
+    for j, p in enumerate(summary["pulleys"]):
+        speeds = result.onset_speed_m_per_s[strike & (result.onset_pulley == j)] * 1e3
+        assert p["impacts_per_tooth_passage"] == pytest.approx(speeds.size / passages, rel=1e-12)
+        assert p["impact_speed_median_mm_per_s"] == pytest.approx(np.median(speeds), rel=1e-12)
+        assert p["impact_speed_max_mm_per_s"] == speeds.max()
+        eq1 = layout["pulleys"][j]["impact_velocity_mm_per_s"]
+        assert p["impact_speed_eq1_mm_per_s"] == eq1
+
+
+def test_results_files_without_the_onsets_load_without_impacts(small_run, tmp_path):
+    import h5py
+
+    result, layout = small_run
+    path = tmp_path / "old.h5"
+    result.save(path)
+    with h5py.File(path, "a") as f:  # as written before the onset record existed
+        for name in ONSET_ARRAYS:
+            del f[name]
+    back = load_result(path)
+    assert not set(ONSET_ARRAYS) & set(back.arrays)
+    for p in summarize(back, layout)["pulleys"]:
+        assert p["impacts_per_tooth_passage"] is None
+        assert p["impact_speed_median_mm_per_s"] is None
+        assert p["impact_speed_eq1_mm_per_s"] > 0.0

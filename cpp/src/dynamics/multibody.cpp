@@ -461,6 +461,12 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
     if (!any) continue;
     gather(e, t, y, z);
     changed |= elements_[e]->update_modes(t, mine, z);
+    if (onset_listener_) {
+      constexpr int kCapacity = 8;
+      ContactOnset onsets[kCapacity];
+      const int onset_count = elements_[e]->last_onsets(onsets, kCapacity);
+      for (int k = 0; k < onset_count; ++k) onset_listener_(t, e, onsets[k]);
+    }
     const char dormant = elements_[e]->dormant() ? 1 : 0;
     flags_changed |= dormant != dormant_[e];
     dormant_[e] = dormant;

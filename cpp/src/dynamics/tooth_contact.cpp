@@ -359,13 +359,17 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
   bool discontinuous = false;
   const bool reach = near(z);
   Frames<double> fr = frames(z);
+  onset_count_ = 0;
+  const bool clear = dormant();  // before this event
   for (int i = 0; i < point_count_; ++i) {
     const int* fi = found + kRootsPerPoint * i;
     if (fi[0] != 0) {
       active_[i] = !active_[i];
       if (active_[i] && reach) {
         friction_mode_[i] = 0;
-        anchor_at(i, z, 0.0, point_state(i, z, fr), fr);
+        const PointState<double> st = point_state(i, z, fr);
+        anchor_at(i, z, 0.0, st, fr);
+        onsets_[onset_count_++] = {i, std::max(0.0, -st.gap_rate), clear};
         // Even undamped (force continuous, its slope not) a restart keeps the step
         // across the kink accurate: without it the energy test drifts 2.5x more.
         discontinuous |= !(law_.damping_ramp_m > 0.0);
@@ -393,6 +397,12 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
     }
   }
   return discontinuous;
+}
+
+int ToothPulleyContact::last_onsets(ContactOnset* out, int capacity) const {
+  const int count = std::min(onset_count_, capacity);
+  std::copy(onsets_.begin(), onsets_.begin() + count, out);
+  return count;
 }
 
 bool ToothPulleyContact::watch_roots(const double* z, double horizon_s) const {

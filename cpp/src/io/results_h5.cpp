@@ -165,6 +165,13 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     dataset(file, "pulley_torque_n_m", H5T_NATIVE_DOUBLE, r.pulley_torque_n_m, {S, P});
     dataset(file, "hub_force_n", H5T_NATIVE_DOUBLE, r.hub_force_n, {S, P, 2});
     dataset(file, "energy_j", H5T_NATIVE_DOUBLE, r.energy_j, {S});
+    const hsize_t E = r.onset_time_s.size();
+    dataset(file, "onset_time_s", H5T_NATIVE_DOUBLE, r.onset_time_s, {E});
+    dataset(file, "onset_tooth", H5T_NATIVE_INT32, r.onset_tooth, {E});
+    dataset(file, "onset_pulley", H5T_NATIVE_INT8, r.onset_pulley, {E});
+    dataset(file, "onset_point", H5T_NATIVE_INT8, r.onset_point, {E});
+    dataset(file, "onset_strike", H5T_NATIVE_INT8, r.onset_strike, {E});
+    dataset(file, "onset_speed_m_per_s", H5T_NATIVE_DOUBLE, r.onset_speed_m_per_s, {E});
     string_attribute(file, "config_toml", config_toml);
     string_attribute(file, "model_spec_json", spec_json);
     string_attribute(file, "solver_json", solver.dump());
@@ -172,6 +179,7 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     double_attribute(file, "static_tension_n", static_tension_n);
     string_attribute(file, "beltcore_version", build_info().beltcore_version);
     string_attribute(file, "contact_kinds", "flank,tip,land,back");
+    string_attribute(file, "onset_points", kOnsetPointNames);
     write_spans(file, spans, r, analysis_frequencies_hz, pulley_names);
   } catch (...) {
     H5Fclose(file);

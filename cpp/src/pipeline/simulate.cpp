@@ -173,6 +173,21 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     if (progress) progress(t, t_end);
     return interrupted ? interrupted(t) : false;
   };
+  // Contact onsets, from the first sample on (the listener is cleared on the way out).
+  struct ClearListener {
+    MultibodySystem& sys;
+    ~ClearListener() { sys.set_onset_listener({}); }
+  } clear_listener{sys};
+  sys.set_onset_listener([&](double t, int e, const ContactOnset& onset) {
+    if (t < t_first_s || e < model.first_contact || e >= contacts_end) return;
+    const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
+    r.onset_time_s.push_back(t);
+    r.onset_tooth.push_back((e - model.first_contact) / P);
+    r.onset_pulley.push_back(static_cast<std::int8_t>((e - model.first_contact) % P));
+    r.onset_point.push_back(static_cast<std::int8_t>(contact.point_kind(onset.point)));
+    r.onset_strike.push_back(onset.strike ? 1 : 0);
+    r.onset_speed_m_per_s.push_back(onset.speed_m_per_s);
+  });
   r.stats = integrate(sys, 0.0, y, yp, t_first_s, dt_s, samples, options, observe, poll, track);
   r.static_relaxation_iterations = model.static_relaxation.iterations;
   r.static_relaxation_residual = model.static_relaxation.residual;

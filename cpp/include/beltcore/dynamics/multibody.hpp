@@ -70,6 +70,16 @@ planar::Rotation<S> input_rotation(const S* z, int side) {
   }
 }
 
+/// A contact point coming into contact at an event.
+struct ContactOnset {
+  int point = 0;               ///< its index in the element
+  double speed_m_per_s = 0.0;  ///< closing speed, -dgap/dt (>= 0)
+  /// No other point of the element was in contact before: the bodies strike after being
+  /// clear of each other (an engagement, or a rebound's return), rather than a further
+  /// point touching while they already are.
+  bool strike = false;
+};
+
 /// A force element on one or two bodies (b may be -1 for an element on body a only).
 /// Inputs z (kElementInputs values, or 12 with derivatives); outputs f = [f_a (3), f_b (3)]:
 /// generalized forces (N, N, N m) on each body.
@@ -129,6 +139,9 @@ class ForceElement {
   virtual bool update_modes(double /*t*/, const int* /*found*/, const double* /*z*/) {
     return false;
   }
+  /// The contact points that came into contact at the last update_modes (into out);
+  /// returns their number, at most `capacity`. Default: none.
+  virtual int last_onsets(ContactOnset* /*out*/, int /*capacity*/) const { return 0; }
 
  private:
   int body_a_;
@@ -190,6 +203,10 @@ class MultibodySystem : public DaeSystem {
   /// Sets every element's modes from the state y at time t (call before integrating),
   /// and which roots are watched (root_count() is valid from here on).
   void initialise_modes(double t, const double* y);
+  /// Called at every event for each contact point of an element that came into contact.
+  using OnsetListener = std::function<void(double t, int element, const ContactOnset& onset)>;
+  /// Sets (or, empty, clears) the listener of contact onsets.
+  void set_onset_listener(OnsetListener listener) { onset_listener_ = std::move(listener); }
   /// The elements (for reading forces and modes in outputs).
   const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
   /// Gathers the element's inputs z (kElementInputs) for state y at time t.
@@ -304,6 +321,7 @@ class MultibodySystem : public DaeSystem {
   // handle_event): the force loops skip dormant elements without asking each of them;
   // the others in order (awake_), listed again when a flag changes.
   std::vector<char> dormant_;
+  OnsetListener onset_listener_;
   std::vector<int> awake_;
   void list_awake();
   int free_count_ = 0;

@@ -109,6 +109,7 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   void root_directions(int* direction) const override;
   void initialise_modes(double t, const double* z) override;
   bool update_modes(double t, const int* found, const double* z) override;
+  int last_onsets(ContactOnset* out, int capacity) const override;
   /// Watched while a point is in contact or the tooth may come within the pulley's reach
   /// in `horizon_s` at twice its present speed relative to the pulley centre, plus 1 mm.
   bool windowed_roots() const override { return true; }
@@ -183,6 +184,9 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   std::array<bool, kMaxPoints> active_{};
   std::array<int, kMaxPoints> friction_mode_{};       // 0 stick, +1 / -1 slipping that way
   std::array<Eigen::Vector2d, kMaxPoints> anchor_{};  // stick anchors, pulley frame (m)
+  // The points that came into contact at the last update_modes.
+  int onset_count_ = 0;
+  std::array<ContactOnset, kMaxPoints> onsets_{};
   // Flank constants: cosines and sines of the force and flank angles, and the flank
   // force's point (half width at the point of applied force, its height h above the land).
   double force_cos_ = 1.0, force_sin_ = 0.0, flank_cos_ = 1.0, flank_sin_ = 0.0;

@@ -14,6 +14,9 @@ namespace beltcore {
 
 /// Contact kinds reported per tooth.
 enum ContactOutput { kFlank = 0, kTip = 1, kLand = 2, kBack = 3, kContactKinds = 4 };
+/// Names of the contact points (ContactPoint, in its order) in the onset record.
+inline constexpr const char* kOnsetPointNames =
+    "land_rear,land_front,tip,flank_front,flank_rear,back,plain_tip";
 
 /// Sampled results (SI).
 struct SimulationResult {
@@ -33,6 +36,17 @@ struct SimulationResult {
   std::vector<double> contact_force_peak_n;
   /// (samples x teeth) pulley that peak acted with (the larger part of it), -1 for none.
   std::vector<std::int8_t> contact_peak_pulley;
+  /// Contact onsets from the first sample on, in time order (one entry per contact point
+  /// that came into contact, at the event located on the march): the time (s), the tooth,
+  /// the pulley, the point's kind (ContactPoint), whether it is a strike (1: no other
+  /// point of the tooth touched that pulley before; ContactOnset) and its closing speed,
+  /// -dgap/dt (m/s, >= 0: the impact speed that the paper's eq. 1 estimates).
+  std::vector<double> onset_time_s;
+  std::vector<std::int32_t> onset_tooth;
+  std::vector<std::int8_t> onset_pulley;
+  std::vector<std::int8_t> onset_point;
+  std::vector<std::int8_t> onset_strike;
+  std::vector<double> onset_speed_m_per_s;
   /// (samples x teeth) cord tension at the joint after each element, N.
   std::vector<double> cord_force_n;
   std::vector<double> pulley_angle_rad;        ///< (samples x pulleys)
