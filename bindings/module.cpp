@@ -150,6 +150,8 @@ PYBIND11_MODULE(_core, m) {
         d["contact_pulley"] = to_array(std::move(r.contact_pulley), {S, N, 4});
         d["contact_force_peak_n"] = to_array(std::move(r.contact_force_peak_n), {S, N});
         d["contact_peak_pulley"] = to_array(std::move(r.contact_peak_pulley), {S, N});
+        d["contact_force_elastic_peak_n"] =
+            to_array(std::move(r.contact_force_elastic_peak_n), {N, P});
         d["cord_force_n"] = to_array(std::move(r.cord_force_n), {S, N});
         d["pulley_angle_rad"] = to_array(std::move(r.pulley_angle_rad), {S, P});
         d["pulley_speed_rad_per_s"] = to_array(std::move(r.pulley_speed_rad_per_s), {S, P});

@@ -109,7 +109,8 @@ def _format_summary(summary: dict, title: str) -> str:
         f"Simulation: {title}",
         "",
         f"static tension {summary['static_tension_n']:.1f} N; peak tooth load "
-        f"{summary['peak_tooth_load_n']:.1f} N",
+        f"{summary['peak_tooth_load_n']:.1f} N, its elastic part "
+        f"{num(summary['peak_tooth_load_elastic_n'], 1)} N",
         "",
     ]
     lines += format_table(

@@ -442,10 +442,12 @@ def transmission_error(result: Result, layout: dict) -> list[dict[str, Any]]:
 
 
 def peak_loads(result: Result) -> list[dict[str, Any]]:
-    """Per pulley: peak tooth load (N, all contact kinds of one tooth with it) and the hub
-    force's mean and peak magnitude (N)."""
+    """Per pulley: peak tooth load (N, all contact kinds of one tooth with it), its elastic
+    part's peak (N, the springs' force without the dampers'; None in files from before
+    it) and the hub force's mean and peak magnitude (N)."""
     force = result.contact_force_peak_n
     pulley = result.contact_peak_pulley
+    elastic = result.arrays.get("contact_force_elastic_peak_n")
     out = []
     for j, name in enumerate(result.pulley_names):
         per_tooth = np.where(pulley == j, force, 0.0)
@@ -454,6 +456,9 @@ def peak_loads(result: Result) -> list[dict[str, Any]]:
             {
                 "name": name,
                 "peak_tooth_load_n": float(per_tooth.max()) if per_tooth.size else 0.0,
+                "peak_tooth_load_elastic_n": None
+                if elastic is None
+                else float(elastic[:, j].max(initial=0.0)),
                 "hub_mean_n": float(hub.mean()),
                 "hub_peak_n": float(hub.max()),
             }
@@ -1185,6 +1190,7 @@ def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs
                 "transmission_error_p2p_mm",
                 "torque_mean_nm",
                 "peak_tooth_load_n",
+                "peak_tooth_load_elastic_n",
                 "hub_mean_n",
                 "hub_peak_n",
             ],
@@ -1198,6 +1204,7 @@ def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs
                     te[p["name"]]["p2p_mm"],
                     p["torque_mean_nm"],
                     loads[p["name"]]["peak_tooth_load_n"],
+                    loads[p["name"]]["peak_tooth_load_elastic_n"],
                     loads[p["name"]]["hub_mean_n"],
                     loads[p["name"]]["hub_peak_n"],
                 ]

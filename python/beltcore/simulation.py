@@ -14,6 +14,11 @@ The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
   impacts of a few microseconds count between the samples too (N);
   ``contact_peak_pulley`` (same shape): the pulley that peak acted with, -1 for none
   (files written before these existed: filled from the samples on loading);
+- ``contact_force_elastic_peak_n`` (teeth, pulleys): the largest elastic normal force
+  (the contact springs' part -k g, without the dampers') of each pulley on each tooth
+  over the same states, over the whole record (N): the load the tooth's deformation
+  carries, which the damper's spike c v at an onset does not enter (files written before
+  it have none);
 - ``onset_time_s``, ``onset_tooth``, ``onset_pulley``, ``onset_point``, ``onset_strike``,
   ``onset_speed_m_per_s`` (onsets): every contact point that came into contact from the
   first sample on, in time order, at its event: the time (s), the tooth and pulley
@@ -84,6 +89,8 @@ ONSET_ARRAYS = (
     "onset_strike",
     "onset_speed_m_per_s",
 )
+# Arrays that files from earlier versions lack: loaded when present.
+OPTIONAL_ARRAYS = ("contact_force_elastic_peak_n", *ONSET_ARRAYS)
 ONSET_POINTS = ("land_rear", "land_front", "tip", "flank_front", "flank_rear", "back", "plain_tip")
 SPAN_ARRAYS = (
     "start_m",
@@ -152,7 +159,7 @@ class Result:
         with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
             for name in ARRAYS:
                 f.create_dataset(name, data=self.arrays[name], **COMPRESSION)
-            for name in ONSET_ARRAYS:
+            for name in OPTIONAL_ARRAYS:
                 if name in self.arrays:
                     data = self.arrays[name]
                     f.create_dataset(name, data=data, **(COMPRESSION if data.size else {}))
@@ -205,8 +212,7 @@ def load_result(path: str | Path) -> Result:
             arrays.update({name: f[name][()] for name in PEAK_ARRAYS})
         else:  # written before the peaks existed
             arrays.update(_sampled_peaks(arrays["contact_force_n"], arrays["contact_pulley"]))
-        if all(name in f for name in ONSET_ARRAYS):  # (none in files from before them)
-            arrays.update({name: f[name][()] for name in ONSET_ARRAYS})
+        arrays.update({name: f[name][()] for name in OPTIONAL_ARRAYS if name in f})
         spec = json.loads(f.attrs["model_spec_json"])
         spans = []
         for i in range(len(f["spans"])):
@@ -268,7 +274,7 @@ def simulate(
         for s in raw["spans"]
     ]
     return Result(
-        arrays={name: raw[name] for name in ARRAYS + ONSET_ARRAYS},
+        arrays={name: raw[name] for name in ARRAYS + OPTIONAL_ARRAYS},
         spec=spec,
         config_toml=text,
         solver=dict(raw["stats"]),
@@ -370,6 +376,9 @@ def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
         "pulleys": pulleys,
         "spans": spans,
         "peak_tooth_load_n": float(result.contact_force_peak_n.max()),
+        "peak_tooth_load_elastic_n": float(result.contact_force_elastic_peak_n.max())
+        if "contact_force_elastic_peak_n" in result.arrays
+        else None,
         "static_tension_n": result.static_tension_n,
         "solver": solver,
     }

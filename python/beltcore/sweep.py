@@ -40,7 +40,8 @@ frequency), ``.f1_running_hz`` (the axially moving string's first mode at the ru
 tension ``tension_mean_n``) and ``.running_mode_offset`` (how far the meshing frequency
 lies from the nearest mode n f1_running, in mode spacings: 0 on a mode, 0.5 midway),
 ``min_running_mode_offset`` (the smallest over the spans), ``total_sound_power_db``,
-``total_linear_db``, ``total_a_weighted_db``, ``peak_tooth_load_n``, per pulley
+``total_linear_db``, ``total_a_weighted_db``, ``peak_tooth_load_n``,
+``peak_tooth_load_elastic_n``, per pulley
 ``pulley[NAME].impacts_per_tooth_passage`` and ``.impact_speed_median_mm_per_s`` (the
 run summary's engagement impacts) and the solver's
 ``solver.steps``, ``solver.events``, ``solver.wall_s``, ... (all deterministic except the
@@ -71,7 +72,7 @@ from beltcore.errors import ConfigError
 from beltcore.files import atomic_path, read_toml_model, write_text_atomically
 
 # 2: the running-tension span modes; 3: the peak tooth load between samples; 4: the
-# pulleys' engagement impacts
+# pulleys' engagement impacts and the elastic peak tooth load
 CACHE_VERSION = 4
 OutputKind = Literal["layout", "simulation"]
 
@@ -170,6 +171,7 @@ def _dynamics(config: DriveFile, outputs: OutputKind, source: str) -> tuple[dict
             offsets.append(offset)
     out["min_running_mode_offset"] = min(offsets) if offsets else None
     out["peak_tooth_load_n"] = summary["peak_tooth_load_n"]
+    out["peak_tooth_load_elastic_n"] = summary["peak_tooth_load_elastic_n"]
     for p in summary["pulleys"]:
         for key in ("impacts_per_tooth_passage", "impact_speed_median_mm_per_s"):
             out[f"pulley[{p['name']}].{key}"] = p[key]

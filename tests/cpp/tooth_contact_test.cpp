@@ -146,10 +146,16 @@ TEST(ToothContact, PenetratingPointPushesAgainWhenItTurnsBack) {
   const double push = -1e6 * gap + 1000.0 * rate;
   contact.forces(0.0, in, f);
   EXPECT_NEAR(f[0], 2.0 * push * ry / r_land, 1e-6 * push);
-  double normal[5];
-  contact.normal_forces(in, normal);
+  double normal[5], elastic[5];
+  contact.normal_forces(in, normal, elastic);
   EXPECT_NEAR(normal[0], push, 1e-9 * push);
   EXPECT_NEAR(normal[1], push, 1e-9 * push);
+  // The springs' part alone, -k g, also moving out (where the damper cancels the force).
+  EXPECT_NEAR(elastic[0], -1e6 * gap, 1e-9 * push);
+  EXPECT_NEAR(elastic[1], -1e6 * gap, 1e-9 * push);
+  contact.normal_forces(out, normal, elastic);
+  EXPECT_EQ(normal[0], 0.0);
+  EXPECT_NEAR(elastic[0], -1e6 * gap, 1e-9 * push);
 }
 
 // An onset reports the point and its closing speed -g', the land gap's rate for the

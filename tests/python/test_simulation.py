@@ -10,7 +10,13 @@ import pytest
 from drives import SMALL
 
 import beltcore
-from beltcore.simulation import ONSET_ARRAYS, ONSET_POINTS, load_result, simulate, summarize
+from beltcore.simulation import (
+    ONSET_POINTS,
+    OPTIONAL_ARRAYS,
+    load_result,
+    simulate,
+    summarize,
+)
 
 
 @pytest.fixture(scope="module")
@@ -423,12 +429,36 @@ def test_results_files_without_the_onsets_load_without_impacts(small_run, tmp_pa
     result, layout = small_run
     path = tmp_path / "old.h5"
     result.save(path)
-    with h5py.File(path, "a") as f:  # as written before the onset record existed
-        for name in ONSET_ARRAYS:
+    with h5py.File(path, "a") as f:  # as written before the onset record and elastic peaks
+        for name in OPTIONAL_ARRAYS:
             del f[name]
     back = load_result(path)
-    assert not set(ONSET_ARRAYS) & set(back.arrays)
-    for p in summarize(back, layout)["pulleys"]:
+    assert not set(OPTIONAL_ARRAYS) & set(back.arrays)
+    summary = summarize(back, layout)
+    assert summary["peak_tooth_load_elastic_n"] is None
+    for p in summary["pulleys"]:
         assert p["impacts_per_tooth_passage"] is None
         assert p["impact_speed_median_mm_per_s"] is None
         assert p["impact_speed_eq1_mm_per_s"] > 0.0
+
+
+def test_elastic_peak_tooth_load_is_the_wrap_pressure_and_the_torque(small_run):
+    # The springs' part of the tooth load, without the onset's damper spike: on a wrap a
+    # tooth carries the belt tension's turn over one pitch, 2 T sin(pi / z) radially,
+    # plus a share of the tangential load T1 - T2 on its flanks (all of it at most). At
+    # 200 r/min the run is quasi-static: the dampers' part c g' at the samples' largest
+    # load is a few newtons (c = 1 N s/mm on mm/s of vibration), so the samples' largest
+    # total load per pulley lies within 5 % of the elastic peak (measured 2.2 and 1.2 %).
+    result, layout = small_run
+    elastic = result.contact_force_elastic_peak_n
+    assert elastic.shape == (100, 2)
+    summary = summarize(result, layout)
+    spans = {(s["from"], s["to"]): s["tension_mean_n"] for s in summary["spans"]}
+    tight, slack = spans[("cam", "crank")], spans[("crank", "cam")]
+    for j, teeth in enumerate((22, 48)):
+        wrap = 2.0 * tight * math.sin(math.pi / teeth)
+        peak = elastic[:, j].max()
+        assert wrap < peak < wrap + (tight - slack) / math.cos(0.175)
+        sampled = np.where(result.contact_pulley == j, result.contact_force_n, 0.0).sum(axis=2)
+        assert peak == pytest.approx(sampled.max(), rel=0.05)
+    assert summary["peak_tooth_load_elastic_n"] == elastic.max()

@@ -422,14 +422,16 @@ bool ToothPulleyContact::dormant() const {
 
 bool ToothPulleyContact::inert(const double* z) const { return dormant() || !near(z); }
 
-void ToothPulleyContact::normal_forces(const double* z, double* out) const {
+void ToothPulleyContact::normal_forces(const double* z, double* out, double* elastic) const {
   const bool reach = near(z);
   Frames<double> fr = frames(z);
   for (int i = 0; i < point_count_; ++i) {
     out[i] = 0.0;
+    if (elastic != nullptr) elastic[i] = 0.0;
     if (!active_[i] || !reach) continue;
     const PointState<double> st = point_state(i, z, fr);
     out[i] = contact_force(st);
+    if (elastic != nullptr) elastic[i] = std::max(0.0, -st.stiffness * st.gap);
   }
 }
 

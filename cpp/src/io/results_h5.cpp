@@ -159,6 +159,8 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     dataset(file, "contact_pulley", H5T_NATIVE_INT8, r.contact_pulley, {S, N, 4});
     dataset(file, "contact_force_peak_n", H5T_NATIVE_DOUBLE, r.contact_force_peak_n, {S, N});
     dataset(file, "contact_peak_pulley", H5T_NATIVE_INT8, r.contact_peak_pulley, {S, N});
+    dataset(file, "contact_force_elastic_peak_n", H5T_NATIVE_DOUBLE, r.contact_force_elastic_peak_n,
+            {N, P});
     dataset(file, "cord_force_n", H5T_NATIVE_DOUBLE, r.cord_force_n, {S, N});
     dataset(file, "pulley_angle_rad", H5T_NATIVE_DOUBLE, r.pulley_angle_rad, {S, P});
     dataset(file, "pulley_speed_rad_per_s", H5T_NATIVE_DOUBLE, r.pulley_speed_rad_per_s, {S, P});

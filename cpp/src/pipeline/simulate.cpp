@@ -77,10 +77,12 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   std::vector<double> peak(N, 0.0), load(N, 0.0), part(N, 0.0);
   std::vector<std::int8_t> peak_with(N, -1), load_with(N, -1);
   std::vector<int> touched;
+  r.contact_force_elastic_peak_n.assign(static_cast<std::size_t>(N) * P, 0.0);
   const int contacts_end = model.first_contact + N * P;
   auto track = [&](double t, const double* ys, const double*) {
     if (t < t_first_s) return;
     double z[kElementInputs], normals[ToothPulleyContact::kMaxPoints];
+    double elastic[ToothPulleyContact::kMaxPoints];
     touched.clear();
     // (The awake list ascends; the contacts are the elements [first_contact, contacts_end).)
     const std::vector<int>& awake = sys.awake_elements();
@@ -89,9 +91,14 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
       const int e = *it;
       const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
       sys.element_inputs(e, t, ys, z);
-      contact.normal_forces(z, normals);
-      double sum = 0.0;
-      for (int k = 0; k < contact.point_count(); ++k) sum += std::max(normals[k], 0.0);
+      contact.normal_forces(z, normals, elastic);
+      double sum = 0.0, spring = 0.0;
+      for (int k = 0; k < contact.point_count(); ++k) {
+        sum += std::max(normals[k], 0.0);
+        spring += elastic[k];
+      }
+      double& spring_peak = r.contact_force_elastic_peak_n[e - model.first_contact];
+      spring_peak = std::max(spring_peak, spring);
       if (!(sum > 0.0)) continue;
       const int i = (e - model.first_contact) / P;
       if (load_with[i] < 0) touched.push_back(i);

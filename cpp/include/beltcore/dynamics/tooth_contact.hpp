@@ -127,8 +127,10 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   /// Number of contact points of this pair and the kind of each.
   int point_count() const { return point_count_; }
   ContactPoint point_kind(int i) const { return kinds_[i]; }
-  /// Normal force magnitude (N, >= 0) at each point for inputs z (point_count() values).
-  void normal_forces(const double* z, double* out) const;
+  /// Normal force magnitude (N, >= 0) at each point for inputs z (point_count() values);
+  /// with `elastic`, also the spring's part -k g of each (N, >= 0 in contact, with no
+  /// damper: the force the tooth's deformation carries).
+  void normal_forces(const double* z, double* out, double* elastic = nullptr) const;
   /// Whether point i is in contact (its current mode).
   bool active(int i) const { return active_[i]; }
 

@@ -36,6 +36,11 @@ struct SimulationResult {
   std::vector<double> contact_force_peak_n;
   /// (samples x teeth) pulley that peak acted with (the larger part of it), -1 for none.
   std::vector<std::int8_t> contact_peak_pulley;
+  /// (teeth x pulleys) largest elastic normal force, the contact springs' part -k g
+  /// without the dampers', of each pulley on each tooth over the record (the same
+  /// states as the peak above), N: the load the tooth's deformation carries, which the
+  /// onset's damper spike c v does not enter.
+  std::vector<double> contact_force_elastic_peak_n;
   /// Contact onsets from the first sample on, in time order (one entry per contact point
   /// that came into contact, at the event located on the march): the time (s), the tooth,
   /// the pulley, the point's kind (ContactPoint), whether it is a strike (1: no other
