@@ -74,6 +74,10 @@ PYBIND11_MODULE(_core, m) {
   py::register_exception<beltcore::InputError>(m, "InputError", PyExc_ValueError);
   py::register_exception<beltcore::IntegrationError>(m, "IntegrationError", PyExc_RuntimeError);
 
+  py::tuple points(beltcore::kContactPointNames.size());
+  for (std::size_t i = 0; i < points.size(); ++i) points[i] = beltcore::kContactPointNames[i];
+  m.attr("CONTACT_POINTS") = points;  // the onset record's point names, in the engine's order
+
   m.def(
       "build_info",
       [] {

@@ -79,8 +79,8 @@ ARRAYS = (
     "energy_j",
 )
 CONTACT_KINDS = ("flank", "tip", "land", "back")
-# The onset record (rows: onsets, not samples) and its contact points, in the engine's
-# order (ContactPoint, cpp/include/beltcore/dynamics/tooth_contact.hpp).
+# The onset record (rows: onsets, not samples) and its contact points' names, the
+# engine's (ContactPoint).
 ONSET_ARRAYS = (
     "onset_time_s",
     "onset_tooth",
@@ -91,7 +91,7 @@ ONSET_ARRAYS = (
 )
 # Arrays that files from earlier versions lack: loaded when present.
 OPTIONAL_ARRAYS = ("contact_force_elastic_peak_n", *ONSET_ARRAYS)
-ONSET_POINTS = ("land_rear", "land_front", "tip", "flank_front", "flank_rear", "back", "plain_tip")
+ONSET_POINTS = _core.CONTACT_POINTS
 SPAN_ARRAYS = (
     "start_m",
     "end_m",
@@ -162,6 +162,8 @@ class Result:
             for name in OPTIONAL_ARRAYS:
                 if name in self.arrays:
                     data = self.arrays[name]
+                    # (an empty record unfiltered, as the C++ writer leaves it: HDF5 cannot
+                    # chunk a dataset of no rows there)
                     f.create_dataset(name, data=data, **(COMPRESSION if data.size else {}))
             f.attrs["config_toml"] = self.config_toml
             f.attrs["model_spec_json"] = json.dumps(self.spec)

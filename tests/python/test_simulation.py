@@ -245,6 +245,8 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
     result.save(mine)
     for path in (out, mine):
         with h5py.File(path) as f:
+            # the onset record's point names, from the engine in both writers
+            assert f.attrs["onset_points"] == ",".join(ONSET_POINTS)
             names: list[str] = []
             f.visit(names.append)
             stored = [f[n] for n in names if isinstance(f[n], h5py.Dataset)]

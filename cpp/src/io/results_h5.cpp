@@ -181,7 +181,10 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     double_attribute(file, "static_tension_n", static_tension_n);
     string_attribute(file, "beltcore_version", build_info().beltcore_version);
     string_attribute(file, "contact_kinds", "flank,tip,land,back");
-    string_attribute(file, "onset_points", kOnsetPointNames);
+    std::string points;
+    for (const char* name : kContactPointNames)
+      points += (points.empty() ? "" : ",") + std::string(name);
+    string_attribute(file, "onset_points", points);
     write_spans(file, spans, r, analysis_frequencies_hz, pulley_names);
   } catch (...) {
     H5Fclose(file);

@@ -86,6 +86,10 @@ struct ContactLaw {
 
 /// Contact point kinds, for outputs.
 enum class ContactPoint { kLandRear, kLandFront, kTip, kFlankFront, kFlankRear, kBack, kPlainTip };
+/// Their names in outputs (the onset record), in the enum's order.
+inline constexpr std::array<const char*, 7> kContactPointNames = {
+    "land_rear", "land_front", "tip", "flank_front", "flank_rear", "back", "plain_tip"};
+static_assert(kContactPointNames.size() == static_cast<int>(ContactPoint::kPlainTip) + 1);
 
 /// One tooth (body a) against one pulley (body b, its reference point at its centre).
 class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {

@@ -14,9 +14,6 @@ namespace beltcore {
 
 /// Contact kinds reported per tooth.
 enum ContactOutput { kFlank = 0, kTip = 1, kLand = 2, kBack = 3, kContactKinds = 4 };
-/// Names of the contact points (ContactPoint, in its order) in the onset record.
-inline constexpr const char* kOnsetPointNames =
-    "land_rear,land_front,tip,flank_front,flank_rear,back,plain_tip";
 
 /// Sampled results (SI).
 struct SimulationResult {
