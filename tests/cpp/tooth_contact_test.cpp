@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace beltcore {
@@ -57,6 +58,15 @@ struct Fixture {
     for (int k = 3; k < 12; ++k) z[k] = 0.0;
     fill_input_rotations(z);
   }
+
+  // The same inputs lifted 1 mm off the pulley (every point open), in `out`.
+  const double* clear(const double* z) {
+    std::copy(z, z + kElementInputs, clear_);
+    clear_[0] += 1e-3;
+    fill_input_rotations(clear_);
+    return clear_;
+  }
+  double clear_[kElementInputs] = {};
 
   // Seated 20 um deep (lifted by -20 um), the centre moving radially at `speed` (m/s,
   // positive out): the lands' damper pulls (F = 20 N - 1000 N s/m x speed) above 20 mm/s.
@@ -196,8 +206,9 @@ TEST(ToothContact, OnsetsReportTheClosingSpeedAndWhetherTheyStrike) {
 }
 
 // A point in contact with no normal force (the damper would pull) has no friction: it
-// slips at once, and when its slip stops it slips on the other way instead of sticking
-// (a stick spring would hold it with no normal force to bound it).
+// slips at once with no force and has no stop to watch (its friction root stays at 1),
+// and a slip "stop" reported for it turns it the other way instead of sticking it (a
+// stick spring would hold it with no normal force to bound it).
 TEST(ToothContact, NoFrictionWithoutNormalForce) {
   Fixture fx;
   fx.law.stick_damping_n_s_per_m = 100.0;
@@ -207,24 +218,100 @@ TEST(ToothContact, NoFrictionWithoutNormalForce) {
   z[4] = 0.01;              // and sliding along the pulley (the belt's running direction, +y)
   contact.initialise_modes(0.0, z);
   ASSERT_TRUE(contact.active(0));
+  ASSERT_TRUE(contact.active(1));
   contact.roots(0.0, z, g);
-  EXPECT_LT(g[1], 0.0);  // stick limits mu F - |F_t| = -c_stick |slip| < 0: slip
-  EXPECT_LT(g[3], 0.0);
+  EXPECT_EQ(g[1], 1.0);  // slipping already: a stick limit mu F - |F_t| = -c_stick |slip|
+  EXPECT_EQ(g[3], 1.0);  // would start below 0, where its crossing is never seen
+  contact.forces(0.0, z, f);
+  EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
   int found[10] = {0};
-  found[1] = found[3] = -1;  // both lands' stick limits
-  contact.update_modes(0.0, found, z);
+  found[1] = found[3] = -1;
+  contact.update_modes(0.0, found, z);  // a slip "stop"
   contact.roots(0.0, z, g);
-  const double slipping = g[1], slipping_front = g[3];  // mode x slip > 0
-  EXPECT_GT(slipping, 0.0);
-  EXPECT_GT(slipping_front, 0.0);
+  EXPECT_EQ(g[1], 1.0);
+  EXPECT_EQ(g[3], 1.0);
   contact.forces(0.0, z, f);
   EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
-  contact.update_modes(0.0, found, z);  // the slip "stops"
+}
+
+// A tooth landing while it slides along the pulley (the stick damper alone would pass
+// the Coulomb limit, c_stick |slip| > mu F) slips from its onset, with the friction
+// force mu F against the slip and its slip root positive. Sticking instead, its stick
+// limit started below 0 and was never seen to cross: the point stuck on whatever its
+// tangential force (five times mu F on a loaded driver's flanks).
+TEST(ToothContact, ALandingWhileSlidingSlipsFromItsOnset) {
+  Fixture fx;
+  fx.law.stick_damping_n_s_per_m = 100.0;
+  ContactLaw frictionless = fx.law;
+  frictionless.friction_coefficient = 0.0;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  ToothPulleyContact normal_only(0, 1, fx.element, fx.pulley, frictionless);
+  double z[kElementInputs], g[10];
+  fx.seated(0.0, 0.0, z);
+  z[3] = -0.01;  // landing at 10 mm/s
+  z[4] = 0.5;    // while sliding at 0.5 m/s: the stick damper alone, 50 N, far past mu F
+  int found[10] = {0};
+  found[0] = found[2] = -1;  // both lands' onset roots fall
+  for (ToothPulleyContact* c : {&contact, &normal_only}) {
+    c->initialise_modes(0.0, fx.clear(z));
+    c->update_modes(0.0, found, z);
+    ASSERT_TRUE(c->active(0));
+  }
+  double normal[5];
+  contact.normal_forces(z, normal);
   contact.roots(0.0, z, g);
-  EXPECT_EQ(g[1], -slipping);  // slipping the other way, not sticking
-  EXPECT_EQ(g[3], -slipping_front);
+  EXPECT_GT(g[1], 0.0);  // slipping, its slip root positive (or, unloaded, none: 1)
+  EXPECT_GT(g[3], 0.0);
+  // The friction force, the contact's force less its normal part: mu F against the slip.
+  double f[6], fn[6];
   contact.forces(0.0, z, f);
-  EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
+  normal_only.forces(0.0, z, fn);
+  const double limit = 0.3 * (normal[0] + normal[1]);
+  EXPECT_NEAR(std::hypot(f[0] - fn[0], f[1] - fn[1]), limit, 1e-9 * limit);
+  EXPECT_LT(f[1] - fn[1], 0.0);
+}
+
+// A point that sticks again is anchored just inside the limit, its stick root starting
+// at kStickMargin mu F > 0 (anchored at the limit itself it started at 0, and a limit
+// reached right after was never seen). A slipping point whose normal force falls keeps
+// slipping while it stands: its anchor, mu F / k behind it, moves at mu g' (the root
+// was the slip alone, 0 here, and the stop it reported was never seen either).
+TEST(ToothContact, RestickingStartsInsideTheLimitAndUnloadingSlipsOn) {
+  Fixture fx;
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
+  double z[kElementInputs], g[10];
+  fx.seated(0.0, -20e-6, z);  // 20 um deep: 20 N on each land, at rest
+  contact.initialise_modes(0.0, z);
+  ASSERT_TRUE(contact.active(0));
+  int found[10] = {0};
+  // Slipping: from stick, push the rear land to its limit by a stretch (moved along +y).
+  double moved[kElementInputs];
+  std::copy(z, z + kElementInputs, moved);
+  moved[1] += 10e-6;  // 10 N of stick spring against mu F = 6 N,
+  moved[4] = 1e-3;    // still moving that way at 1 mm/s
+  found[1] = -1;
+  contact.update_modes(0.0, found, moved);
+  contact.roots(0.0, moved, g);
+  ASSERT_GT(g[1], 0.0);  // slipping (its root: the anchor moving, mode x slip + mu g')
+  // Unloading while standing: moving out at 1 mm/s along the rear land point's radius
+  // (at -p/2 along the belt, PLD inside the pitch line): g' = 1 mm/s, no slip.
+  double out[kElementInputs];
+  std::copy(moved, moved + kElementInputs, out);
+  // (element x along global +y: the local (-p/2, PLD - centroid) lies at
+  // (centroid - PLD, -p/2) from the centre of mass)
+  const double a = std::atan2(moved[1] - 0.5 * fx.element.pitch_m,
+                              moved[0] + fx.element.centroid_offset_m - fx.element.land_m);
+  out[3] = 1e-3 * std::cos(a);
+  out[4] = 1e-3 * std::sin(a);
+  contact.roots(0.0, out, g);
+  EXPECT_NEAR(g[1], 0.3 * 1e-3, 1e-9);
+  // Sticking again at rest: the stick root starts at kStickMargin mu F.
+  contact.update_modes(0.0, found, moved);
+  contact.roots(0.0, moved, g);
+  double normal[5];
+  contact.normal_forces(moved, normal);
+  EXPECT_NEAR(g[1], ToothPulleyContact::kStickMargin * 0.3 * normal[0], 1e-9);
+  EXPECT_GT(g[1], 0.0);
 }
 
 // Value and automatic derivatives agree with central finite differences.

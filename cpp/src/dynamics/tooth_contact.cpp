@@ -291,6 +291,20 @@ void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
   }
 }
 
+double ToothPulleyContact::slip_root(int i, const PointState<double>& st, double normal) const {
+  // While slipping, the stick anchor follows the point at the Coulomb limit: it sits
+  // mu N / k behind it, so it moves at slip - mode mu N' / k along the slip. The point
+  // sticks again when the anchor stops, mode slip - mu N' / k falling through 0, with
+  // N' = -k g' (the spring's part; the stick spring has the contact's own stiffness).
+  // A point whose normal force falls while it stands (a loaded tooth unloading) thus
+  // slips on, and at a stick-to-slip crossing the root starts positive: there
+  // mu N' < mode k slip, the rate at which the stretch loads the limit. Without a normal
+  // force to speak of (the damper would pull, or below kFrictionFloor) there is no
+  // friction to stop: no root.
+  if (!(law_.friction_coefficient * normal > kFrictionFloor)) return 1.0;
+  return friction_mode_[i] * st.slip + law_.friction_coefficient * st.gap_rate;
+}
+
 void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
   for (int j = 0; j < root_count(); ++j) g[j] = 1.0;
   if (!near(z)) {
@@ -311,14 +325,7 @@ void ToothPulleyContact::roots(double /*t*/, const double* z, double* g) const {
     // a loaded flank).
     gi[0] = -st.gap;
     if (!friction) continue;
-    const double normal = contact_force(st);
-    if (friction_mode_[i] == 0) {
-      // Stick until the tangential force reaches the Coulomb limit.
-      gi[1] = law_.friction_coefficient * normal - std::abs(stick_force(i, st, z, fr));
-    } else {
-      // Slip until the slip velocity stops (or reverses).
-      gi[1] = friction_mode_[i] * st.slip;
-    }
+    gi[1] = friction_root(i, st, z, fr);
   }
 }
 
@@ -349,6 +356,69 @@ void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
     active_[i] = st.gate + kOnsetDepth < 0.0;
     anchor_at(i, z, 0.0, st, fr);  // stick with no tangential force
   }
+  if (reach) settle_friction(z, fr);
+}
+
+double ToothPulleyContact::friction_root(int i, const PointState<double>& st, const double* z,
+                                         const Frames<double>& frames) const {
+  const double normal = contact_force(st);
+  // Stick until the tangential force reaches the Coulomb limit; slip until the anchor stops.
+  if (friction_mode_[i] == 0) {
+    return law_.friction_coefficient * normal - std::abs(stick_force(i, st, z, frames));
+  }
+  return slip_root(i, st, normal);
+}
+
+void ToothPulleyContact::switch_friction(int i, const double* z, Frames<double>& frames) {
+  const PointState<double> st = point_state(i, z, frames);
+  const double normal = contact_force(st);
+  const double limit = (1.0 - kStickMargin) * law_.friction_coefficient * normal;
+  if (friction_mode_[i] == 0) {
+    // Stick to slip: the slip opposes the tangential force. At a crossing of the limit
+    // the slip root starts positive (slip_root); where it does not (the dampers, which
+    // it leaves out, outweighing the rest) a slip would start stopped, its stop unseen,
+    // and friction drive the point on: it sticks on just inside the limit instead.
+    const double force = stick_force(i, st, z, frames);
+    friction_mode_[i] = force > 0.0 ? -1 : 1;
+    if (!(slip_root(i, st, normal) > 0.0)) {
+      friction_mode_[i] = 0;
+      // Tangential force -k stretch - c slip at the limit, its sign kept.
+      const double target = force > 0.0 ? limit : -limit;
+      anchor_at(i, z, -(target + law_.stick_damping_n_s_per_m * st.slip) / st.stiffness, st,
+                frames);
+    }
+    return;
+  }
+  // Slip to stick, anchored so that the tangential force carries on continuously (to
+  // kStickMargin). With no normal force to speak of (the damper would pull) there is
+  // nothing to stick with: the point slips on the other way, still with no friction.
+  const int direction = friction_mode_[i];
+  if (!(law_.friction_coefficient * normal > kFrictionFloor)) {
+    friction_mode_[i] = -direction;
+    return;
+  }
+  friction_mode_[i] = 0;
+  anchor_at(i, z, (limit * direction - law_.stick_damping_n_s_per_m * st.slip) / st.stiffness, st,
+            frames);
+}
+
+void ToothPulleyContact::settle_friction(const double* z, Frames<double>& frames) {
+  // A new mode whose friction root starts at or past 0 is never seen to cross it: a
+  // point that came into contact sliding (its stick damper alone past the limit), or
+  // one re-anchored exactly at the limit, would stick on whatever its tangential force.
+  // Such points switch at once, until every friction root starts positive.
+  if (!(law_.friction_coefficient > 0.0)) return;
+  for (int pass = 0; pass < kFrictionPasses; ++pass) {
+    bool switched = false;
+    for (int i = 0; i < point_count_; ++i) {
+      if (!active_[i]) continue;
+      const PointState<double> st = point_state(i, z, frames);
+      if (friction_root(i, st, z, frames) > 0.0) continue;
+      switch_friction(i, z, frames);
+      switched = true;
+    }
+    if (!switched) break;
+  }
 }
 
 bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const double* z) {
@@ -377,25 +447,9 @@ bool ToothPulleyContact::update_modes(double /*t*/, const int* found, const doub
       continue;
     }
     if (!active_[i] || fi[1] == 0 || !reach) continue;
-    const PointState<double> st = point_state(i, z, fr);
-    const double normal = contact_force(st);
-    if (friction_mode_[i] == 0) {
-      // Stick to slip: the slip opposes the tangential force.
-      friction_mode_[i] = stick_force(i, st, z, fr) > 0.0 ? -1 : 1;
-    } else {
-      // Slip to stick, anchored so that the tangential force carries on continuously.
-      // With no normal force (the damper would pull) there is nothing to stick with: the
-      // point slips on the other way, still with no friction force.
-      const int direction = friction_mode_[i];
-      if (!(normal > 0.0)) {
-        friction_mode_[i] = -direction;
-        continue;
-      }
-      friction_mode_[i] = 0;
-      const double stretch = law_.friction_coefficient * normal * direction / st.stiffness;
-      anchor_at(i, z, stretch, st, fr);
-    }
+    switch_friction(i, z, fr);
   }
+  if (reach) settle_friction(z, fr);
   return discontinuous;
 }
 

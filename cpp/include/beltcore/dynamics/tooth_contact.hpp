@@ -30,9 +30,13 @@
 /// opened, however deep it was pushed back in meanwhile.) Friction:
 /// Coulomb with an elastic stick phase: while sticking, a tangential spring-damper (the
 /// contact's own stiffness and damping) holds the tooth point to an anchor on the pulley;
-/// it slips when the tangential force reaches mu F and sticks again when the slip stops
-/// (unless F is 0: it then slips on the other way), re-anchored so the force stays
-/// continuous. Both changes are root functions. (A speed
+/// it slips when the tangential force reaches mu F, the anchor then following the point
+/// at the limit, and sticks again when the anchor stops (the slip less the limit's own
+/// rate of change: a point whose normal force falls slips on while it stands), re-anchored
+/// just inside the limit so the force stays continuous and its next limit is seen (unless
+/// F is 0: it then slips on with no force). Both changes are root functions, and a new
+/// mode whose root starts at or past 0 (a point arriving sliding) switches at once, at
+/// the same event. (A speed
 /// regularisation lets a loaded tooth creep at about the regularisation speed; on a
 /// flank that creep walks the tooth out of its groove.) Modes are frozen between
 /// events; only an onset, where the damper makes the force jump, restarts IDA.
@@ -101,6 +105,18 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   /// 0.0 at two nearby times, which IDA refuses as a root "at and very near t"; after the
   /// onset the normal force is then at least k x 1 pm > 0.
   static constexpr double kOnsetDepth = 1e-12;
+  /// A point that sticks (again) is anchored with its tangential force this fraction
+  /// inside the Coulomb limit, so that its stick root mu N - |F_t| starts positive: a
+  /// root starting at exactly 0 (the limit itself) is not seen to fall through 0, and the
+  /// point then stuck on with any tangential force (five times mu N was seen on a loaded
+  /// driver, its teeth climbing their flanks).
+  static constexpr double kStickMargin = 1e-3;
+  /// A Coulomb limit below this (N) holds nothing: the point slips with that force (the
+  /// anchor's place is known to about 1e-18 m, 1e-12 N on the stick spring).
+  static constexpr double kFrictionFloor = 1e-6;
+  /// Friction switches at one event at most this many times per point (each pass makes
+  /// every friction root start positive or switches again).
+  static constexpr int kFrictionPasses = 4;
 
   ToothPulleyContact(int tooth_body, int pulley_body, const ElementGeometry& element,
                      const PulleyContactGeometry& pulley, const ContactLaw& law);
@@ -181,6 +197,15 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   S stick_force(int i, const PointState<S>& st, const S* z, const Frames<S>& frames) const;
   void anchor_at(int i, const double* z, double stretch, const PointState<double>& st,
                  const Frames<double>& frames);
+  // Root of a slipping point: falls through 0 when its stick anchor stops (m/s).
+  double slip_root(int i, const PointState<double>& st, double normal) const;
+  // Friction root of active point i in its mode: stick (N) or slip (m/s).
+  double friction_root(int i, const PointState<double>& st, const double* z,
+                       const Frames<double>& frames) const;
+  // Switches point i from stick to slip or back, the force continuous (kStickMargin).
+  void switch_friction(int i, const double* z, Frames<double>& frames);
+  // Switches the active points whose friction roots start at or past 0 (see the .cpp).
+  void settle_friction(const double* z, Frames<double>& frames);
 
   ElementGeometry element_;
   PulleyContactGeometry pulley_;
