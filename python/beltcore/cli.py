@@ -101,6 +101,7 @@ def cmd_tension(args: argparse.Namespace) -> int:
 
 def _format_summary(summary: dict, title: str) -> str:
     from beltcore.layout import format_table
+    from beltcore.simulation import running_tension_sentence
 
     def num(value: float | None, digits: int) -> str:
         return "-" if value is None else f"{value:.{digits}f}"
@@ -146,12 +147,21 @@ def _format_summary(summary: dict, title: str) -> str:
     )
     lines.append("")
     lines += format_table(
-        ["span", "tension_mean_n", "tension_p2p_n"],
+        ["span", "layout_n", "tension_mean_n", "tension_p2p_n"],
         [
-            [f"{s['from']}->{s['to']}", num(s["tension_mean_n"], 1), num(s["tension_p2p_n"], 1)]
+            [
+                f"{s['from']}->{s['to']}",
+                num(s["tension_layout_n"], 1),
+                num(s["tension_mean_n"], 1),
+                num(s["tension_p2p_n"], 1),
+            ]
             for s in summary["spans"]
         ],
     )
+    lines.append("(layout_n: the layout stage's quasi-static span tension)")
+    sentence = running_tension_sentence(summary)
+    if sentence:
+        lines.append(sentence)
     sol = summary["solver"]
     lines.append("")
     lines.append(
@@ -262,6 +272,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     report = run_writes_report(args)
     config_name = args.config if args.config is not None else DEFAULT_LAYOUT
     _check_rerun_budget(args, str(config_name))
+    target = args.running_tension_n
+    if target is not None and not (0.0 < target < float("inf")):
+        raise ConfigError(
+            str(config_name), "--running-tension-n", "must be a finite number > 0", target
+        )
     config = load_config(config_name)
     layout = check_layout(config, str(config_name))
     bar = None
@@ -297,7 +312,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     path = out_dir / "results.h5"
     result.save(path)
     print(f"wrote {path}", file=sys.stderr)
-    summary = summarize(result, layout)
+    summary = summarize(result, layout, target_n=target)
     sound = None
     if args.summary_json or not args.quiet or report:
         from beltcore.belt_radiation import sound_power
@@ -698,6 +713,14 @@ def build_parser() -> argparse.ArgumentParser:
         "when no configuration is given)",
     )
     _add_rerun_budget(p)
+    p.add_argument(
+        "--running-tension-n",
+        type=float,
+        default=None,
+        help="the spans' mean running tension to aim at, N: the summary gives the "
+        "installation (static) tension that reaches it, to first order (default: the "
+        "static tension itself)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bars and no summary table")
     p.set_defaults(func=cmd_run)
 

@@ -39,6 +39,18 @@ def _num(value: float | None, digits: int = 1) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
+def _bending_line(report: dict[str, Any]) -> list[str]:
+    """The bending stiffness's share of the static tension, where it has one."""
+    if not report.get("bending_length_mm"):
+        return []
+    share = report["preload_tension_n"] - report["string_tension_n"]
+    return [
+        f"bending: the belt leaves each pulley along its elastica and takes "
+        f"{report['bending_length_mm'] * 1e3:.0f} um more than a string would "
+        f"({share:+.1f} N of the static tension)"
+    ]
+
+
 def format_report(report: dict[str, Any], title: str = "") -> str:
     """The layout report as the readable tables `beltcore check` prints."""
     t = report["tooth"]
@@ -51,6 +63,7 @@ def format_report(report: dict[str, Any], title: str = "") -> str:
         f"static tension {report['preload_tension_n']:.1f} N; belt speed "
         f"{report['belt_speed_m_per_s']:.3f} m/s; meshing frequency "
         f"{report['meshing_frequency_hz']:.1f} Hz (driver '{report['driver']}')",
+        *_bending_line(report),
         f"tooth element: {t['mass_g']:.3f} g, inertia {t['inertia_kg_mm2'] * 1e3:.4f} g mm^2, "
         f"centroid {t['centroid_above_pitch_line_mm']:.3f} mm above the pitch line, "
         f"density {t['density_kg_per_m3']:.0f} kg/m^3",

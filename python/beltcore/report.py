@@ -49,7 +49,7 @@ from beltcore.config import DriveFile, parse_config
 from beltcore.errors import ConfigError
 from beltcore.files import atomic_path, write_text_atomically
 from beltcore.layout import check_layout
-from beltcore.simulation import CONTACT_KINDS, Result, summarize
+from beltcore.simulation import CONTACT_KINDS, Result, running_tension_sentence, summarize
 from beltcore.spectra import span_spectrum
 
 __all__ = [
@@ -1178,6 +1178,9 @@ def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs
             ],
         )
     )
+    sentence = running_tension_sentence(summary)
+    if sentence:
+        parts.append(f"<p>{html.escape(sentence)}</p>")
     parts.append("<h2>Pulleys: speed, transmission error, loads</h2>")
     parts.append(
         _table(

@@ -319,12 +319,55 @@ def _impacts(result: Result, layout: dict[str, Any], duration_s: float) -> list[
     return out
 
 
-def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
+def running_tension(
+    spans: list[dict[str, Any]], static_n: float, target_n: float | None
+) -> dict[str, Any]:
+    """The running tension against the static (installation) tension, N.
+
+    ``running_mean_n``: the spans' mean running tensions averaged; ``offset_n``: that less
+    the static tension. ``installation_for_n``: the static tension that makes the spans
+    run at ``target_n`` on average (default: the static tension itself), to first order:
+    ``target_n - offset_n``, the offset taken as this run's (it grows with the tension
+    itself by a few per cent of the difference; a preload sweep gives it exactly).
+    """
+    means = [s["tension_mean_n"] for s in spans if s["tension_mean_n"] is not None]
+    if not means:
+        return dict.fromkeys(("running_mean_n", "offset_n", "target_n", "installation_for_n"))
+    running = float(np.mean(means))
+    target = static_n if target_n is None else float(target_n)
+    offset = running - static_n
+    return {
+        "running_mean_n": running,
+        "offset_n": offset,
+        "target_n": target,
+        "installation_for_n": target - offset,
+    }
+
+
+def running_tension_sentence(summary: dict[str, Any]) -> str | None:
+    """The summary's running tension against the static one, for a reader (None without
+    span tensions)."""
+    t = summary["tension"]
+    if t["running_mean_n"] is None:
+        return None
+    return (
+        f"The spans run at {t['running_mean_n']:.1f} N on average, {t['offset_n']:+.1f} N "
+        f"from the static tension {summary['static_tension_n']:.1f} N; to run at "
+        f"{t['target_n']:.1f} N, install at about {t['installation_for_n']:.1f} N (first "
+        "order: this run's offset; a preload sweep gives it exactly)."
+    )
+
+
+def summarize(
+    result: Result, layout: dict[str, Any], target_n: float | None = None
+) -> dict[str, Any]:
     """The run summary: span tensions, pulley speeds and loads, peak tooth load, solver.
 
     ``layout`` is the layout report of the same drive (``check_layout``): its static
     spans classify the joints. A joint belongs to a span while its tooth lies within
-    5 mm of the span's static line, between its ends.
+    5 mm of the span's static line, between its ends. ``target_n``: the running tension
+    (N, the spans' mean) whose installation tension the summary's ``tension`` gives
+    (default: the static tension); see ``running_tension``.
     """
     state = result.tooth_state
     xy = state[:, :, :2] * 1e3  # mm
@@ -348,6 +391,7 @@ def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
             {
                 "from": s["from"],
                 "to": s["to"],
+                "tension_layout_n": s["tension_n"],
                 "tension_mean_n": float(valid.mean()) if valid.size else None,
                 "tension_p2p_n": float(valid.max() - valid.min()) if valid.size else None,
             }
@@ -377,6 +421,7 @@ def summarize(result: Result, layout: dict[str, Any]) -> dict[str, Any]:
     return {
         "pulleys": pulleys,
         "spans": spans,
+        "tension": running_tension(spans, result.static_tension_n, target_n),
         "peak_tooth_load_n": float(result.contact_force_peak_n.max()),
         "peak_tooth_load_elastic_n": float(result.contact_force_elastic_peak_n.max())
         if "contact_force_elastic_peak_n" in result.arrays

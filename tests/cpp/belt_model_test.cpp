@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 
@@ -61,27 +62,37 @@ SpanTension span_tension(const BeltModel& m, const SimulationResult& r, long k,
   return out;
 }
 
-// The placed chain closes with one groove per element on each toothed pulley.
-TEST(BeltModel, PlacementSpansOneGroovePerElement) {
+// The placed chain on the pulleys' own geometry: the grooves fit the unstretched chain
+// (p / (2 sin(pi / z)), its lands seated at the static tension), so each wrapped
+// element, its chord stretched to c = p + T / (k cos psi), lies on the fulcrum circle
+// where its land points reach the unstretched chain's land circle and subtends a little
+// more than a groove: the chain drifts along the wrap by about p T / EA per element.
+TEST(BeltModel, PlacedChainDriftsAlongTheWrapsByItsStretch) {
   auto m = assemble(crank_cam(1000.0, 300.0, 0.0));
   const int N = m->teeth;
+  const double T = m->static_tension_n, k = 4e5 / kPitch, pld = 0.686e-3;
   int wrapped = 0;
   for (int j = 0; j < 2; ++j) {
     const int z = j == 0 ? 22 : 48;
+    const double psi = M_PI / z, seat = kPitch / (2 * std::sin(psi));
+    const double land = std::hypot(0.5 * kPitch, seat * std::cos(psi) - pld);
+    const double c = kPitch + 300.0 / (k * std::cos(psi));  // placed at the preload
+    const double R = std::hypot(0.5 * c, std::sqrt(land * land - 0.25 * c * c) + pld);
+    EXPECT_NEAR(m->placement.circles[j].radius, R, 1e-9) << "pulley " << j;
     for (int i = 0; i < N; ++i) {
       const Eigen::Vector2d a = m->placement.fulcrums[i] - m->centers_m[j];
       const Eigen::Vector2d b = m->placement.fulcrums[(i + 1) % N] - m->centers_m[j];
-      const double R = m->placement.circles[j].radius;
       if (std::abs(a.norm() - R) > 1e-12 || std::abs(b.norm() - R) > 1e-12) continue;
       const double angle = std::acos(a.dot(b) / (a.norm() * b.norm()));
-      EXPECT_NEAR(angle, 2 * M_PI / z, 1e-9) << "pulley " << j << " element " << i;
+      const double drift = R * (angle - 2 * M_PI / z);
+      EXPECT_NEAR(drift, kPitch * T / 4e5, 0.05 * kPitch * T / 4e5) << "pulley " << j;
       ++wrapped;
     }
   }
   // About half of each pulley is wrapped: 11 + 24 elements minus the transitions.
   EXPECT_GE(wrapped, 30);
   // Span chords carry the preload: (chord - pitch) EA / pitch = T.
-  EXPECT_NEAR((m->placement.chords.span - kPitch) * 4e5 / kPitch, 300.0, 1e-9);
+  EXPECT_NEAR((m->placement.chords.span - kPitch) * 4e5 / kPitch, 300.0, 1e-6);
 }
 
 // Verification 1. At rest the relaxed chain carries the preload on its spans, uniformly;
@@ -229,20 +240,22 @@ namespace beltcore {
 namespace {
 
 // Verification 6. Quasi-static tooth loads along the cam wrap (crank held, cam loaded
-// with 5 N m, frictionless, no bending, no backlash) against the closed form of
-// physics.md: S_i = S + [(T1 - S) sinh((N - i) l) + (T2 - S) sinh(i l)] / sinh(N l),
+// with 5 N m, frictionless, no bending, no backlash) against Gerbert's closed form
+// (physics.md): S_i = S + [(T1 - S) sinh((N - i) l) + (T2 - S) sinh(i l)] / sinh(N l),
 // cosh l = 1 + k_t / (2 k_c), with k_c = EA / p, k_t = k_flank cos(a) cos(b) (the flank
-// force's circumferential part per circumferential offset) and S the installation
-// tension, at which the chain spans one groove per element. The closed form seats the
-// teeth rigidly: stiff lands (1e7 N/m) keep the radial sink's share of the compliance
-// at about 4 %. Measured: tension profile within 0.65 % of T1 - T2, interior tooth loads
-// within 3.6 %; the first and last teeth in mesh are only partly in their grooves and
-// are left out of the tooth-load comparison.
+// force's circumferential part per circumferential offset) and S the tension at which
+// the seated chain spans one groove per element. The grooves fit the unstretched chain,
+// so S is near 0 and the wrapped belt's tension sags from both ends towards it (to 150 N
+// here, from 266 and 335 N). The closed form seats the teeth rigidly: stiff lands
+// (1e8 N/m) keep the radial sink's share small. Measured: the profile within 1.5 % of
+// its range (T1 less its lowest tension), interior tooth loads within 2.4 %; the first
+// and last teeth in mesh are only partly in their grooves and are left out of the
+// tooth-load comparison.
 TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
   ModelSpec spec = crank_cam(0.0, 300.0, 5.0);
   spec.contact.friction_coefficient = 0.0;
   spec.contact.backlash_m = 0.0;
-  spec.contact.radial_stiffness_n_per_m = 1e7;
+  spec.contact.radial_stiffness_n_per_m = 1e8;
   spec.belt.bending_stiffness_n_m_per_rad = 0.0;
   auto m = assemble(spec);
   MultibodySystem& sys = *m->system;
@@ -271,7 +284,14 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
   ASSERT_GT(first, 0);
   const int in_mesh = last - first + 1;
   ASSERT_GE(in_mesh, 20);  // about half of 48 teeth
-  const double T2 = tension[first - 1], T1 = tension[last], S = 300.0;
+  // S: the tension at which the seated chain spans one groove per element. The grooves
+  // fit the unstretched chain with its lands seated at the static tension T0, so the
+  // mismatch per element, p T / EA + p (s(T) - s(T0)) / R with s the land compression
+  // T tan(pi / z) / k_radial, vanishes at S = T0 a / (1 / EA + a), a = tan(pi/z) / (k R).
+  const double R = 48 * kPitch / (2 * M_PI);
+  const double a = std::tan(M_PI / 48) / (1e8 * R);
+  const double S = m->layout.preload_tension_n * a / (1.0 / 4e5 + a);
+  const double T2 = tension[first - 1], T1 = tension[last];
   EXPECT_NEAR(T1 - T2, 5.0 / (48 * kPitch / (2 * M_PI)), 0.01 * (T1 - T2));
   const double kt = 5e5 * std::cos(0.175) * std::cos(0.35), kc = 4e5 / kPitch;
   const double l = std::acosh(1.0 + kt / (2.0 * kc));
@@ -281,15 +301,17 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
                    std::sinh(in_mesh * l);
   };
   double worst_profile = 0.0, worst_load = 0.0;
+  // Against the profile's range: the tension sags from both ends towards S.
+  const double low = *std::min_element(tension.begin() + first - 1, tension.begin() + last + 1);
   for (int k = first - 1; k <= last; ++k) {
-    worst_profile = std::max(worst_profile, std::abs(tension[k] - closed(last - k)) / (T1 - T2));
+    worst_profile = std::max(worst_profile, std::abs(tension[k] - closed(last - k)) / (T1 - low));
   }
   for (int k = first + 1; k < last; ++k) {
     const double expected = closed(last - k) - closed(last - k + 1);
     const double load = tension[k] - tension[k - 1];
     worst_load = std::max(worst_load, std::abs(load - expected) / expected);
   }
-  EXPECT_LT(worst_profile, 0.01);
+  EXPECT_LT(worst_profile, 0.025);
   EXPECT_LT(worst_load, 0.05);
   RecordProperty("profile_error", std::to_string(worst_profile));
   RecordProperty("tooth_load_error", std::to_string(worst_load));

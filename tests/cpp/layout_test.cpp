@@ -14,10 +14,12 @@ namespace {
 
 constexpr double kPitch = 9.525e-3;
 
-// Two equal 30-tooth pulleys: path = 2 D + z p, so D follows from the tooth count.
-ModelSpec equal_pair(int belt_teeth, double distance) {
+// Two equal 30-tooth pulleys: path = 2 D + z p, so D follows from the tooth count. A
+// string belt (no bending stiffness) unless `bending` (the paper's hinge stiffness).
+ModelSpec equal_pair(int belt_teeth, double distance, bool bending = false) {
   ModelSpec spec;
   spec.belt = testing::paper_belt(belt_teeth);
+  if (!bending) spec.belt.bending_stiffness_n_m_per_rad = 0.0;
   spec.pulleys = {testing::toothed("a", 30, 0.0, 0.0), testing::toothed("b", 30, distance, 0.0)};
   spec.pulleys[0].drive_speed_rad_per_s = 100.0;
   spec.contact = testing::default_contact();
@@ -58,6 +60,33 @@ TEST(Layout, GeometricTension) {
               1e-9);
   // Hub load of two parallel spans at tension T: 2 T.
   EXPECT_NEAR(r.pulleys[0].hub_load_n, 2 * r.preload_tension_n, 1e-8);
+}
+
+// A belt with bending stiffness EI leaves each pulley along the elastica and takes
+// dL = lambda^3 / (12 R^2) (1 + 3 lambda^2 / (80 R^2)) more belt than the string at each
+// of the four arrivals and departures (lambda^2 = EI / T; the series of the exact form
+// the layout stage uses, to within (lambda / R)^6 / 3584 of the leading term): the
+// static tension solves EA (2 D + z p + 4 dL(T) - N p) / (N p) = T.
+TEST(Layout, BendingStiffnessTakesBeltAtEachDeparture) {
+  const double D = (90 * kPitch * (1 + 150.0 / 4e5) - 30 * kPitch) / 2;  // 150 N as a string
+  const ModelSpec spec = equal_pair(90, D, true);
+  const double ei = spec.belt.bending_stiffness_n_m_per_rad * kPitch;  // 9.44e-3 N m^2
+  const double belt = 90 * kPitch, R = 30 * kPitch / (2 * M_PI);
+  auto excess = [&](double T) {
+    const double lambda = std::sqrt(ei / T), x = lambda / R;
+    const double dL = lambda * x * x / 12.0 * (1.0 + 3.0 * x * x / 80.0);
+    return 4e5 * (2 * D + 30 * kPitch + 4.0 * dL - belt) / belt - T;
+  };
+  double lo = 1.0, hi = 1e5;
+  for (int it = 0; it < 200; ++it) ((excess(0.5 * (lo + hi)) > 0.0) ? lo : hi) = 0.5 * (lo + hi);
+  const LayoutReport r = analyze_layout(spec);
+  EXPECT_NEAR(r.preload_tension_n, 0.5 * (lo + hi), 1e-6 * r.preload_tension_n);
+  // Against the string's 150 N: the bending's share, 4 dL EA / (N p), about +29 N.
+  const double string = 4e5 * (2 * D + 30 * kPitch - belt) / belt;
+  EXPECT_NEAR(string, 150.0, 1e-9);
+  EXPECT_GT(r.preload_tension_n - string, 25.0);
+  RecordProperty("string_n", std::to_string(string));
+  RecordProperty("bending_n", std::to_string(r.preload_tension_n));
 }
 
 // Preload on a slide along the centre line: D* = (N p (1 + T/EA) - z p) / 2, exact.

@@ -51,7 +51,11 @@ def test_layout_reaches_both_paper_preloads(name, tension_n):
     assert report["belt_length_mm"] == pytest.approx(belt_mm, rel=1e-15)
     # Congruence: the stretched belt equals the path, strain = T / EA.
     assert report["preload_tension_n"] == pytest.approx(tension_n, rel=1e-9)
-    assert report["path_length_mm"] == pytest.approx(belt_mm * (1 + tension_n / EA), rel=1e-12)
+    # The bending stiffness takes bending_length_mm of it at the pulleys.
+    assert report["path_length_mm"] + report["bending_length_mm"] == pytest.approx(
+        belt_mm * (1 + tension_n / EA), rel=1e-12
+    )
+    assert 0.0 < report["bending_length_mm"] < 0.5
     # Path length = spans + arcs on the pitch-line diameters.
     arcs = sum(p["path_diameter_mm"] / 2 * math.radians(p["wrap_deg"]) for p in report["pulleys"])
     spans = sum(s["length_mm"] for s in report["spans"])

@@ -131,6 +131,55 @@ double geometric_tension(const BeltSpec& belt, double path_length) {
   return belt.cord_stiffness_n * (path_length - belt_length) / belt_length;
 }
 
+// Belt the bending stiffness takes at the arrivals and departures of a path at static
+// tension `tension_n` (N), m. A belt of bending stiffness EI under tension T leaves a
+// pulley of radius R before the string's tangent point, where its curvature has fallen
+// to 1/R, and runs on to its span along the decaying elastica; the line of action lies
+// EI / (2 T R) outside the circle. Against the string path over the same centres each
+// arrival and departure takes, exactly for the planar elastica (lambda^2 = EI / T,
+// u = lambda / (2 R)),
+//     dL = 2 R [2 u - asin(u) - u sqrt(1 - u^2)] = lambda^3 / (12 R^2) (1 + 3 lambda^2 / (80 R^2) +
+//     ...),
+// the offsets of the lines of action cancelling to first order against the wraps that
+// stay on R (checked against a boundary-value solution of the elastica round two
+// pulleys to 1e-8 for lambda / R up to 0.3; docs/tension.md). A wrap shorter than the two
+// detachment angles 2 * 2 asin(u) touches at a point: the angle it has is shared out.
+// EI is the hinge stiffness times the pitch (physics reference).
+double bending_length(const ModelSpec& spec, const BeltPath& path, double tension_n) {
+  const double ei = spec.belt.bending_stiffness_n_m_per_rad * spec.belt.pitch_m;
+  if (!(ei > 0.0) || !(tension_n > 0.0)) return 0.0;
+  const double lambda = std::sqrt(ei / tension_n);
+  double total = 0.0;
+  for (std::size_t i = 0; i < spec.pulleys.size(); ++i) {
+    const double R = path_radius(spec.belt, spec.pulleys[i]);
+    double half = 2.0 * std::asin(std::min(1.0, lambda / (2.0 * R)));  // detachment angle
+    const double wrap = path.wrap[i] > kTwoPi - kMinWrapRad ? path.wrap[i] - kTwoPi : path.wrap[i];
+    half = std::min(half, 0.5 * std::max(wrap, 0.0));
+    const double u = std::sin(0.5 * half);
+    total += 2.0 * 2.0 * R * (2.0 * u - std::asin(u) - u * std::sqrt(1.0 - u * u));
+  }
+  return total;
+}
+
+// Static tension of fixed centres: the belt, stretched by T / EA and bent at the
+// departures, fills the path: EA (L + B(T) - N p) / (N p) = T. B falls with T, slowly
+// against the stretch's rate, so the fixed point converges by secants in a few steps.
+double static_tension(const ModelSpec& spec, const BeltPath& path) {
+  auto excess = [&](double t) {
+    return geometric_tension(spec.belt, path.length + bending_length(spec, path, t)) - t;
+  };
+  double t0 = geometric_tension(spec.belt, path.length);
+  double f0 = excess(t0);
+  double t1 = t0 + f0;
+  double f1 = excess(t1);
+  for (int it = 0; it < 50 && std::abs(f1) > 1e-9 * (1.0 + std::abs(t1)) && f1 != f0; ++it) {
+    const double t2 = t1 - f1 * (t1 - t0) / (f1 - f0);
+    t0 = t1, f0 = f1, t1 = t2;
+    f1 = excess(t1);
+  }
+  return t1;
+}
+
 // Preload solve: move the adjusted pulley until the static tension is reached.
 PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector2d>& centers) {
   const int k = find_pulley(spec, spec.preload.adjust);
@@ -162,7 +211,9 @@ PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector
     std::vector<Eigen::Vector2d> trial = centers;
     trial[k] = place(q);
     try {
-      return feasible_path(spec, trial).length - target;
+      const BeltPath path = feasible_path(spec, trial);
+      const double t = spec.preload.tension_n;
+      return path.length + bending_length(spec, path, t) - target;
     } catch (const InputError&) {
       return std::numeric_limits<double>::quiet_NaN();
     }
@@ -239,6 +290,23 @@ Eigen::Vector2d adjusted_center(const PulleySpec& p, const Eigen::Vector2d& dire
          p.eccentric_radius_m * Eigen::Vector2d(std::cos(travel), std::sin(travel));
 }
 
+double seat_compression_m(const ModelSpec& spec, int pulley, double tension_n, double chord_m) {
+  const PulleySpec& p = spec.pulleys[pulley];
+  const ContactSpec& c = spec.contact;
+  if (p.side == PulleySide::kTeeth && p.toothed()) {
+    // Two land points per element, each radial through its point, psi = pi / z off the
+    // bisector: each carries F / (2 cos psi) of the element's radial load F = 2 T sin psi.
+    const double psi = M_PI / p.teeth;
+    return tension_n * std::tan(psi) / c.radial_stiffness_n_per_m;
+  }
+  // Elsewhere the chord's half-angle on the pitch-line circle sets the load.
+  const double half = std::asin(std::min(1.0, chord_m / (2.0 * path_radius(spec.belt, p))));
+  const double load = 2.0 * tension_n * std::sin(half);
+  // The back at both fulcrums (two points), or the tooth tip (one).
+  return p.side == PulleySide::kBack ? load / (2.0 * c.back_stiffness_n_per_m)
+                                     : load / c.back_stiffness_n_per_m;
+}
+
 std::vector<PathCircle> path_circles(const ModelSpec& spec,
                                      const std::vector<Eigen::Vector2d>& centers) {
   std::vector<PathCircle> circles;
@@ -272,7 +340,12 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
                          mm(path.length) + "): it would hang slack",
                      std::to_string(belt.teeth));
   }
-  report.preload_tension_n = geometric_tension(belt, path.length);
+  // The static tension: the preload where an adjuster sets it, else what the belt length
+  // gives on the fixed centres.
+  report.preload_tension_n =
+      report.adjustment ? spec.preload.tension_n : static_tension(spec, path);
+  report.bending_length_m = bending_length(spec, path, report.preload_tension_n);
+  report.string_tension_n = geometric_tension(belt, path.length);
   if (spec.preload.adjust.empty() && spec.preload.tension_n > 0.0 &&
       std::abs(report.preload_tension_n - spec.preload.tension_n) > 0.05 * spec.preload.tension_n) {
     report.warnings.push_back("preload.tension_n: the geometry gives " +

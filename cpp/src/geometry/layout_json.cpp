@@ -76,6 +76,8 @@ json layout_report_to_json(const ModelSpec& spec, const LayoutReport& report) {
           {"path_length_mm", report.path_length_m * 1e3},
           {"strain_percent", report.strain * 100.0},
           {"preload_tension_n", report.preload_tension_n},
+          {"string_tension_n", report.string_tension_n},
+          {"bending_length_mm", report.bending_length_m * 1e3},
           {"belt_speed_m_per_s", report.belt_speed_m_per_s},
           {"meshing_frequency_hz", report.meshing_frequency_hz},
           {"driver", spec.pulleys[report.driver].name},

@@ -230,55 +230,75 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
   for (int j = 0; j < P; ++j) {
     const PulleySpec& p = spec.pulleys[j];
     PulleyContactGeometry& g = (*contact)[j];
-    const double outer = layout.pulleys[j].outer_radius_m;
     // Half-angle of a chord on a fulcrum circle of radius R, and the radial load one
     // element puts on its pulley at the static tension: 2 T sin(psi).
     auto half = [chord](double R) { return std::asin(std::min(1.0, chord / (2.0 * R))); };
     const double R0 = circles[j].radius;
     // Wrapped chord: the joint's gap vector g cos(psi) must carry the tension.
     auto wrapped = [&](double psi) { return belt.pitch_m + tension_n / (k_cord * std::cos(psi)); };
+    // The belt's PLD and back thickness are its seated ones at the static tension: each
+    // surface lies that compression above where the unloaded belt would touch it.
+    const double seated = seat_compression_m(spec, j, layout.preload_tension_n,
+                                             belt.pitch_m + layout.preload_tension_n / k_cord);
     if (p.side == PulleySide::kTeeth && p.toothed()) {
-      // The chain spans one groove per element: its fulcrums sit on the chain pitch
-      // circle. The land circle is placed so that there, at the installation tension,
-      // the lands carry the chain with their static compression F / (2 k_radial cos psi)
-      // (two land points per element, each radial through its point, psi off the
-      // bisector). A land circle without that allowance would let the compressed chain
-      // subtend more than a groove per element and walk out of mesh.
+      // The pulley's own geometry, independent of the tension: grooves every 2 pi / z, and
+      // lands, flanks and groove bottoms where an unstretched element seats in one groove
+      // (its fulcrums on the chain pitch circle p / (2 sin(pi / z)), physics.md: the
+      // rigid-link chain's pitch circle, which wraps z p per turn as the pitch circle
+      // z p / pi does), the lands raised by the seat compression at the static tension.
       g.kind = ContactKind::kToothedTeeth;
       g.teeth = p.teeth;
-      const double cw = wrapped(M_PI / p.teeth);
-      chords->wrap[j] = cw;
-      const double Rc = chain_pitch_radius(cw, p.teeth);
-      const double psi = M_PI / p.teeth;
-      const double land = std::hypot(Rc * std::sin(psi), Rc * std::cos(psi) - pld);
-      const double sink =
-          2.0 * tension_n * std::sin(psi) / (2.0 * std::cos(psi) * c.radial_stiffness_n_per_m);
-      g.land_radius_m = land + sink;
-      g.flank_radius_m = Rc * std::cos(psi) - pld;
+      const double psi0 = M_PI / p.teeth;
+      const double seat = chain_pitch_radius(belt.pitch_m, p.teeth);
+      g.land_radius_m = std::hypot(seat * std::sin(psi0), seat * std::cos(psi0) - pld) + seated;
+      g.flank_radius_m = seat * std::cos(psi0) - pld;
       g.root_radius_m = g.flank_radius_m - h - c.tip_clearance_m;
       g.backlash_m = c.backlash_m;
-      circles[j].radius = Rc;
+      // The stretched chain on it: wrapped chords carry the tension, and the fulcrum circle
+      // is where the lands carry the chain with their static compression
+      // F / (2 k_radial cos psi) (two land points per element, each radial through its
+      // point, psi off the bisector). Each element then subtends a little more than a
+      // groove: the chain drifts along the wrap and the flanks and backlash take it up.
+      const double cw = wrapped(half(seat));
+      chords->wrap[j] = cw;
+      const double sink = seat_compression_m(spec, j, tension_n, chord);
+      auto land_point = [&](double R) {
+        const double a = std::asin(std::min(1.0, cw / (2.0 * R)));
+        return std::hypot(R * std::sin(a), R * std::cos(a) - pld);
+      };
+      circles[j].radius = solve_radius(land_point, g.land_radius_m - sink, 0.5 * seat, 2.0 * seat);
     } else if (p.side == PulleySide::kBack) {
-      // The back at both fulcrums on the pulley surface, sunk by F / (2 k_back).
+      // The pulley for the chain, as for the toothed ones: an unstretched chain's fulcrums
+      // on the circle whose polygon is as long per radian as the pulley's pitch-line
+      // radius R0 (chord p subtending p / R0), so that the wrap takes the belt length the
+      // layout stage gives it; its surface where the backs of that chain lie (a rigid
+      // link cuts inside the arc by about p^2 / (8 R0): 0.36 mm on a 60 mm idler).
       g.kind = ContactKind::kBack;
-      g.surface_radius_m = outer;
-      chords->wrap[j] = wrapped(half(R0));
-      // The pulley is outside the loop: each back point lies `back` inside its fulcrum.
+      const double seat = belt.pitch_m / (2.0 * std::sin(belt.pitch_m / (2.0 * R0)));
+      const double psi0 = belt.pitch_m / (2.0 * R0);
+      g.surface_radius_m = std::hypot(seat * std::sin(psi0), seat * std::cos(psi0) - back) + seated;
+      chords->wrap[j] = wrapped(half(seat));
+      // The stretched chain on it: the pulley is outside the loop, each back point lies
+      // `back` inside its fulcrum, on the surface sunk by the seat compression.
       auto fulcrum_to_back = [&](double R) {
         const double psi = half(R);
         return std::hypot(R * std::sin(psi), R * std::cos(psi) - back);
       };
-      const double sink = 2.0 * tension_n * std::sin(half(R0)) / (2.0 * c.back_stiffness_n_per_m);
+      const double sink = seat_compression_m(spec, j, tension_n, chord);
       circles[j].radius =
-          solve_radius(fulcrum_to_back, outer - sink, outer, outer + back + 0.01 * outer);
+          solve_radius(fulcrum_to_back, g.surface_radius_m - sink, g.surface_radius_m,
+                       g.surface_radius_m + 2.0 * back + 0.01 * R0);
     } else {
-      // Tooth tips (middle of each element) on a plain pulley, sunk by F / k_back.
+      // Tooth tips (middle of each element) on a plain pulley, its surface again where an
+      // unstretched chain's tips lie on the polygon as long per radian as R0.
       g.kind = ContactKind::kPlainTeeth;
-      g.surface_radius_m = outer;
-      chords->wrap[j] = wrapped(half(R0));
+      const double seat = belt.pitch_m / (2.0 * std::sin(belt.pitch_m / (2.0 * R0)));
+      g.surface_radius_m = seat * std::cos(belt.pitch_m / (2.0 * R0)) - pld - h + seated;
+      chords->wrap[j] = wrapped(half(seat));
       auto tip = [&](double R) { return R * std::cos(half(R)) - pld - h; };
-      const double sink = 2.0 * tension_n * std::sin(half(R0)) / c.back_stiffness_n_per_m;
-      circles[j].radius = solve_radius(tip, outer - sink, outer, outer + pld + h + 0.01 * outer);
+      const double sink = seat_compression_m(spec, j, tension_n, chord);
+      circles[j].radius = solve_radius(tip, g.surface_radius_m - sink, g.surface_radius_m,
+                                       g.surface_radius_m + 2.0 * (pld + h) + 0.01 * R0);
     }
   }
   return circles;
@@ -345,17 +365,28 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     m.pulley_phase_rad.assign(P, 0.0);
     for (int j = 0; j < P; ++j) {
       if (mesh_teeth[j] == 0) continue;
+      // The stretched elements subtend a little more than a groove each: the grooves face
+      // the wrapped elements' middles on average, so that the drift is shared out from
+      // the middle of the wrap towards both ends.
+      const double groove = 2.0 * M_PI / mesh_teeth[j];
+      const double rf = m.placement.circles[j].radius;
+      bool first = true;
+      double reference = 0.0, offset = 0.0;
+      int wrapped = 0;
       for (int i = 0; i < N; ++i) {
         const Eigen::Vector2d fa = m.placement.fulcrums[i];
         const Eigen::Vector2d fb = m.placement.fulcrums[(i + 1) % N];
-        const double rf = m.placement.circles[j].radius;
-        if (std::abs((fa - at[j]).norm() - rf) < 1e-9 &&
-            std::abs((fb - at[j]).norm() - rf) < 1e-9) {
-          const Eigen::Vector2d mid = 0.5 * (fa + fb) - at[j];
-          m.pulley_phase_rad[j] = std::atan2(mid.y(), mid.x());
-          break;
+        if (std::abs((fa - at[j]).norm() - rf) > 1e-9 ||
+            std::abs((fb - at[j]).norm() - rf) > 1e-9) {
+          continue;
         }
+        const Eigen::Vector2d mid = 0.5 * (fa + fb) - at[j];
+        const double angle = std::atan2(mid.y(), mid.x());
+        if (first) reference = angle, first = false;
+        offset += std::remainder(angle - reference, groove);
+        ++wrapped;
       }
+      if (wrapped > 0) m.pulley_phase_rad[j] = reference + offset / wrapped;
     }
   };
 
@@ -469,8 +500,21 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     place(at, tension);
     auto sys = build_system(at, false);
     static_y = placed_state(*sys, 0.0);
-    m.static_relaxation = relax_to_equilibrium(*sys, static_y, N, belt.pitch_m);
-    return mean_span_tension(*sys, static_y, N, at, m.placement);
+    // A belt run in after installation: its tension evens out round the loop. Each
+    // relaxation anchors the sticking points afresh with no tangential force, so
+    // relaxing again releases what friction held in the last; the rounds end when the
+    // span tension stops changing (friction-free, the chain's sliding round the loop and
+    // a free idler's turning have no stiffness inside the backlash, and Newton wanders).
+    double tension_now = 0.0;
+    for (int round = 0; round < kSettleRounds; ++round) {
+      m.static_relaxation = relax_to_equilibrium(*sys, static_y, N, belt.pitch_m);
+      const double next = mean_span_tension(*sys, static_y, N, at, m.placement);
+      const bool settled = std::abs(next - tension_now) <= kSettleTolerance * next;
+      tension_now = next;
+      m.settle_rounds = round + 1;
+      if (settled) break;
+    }
+    return tension_now;
   };
 
   std::vector<Eigen::Vector2d> centers_now = centers;

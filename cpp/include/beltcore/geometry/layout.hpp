@@ -71,7 +71,12 @@ struct LayoutReport {
   double belt_length_m = 0.0;      ///< unstretched pitch length: teeth x pitch
   double path_length_m = 0.0;      ///< pitch-line length of the (stretched) path
   double strain = 0.0;             ///< (path - belt) / belt
-  double preload_tension_n = 0.0;  ///< static unloaded tension EA x strain
+  double preload_tension_n = 0.0;  ///< static unloaded tension, N: EA (L + B - N p) / (N p)
+  /// Belt the bending stiffness takes at the arrivals and departures at that tension, B, m
+  /// (the belt leaves each pulley along the elastica, not at the string's tangent point).
+  double bending_length_m = 0.0;
+  /// The static tension of a string belt (no bending stiffness) on this path, EA x strain, N.
+  double string_tension_n = 0.0;
   double belt_speed_m_per_s = 0.0;
   double meshing_frequency_hz = 0.0;  ///< belt speed / pitch = z n / 60 on any toothed pulley
   int driver = 0;                     ///< index of the speed-driven pulley
@@ -92,6 +97,14 @@ LayoutReport analyze_layout(const ModelSpec& spec);
 /// (d = the unit direction used by the preload solve); eccentric, pivot + e (cos q, sin q).
 Eigen::Vector2d adjusted_center(const PulleySpec& pulley, const Eigen::Vector2d& direction,
                                 double travel);
+
+/// Radial compression of the belt where it seats on pulley `pulley` at tension
+/// `tension_n` (N), m: the contact springs' give under the wrap pressure of one element
+/// of chord `chord_m` (m). Toothed pulleys wrapped by the teeth: the two land points,
+/// T tan(pi / z) / k_radial; back-side pulleys: the back at both fulcrums,
+/// T sin(a) / k_back; teeth on a plain pulley: the tip, 2 T sin(a) / k_back, with a the
+/// chord's half-angle on the pitch-line circle.
+double seat_compression_m(const ModelSpec& spec, int pulley, double tension_n, double chord_m);
 
 /// Path circles of the spec's pulleys with the given centres (pitch-line radius and
 /// sense from size and side).

@@ -29,6 +29,10 @@ struct RelaxReport {
 };
 inline constexpr int kRelaxIterations = 400;
 inline constexpr double kRelaxTolerance = 1e-7;
+/// The static stage relaxes the chain, re-anchoring its sticking points each time, at
+/// most this many times, until the span tension changes by less than this fraction.
+inline constexpr int kSettleRounds = 30;
+inline constexpr double kSettleTolerance = 1e-6;
 /// The preload adjuster: secant steps on the relaxed static tension, at most this many,
 /// until within this fraction of the preload. A run whose adjuster ends more than
 /// kPreloadLimit of the preload away is refused.
@@ -50,6 +54,7 @@ struct BeltModel {
   double chain_speed_m_per_s = 0.0;        ///< mean speed of the fulcrums along the spans
   double static_tension_n = 0.0;           ///< cord tension of the placed chain, k (chord - pitch)
   RelaxReport static_relaxation;           ///< the last static relaxation (of static_tension_n)
+  int settle_rounds = 0;                   ///< relaxations of the last static stage
   int preload_iterations = 0;              ///< the adjuster's steps (0 without an adjuster)
   std::vector<Eigen::Vector2d> centers_m;  ///< (P) pulley centres (adjuster re-solved)
   double driver_speed_rad_per_s = 0.0;     ///< mean, in the belt's running sense
@@ -64,9 +69,14 @@ struct BeltModel {
   const ToothPulleyContact& contact(int i, int j) const;
 };
 
-/// Fulcrum circles, chords and the contact geometry of each pulley for a static tension: lands (or
-/// backs, or tips) at their static compression under the tension, and, on meshing pulleys, one
-/// groove per element.
+/// The contact geometry of each pulley and the fulcrum circles and chords of the chain placed on
+/// it at `tension_n` (N). The pulleys' geometry is their own, independent of the tension: each
+/// carries the unstretched chain on the circle whose polygon wraps as much belt per radian as
+/// the pulley's pitch line (toothed: the chain pitch circle, one groove per element), its lands
+/// (or backs, or tips) raised by their seat compression at the layout's static tension (the
+/// belt's PLD and back thickness are the seated ones). The chain placed at `tension_n` sits on
+/// the circles where the contacts carry it with their compression at that tension; stretched, its
+/// elements subtend a little more than a groove each.
 std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport& layout,
                                        const std::vector<Eigen::Vector2d>& centers,
                                        double tension_n, Chords* chords,
