@@ -205,40 +205,59 @@ TEST(ToothContact, OnsetsReportTheClosingSpeedAndWhetherTheyStrike) {
   EXPECT_EQ(contact.last_onsets(onsets, ToothPulleyContact::kMaxPoints), 0);
 }
 
-// A point in contact with no normal force (the damper would pull) has no friction: it
-// slips at once with no force and has no stop to watch (its friction root stays at 1),
-// and a slip "stop" reported for it turns it the other way instead of sticking it (a
-// stick spring would hold it with no normal force to bound it).
-TEST(ToothContact, NoFrictionWithoutNormalForce) {
+// Friction bears on the contact spring's load -k g, not on the damper's part: a point
+// moving out, its normal force clamped at 0 by the damper, still sticks up to mu k |g|
+// (its stick root). At the gap's opening (no load) it has no friction and no stop to
+// watch (its friction root stays at 1), and a slip "stop" reported for it turns it the
+// other way instead of sticking it (a stick spring would hold it with nothing to bound
+// it).
+TEST(ToothContact, FrictionBearsOnTheSpringsLoad) {
   Fixture fx;
   fx.law.stick_damping_n_s_per_m = 100.0;
+  ContactLaw frictionless = fx.law;
+  frictionless.friction_coefficient = 0.0;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  double z[kElementInputs], g[10], f[6];
+  ToothPulleyContact normal_only(0, 1, fx.element, fx.pulley, frictionless);
+  double z[kElementInputs], g[10], f[6], fn[6];
   fx.penetrating(0.05, z);  // moving out: the lands' force is clamped at 0
-  z[4] = 0.01;              // and sliding along the pulley (the belt's running direction, +y)
   contact.initialise_modes(0.0, z);
   ASSERT_TRUE(contact.active(0));
   ASSERT_TRUE(contact.active(1));
+  double normal[5], elastic[5];
+  contact.normal_forces(z, normal, elastic);
+  EXPECT_EQ(normal[0] + normal[1], 0.0);
   contact.roots(0.0, z, g);
-  EXPECT_EQ(g[1], 1.0);  // slipping already: a stick limit mu F - |F_t| = -c_stick |slip|
-  EXPECT_EQ(g[3], 1.0);  // would start below 0, where its crossing is never seen
-  contact.forces(0.0, z, f);
-  EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
-  int found[10] = {0};
-  found[1] = found[3] = -1;
-  contact.update_modes(0.0, found, z);  // a slip "stop"
-  contact.roots(0.0, z, g);
+  EXPECT_NEAR(g[1], 0.3 * elastic[0], 1e-9);  // sticking, anchored here: mu k |g| - 0
+  EXPECT_NEAR(g[3], 0.3 * elastic[1], 1e-9);
+  // At the gap's opening there is no load to speak of (2 pm in: mu k |g| below
+  // kFrictionFloor): no friction, no root; a reported stop flips it.
+  double open[kElementInputs];
+  fx.seated(0.0, -2e-12, open);
+  open[3] = 0.05, open[4] = 0.01;  // moving out and sliding
+  fill_input_rotations(open);
+  contact.initialise_modes(0.0, open);
+  normal_only.initialise_modes(0.0, open);
+  ASSERT_TRUE(contact.active(0));
+  contact.roots(0.0, open, g);
   EXPECT_EQ(g[1], 1.0);
   EXPECT_EQ(g[3], 1.0);
-  contact.forces(0.0, z, f);
-  EXPECT_EQ(std::abs(f[0]) + std::abs(f[1]) + std::abs(f[2]), 0.0);
+  int found[10] = {0};
+  found[1] = found[3] = -1;
+  contact.update_modes(0.0, found, open);  // a slip "stop"
+  contact.roots(0.0, open, g);
+  EXPECT_EQ(g[1], 1.0);
+  EXPECT_EQ(g[3], 1.0);
+  contact.forces(0.0, open, f);
+  normal_only.forces(0.0, open, fn);
+  EXPECT_LT(std::hypot(f[0] - fn[0], f[1] - fn[1]), 2 * ToothPulleyContact::kFrictionFloor);
 }
 
-// A tooth landing while it slides along the pulley (the stick damper alone would pass
-// the Coulomb limit, c_stick |slip| > mu F) slips from its onset, with the friction
-// force mu F against the slip and its slip root positive. Sticking instead, its stick
-// limit started below 0 and was never seen to cross: the point stuck on whatever its
-// tangential force (five times mu F on a loaded driver's flanks).
+// A tooth landing while it slides along the pulley slips from its onset: friction bears
+// on the contact spring's load (none yet at the onset's gap), so the stick damper alone
+// would be past the limit. Sticking instead, its stick limit
+// started below 0 and was never seen to cross: the point stuck on whatever its
+// tangential force (five times mu F on a loaded driver's flanks). Pressed 10 um in, still
+// sliding, it slips with mu (-k g) against the slip, its slip root positive.
 TEST(ToothContact, ALandingWhileSlidingSlipsFromItsOnset) {
   Fixture fx;
   fx.law.stick_damping_n_s_per_m = 100.0;
@@ -249,7 +268,7 @@ TEST(ToothContact, ALandingWhileSlidingSlipsFromItsOnset) {
   double z[kElementInputs], g[10];
   fx.seated(0.0, 0.0, z);
   z[3] = -0.01;  // landing at 10 mm/s
-  z[4] = 0.5;    // while sliding at 0.5 m/s: the stick damper alone, 50 N, far past mu F
+  z[4] = 0.5;    // while sliding at 0.5 m/s
   int found[10] = {0};
   found[0] = found[2] = -1;  // both lands' onset roots fall
   for (ToothPulleyContact* c : {&contact, &normal_only}) {
@@ -257,25 +276,37 @@ TEST(ToothContact, ALandingWhileSlidingSlipsFromItsOnset) {
     c->update_modes(0.0, found, z);
     ASSERT_TRUE(c->active(0));
   }
-  double normal[5];
-  contact.normal_forces(z, normal);
   contact.roots(0.0, z, g);
-  EXPECT_GT(g[1], 0.0);  // slipping, its slip root positive (or, unloaded, none: 1)
+  EXPECT_GT(g[1], 0.0);  // slipping (with no load yet, no stop to watch: 1)
   EXPECT_GT(g[3], 0.0);
-  // The friction force, the contact's force less its normal part: mu F against the slip.
+  // 10 um in, still landing and sliding: the friction force, the contact's force less its
+  // normal part, is mu (-k g) against the slip.
+  double in[kElementInputs];
+  fx.seated(0.0, -10e-6, in);
+  in[3] = z[3], in[4] = z[4];
+  fill_input_rotations(in);
+  contact.roots(0.0, in, g);
+  EXPECT_GT(g[1], 0.0);
+  double normal[5], elastic[5];
+  contact.normal_forces(in, normal, elastic);
   double f[6], fn[6];
-  contact.forces(0.0, z, f);
-  normal_only.forces(0.0, z, fn);
-  const double limit = 0.3 * (normal[0] + normal[1]);
-  EXPECT_NEAR(std::hypot(f[0] - fn[0], f[1] - fn[1]), limit, 1e-9 * limit);
+  contact.forces(0.0, in, f);
+  normal_only.forces(0.0, in, fn);
+  const double limit = 0.3 * (elastic[0] + elastic[1]);
+  EXPECT_GT(limit, 1.0);
+  // (each land's friction along the tangent at its point, (Rc cos psi - PLD, +-p/2) from
+  // the pulley centre, 10 um in: their sum has the cosine of that point's angle)
+  const double x = fx.Rc * std::cos(fx.psi) - 10e-6 - fx.element.land_m;
+  const double along = x / std::hypot(x, 0.5 * fx.element.pitch_m);
+  EXPECT_NEAR(std::hypot(f[0] - fn[0], f[1] - fn[1]), limit * along, 1e-9 * limit);
   EXPECT_LT(f[1] - fn[1], 0.0);
 }
 
 // A point that sticks again is anchored just inside the limit, its stick root starting
 // at kStickMargin mu F > 0 (anchored at the limit itself it started at 0, and a limit
-// reached right after was never seen). A slipping point whose normal force falls keeps
-// slipping while it stands: its anchor, mu F / k behind it, moves at mu g' (the root
-// was the slip alone, 0 here, and the stop it reported was never seen either).
+// reached right after was never seen). A slipping point whose load falls keeps slipping
+// while it stands: its anchor, mu F / k behind it, moves at mu g' (the root was the slip
+// alone, 0 here, and the stop it reported was never seen either).
 TEST(ToothContact, RestickingStartsInsideTheLimitAndUnloadingSlipsOn) {
   Fixture fx;
   ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
@@ -308,9 +339,9 @@ TEST(ToothContact, RestickingStartsInsideTheLimitAndUnloadingSlipsOn) {
   // Sticking again at rest: the stick root starts at kStickMargin mu F.
   contact.update_modes(0.0, found, moved);
   contact.roots(0.0, moved, g);
-  double normal[5];
-  contact.normal_forces(moved, normal);
-  EXPECT_NEAR(g[1], ToothPulleyContact::kStickMargin * 0.3 * normal[0], 1e-9);
+  double normal[5], elastic[5];
+  contact.normal_forces(moved, normal, elastic);
+  EXPECT_NEAR(g[1], ToothPulleyContact::kStickMargin * 0.3 * elastic[0], 1e-9);
   EXPECT_GT(g[1], 0.0);
 }
 

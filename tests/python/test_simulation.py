@@ -122,7 +122,9 @@ def test_one_engagement_per_passage(small_run):
     # Verification 7 (contact history): within the window (shorter than a tooth's return
     # to a pulley, 100/22 crank revolutions) every tooth touches each toothed pulley over
     # at most one unbroken interval (no chatter), and every tooth seen seated on it (its
-    # centre of mass inside the pitch circle + 0.2 mm) does touch it.
+    # centre of mass inside the pitch circle + 0.2 mm) does touch it. Touching: more than
+    # 0.1 N, 1 % of a seated land's force (a leaving tooth may graze its land once more as
+    # it lifts off: 4 mN, one sample long, on the crank).
     result, layout = small_run
     force, pulley = result.contact_force_n, result.contact_pulley
     xy = result.tooth_state[:, :, :2]
@@ -135,7 +137,7 @@ def test_one_engagement_per_passage(small_run):
         center = np.array(p["center_mm"]) * 1e-3
         radius = np.hypot(*(xy - center).transpose(2, 0, 1))  # (samples, teeth), m
         seated = radius < p["pitch_diameter_mm"] * 1e-3 / 2 + 0.2e-3
-        touching = ((pulley == j) & (force > 0)).any(axis=2)
+        touching = ((pulley == j) & (force > 0.1)).any(axis=2)
         for i in range(result.tooth_state.shape[1]):
             contacts = starts(touching[:, i])
             assert contacts <= 1, f"tooth {i} on {p['name']}: {contacts} contact intervals"

@@ -247,6 +247,17 @@ S ToothPulleyContact::contact_force(const PointState<S>& st) const {
 }
 
 template <typename S>
+S ToothPulleyContact::friction_load(const PointState<S>& st) const {
+  // The contact spring's force -k g: friction bears on the load the deformation carries,
+  // not on the damper's part, whether it pushes (the onset's spike c v) or pulls the
+  // force down (a point moving out), nor on the teeth's 60-75 kHz cord vibrations, which
+  // the damper follows: they carry the limit past the stick spring's force and back
+  // within microseconds, a stick-slip switch at every swing.
+  const S elastic = -st.stiffness * st.gap;
+  return value_of(elastic) > 0.0 ? elastic : S(0.0);
+}
+
+template <typename S>
 S ToothPulleyContact::stick_stretch(int i, const PointState<S>& st, const S* z,
                                     const Frames<S>& frames) const {
   // From the anchor, a material point of the pulley fixed at the last stick onset, to
@@ -277,7 +288,7 @@ void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
     if (friction) {
       tangential = friction_mode_[i] == 0
                        ? stick_force(i, st, z, fr)
-                       : S(-law_.friction_coefficient * friction_mode_[i] * normal);
+                       : S(-law_.friction_coefficient * friction_mode_[i] * friction_load(st));
     }
     const planar::Vec<S> force{normal * st.normal.x + tangential * st.slip_direction.x,
                                normal * st.normal.y + tangential * st.slip_direction.y};
@@ -291,17 +302,16 @@ void ToothPulleyContact::compute(double /*t*/, const S* z, S* f) const {
   }
 }
 
-double ToothPulleyContact::slip_root(int i, const PointState<double>& st, double normal) const {
+double ToothPulleyContact::slip_root(int i, const PointState<double>& st, double load) const {
   // While slipping, the stick anchor follows the point at the Coulomb limit: it sits
-  // mu N / k behind it, so it moves at slip - mode mu N' / k along the slip. The point
-  // sticks again when the anchor stops, mode slip - mu N' / k falling through 0, with
-  // N' = -k g' (the spring's part; the stick spring has the contact's own stiffness).
-  // A point whose normal force falls while it stands (a loaded tooth unloading) thus
-  // slips on, and at a stick-to-slip crossing the root starts positive: there
-  // mu N' < mode k slip, the rate at which the stretch loads the limit. Without a normal
-  // force to speak of (the damper would pull, or below kFrictionFloor) there is no
-  // friction to stop: no root.
-  if (!(law_.friction_coefficient * normal > kFrictionFloor)) return 1.0;
+  // mu N / k behind it (N the load, friction_load), so it moves at slip - mode mu N' / k
+  // along the slip, with N' = -k g' exactly (the stick spring has the contact's own
+  // stiffness). The point sticks again when the anchor stops. A point whose load falls
+  // while it stands (a loaded tooth unloading) thus slips on; and the stick root's rate
+  // is -k times this root, so a crossing of the limit starts a slip whose root is
+  // positive. Without a load to speak of (below kFrictionFloor) there is no friction to
+  // stop: no root.
+  if (!(law_.friction_coefficient * load > kFrictionFloor)) return 1.0;
   return friction_mode_[i] * st.slip + law_.friction_coefficient * st.gap_rate;
 }
 
@@ -361,45 +371,45 @@ void ToothPulleyContact::initialise_modes(double /*t*/, const double* z) {
 
 double ToothPulleyContact::friction_root(int i, const PointState<double>& st, const double* z,
                                          const Frames<double>& frames) const {
-  const double normal = contact_force(st);
-  // Stick until the tangential force reaches the Coulomb limit; slip until the anchor stops.
+  const double load = friction_load(st);
+  // Stick until the stick spring's force reaches the Coulomb limit; slip until the anchor
+  // stops.
   if (friction_mode_[i] == 0) {
-    return law_.friction_coefficient * normal - std::abs(stick_force(i, st, z, frames));
+    // A limit below kFrictionFloor holds nothing: the point slips (a root past 0).
+    if (!(law_.friction_coefficient * load > kFrictionFloor)) return -1.0;
+    return law_.friction_coefficient * load -
+           std::abs(st.stiffness * stick_stretch(i, st, z, frames));
   }
-  return slip_root(i, st, normal);
+  return slip_root(i, st, load);
 }
 
 void ToothPulleyContact::switch_friction(int i, const double* z, Frames<double>& frames) {
   const PointState<double> st = point_state(i, z, frames);
-  const double normal = contact_force(st);
-  const double limit = (1.0 - kStickMargin) * law_.friction_coefficient * normal;
+  const double load = friction_load(st);
+  const double limit = (1.0 - kStickMargin) * law_.friction_coefficient * load;
   if (friction_mode_[i] == 0) {
-    // Stick to slip: the slip opposes the tangential force. At a crossing of the limit
-    // the slip root starts positive (slip_root); where it does not (the dampers, which
-    // it leaves out, outweighing the rest) a slip would start stopped, its stop unseen,
-    // and friction drive the point on: it sticks on just inside the limit instead.
-    const double force = stick_force(i, st, z, frames);
-    friction_mode_[i] = force > 0.0 ? -1 : 1;
-    if (!(slip_root(i, st, normal) > 0.0)) {
+    // Stick to slip: the slip opposes the stick spring's force. At a crossing of the
+    // limit the slip root starts positive (slip_root); where it does not (a root started
+    // at or past 0, as a point that re-sticks just inside the limit while its load falls
+    // faster than its stretch relaxes), the point sticks on just inside the limit.
+    const double spring = -st.stiffness * stick_stretch(i, st, z, frames);
+    friction_mode_[i] = spring > 0.0 ? -1 : 1;
+    if (!(slip_root(i, st, load) > 0.0)) {
       friction_mode_[i] = 0;
-      // Tangential force -k stretch - c slip at the limit, its sign kept.
-      const double target = force > 0.0 ? limit : -limit;
-      anchor_at(i, z, -(target + law_.stick_damping_n_s_per_m * st.slip) / st.stiffness, st,
-                frames);
+      anchor_at(i, z, -(spring > 0.0 ? limit : -limit) / st.stiffness, st, frames);
     }
     return;
   }
-  // Slip to stick, anchored so that the tangential force carries on continuously (to
-  // kStickMargin). With no normal force to speak of (the damper would pull) there is
+  // Slip to stick, the stick spring's force carrying on from the slip's (to kStickMargin;
+  // the stick damper's part -c slip starts there). With no load to speak of there is
   // nothing to stick with: the point slips on the other way, still with no friction.
   const int direction = friction_mode_[i];
-  if (!(law_.friction_coefficient * normal > kFrictionFloor)) {
+  if (!(law_.friction_coefficient * load > kFrictionFloor)) {
     friction_mode_[i] = -direction;
     return;
   }
   friction_mode_[i] = 0;
-  anchor_at(i, z, (limit * direction - law_.stick_damping_n_s_per_m * st.slip) / st.stiffness, st,
-            frames);
+  anchor_at(i, z, limit * direction / st.stiffness, st, frames);
 }
 
 void ToothPulleyContact::settle_friction(const double* z, Frames<double>& frames) {
@@ -517,7 +527,7 @@ double ToothPulleyContact::dissipated_power(double /*t*/, const double* z) const
     // or, while the damper would pull and the force is 0, the spring's whole -k g g'.
     power += -(st.stiffness * st.gap + normal) * st.gap_rate;
     if (law_.friction_coefficient > 0.0 && friction_mode_[i] != 0) {
-      power += law_.friction_coefficient * normal * std::abs(st.slip);
+      power += law_.friction_coefficient * friction_load(st) * std::abs(st.slip);
     } else if (law_.friction_coefficient > 0.0) {
       power += law_.stick_damping_n_s_per_m * st.slip * st.slip;
     }

@@ -105,12 +105,14 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   /// 0.0 at two nearby times, which IDA refuses as a root "at and very near t"; after the
   /// onset the normal force is then at least k x 1 pm > 0.
   static constexpr double kOnsetDepth = 1e-12;
-  /// A point that sticks (again) is anchored with its tangential force this fraction
+  /// A point that sticks (again) is anchored with its stick spring's force this fraction
   /// inside the Coulomb limit, so that its stick root mu N - |F_t| starts positive: a
   /// root starting at exactly 0 (the limit itself) is not seen to fall through 0, and the
   /// point then stuck on with any tangential force (five times mu N was seen on a loaded
-  /// driver, its teeth climbing their flanks).
-  static constexpr double kStickMargin = 1e-3;
+  /// driver, its teeth climbing their flanks). The margin is also a small hysteresis: at
+  /// 1e-3 points at the edge of sliding switched back and forth some 250,000 times per
+  /// validation case (10 times the events of 1e-2, twice its engine time).
+  static constexpr double kStickMargin = 1e-2;
   /// A Coulomb limit below this (N) holds nothing: the point slips with that force (the
   /// anchor's place is known to about 1e-18 m, 1e-12 N on the stick spring).
   static constexpr double kFrictionFloor = 1e-6;
@@ -191,6 +193,9 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   S normal_force(const PointState<S>& st) const;
   template <typename S>
   S contact_force(const PointState<S>& st) const;
+  // The load friction bears on: the contact spring's force max(0, -k g), N.
+  template <typename S>
+  S friction_load(const PointState<S>& st) const;
   template <typename S>
   S stick_stretch(int i, const PointState<S>& st, const S* z, const Frames<S>& frames) const;
   template <typename S>
@@ -198,7 +203,7 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   void anchor_at(int i, const double* z, double stretch, const PointState<double>& st,
                  const Frames<double>& frames);
   // Root of a slipping point: falls through 0 when its stick anchor stops (m/s).
-  double slip_root(int i, const PointState<double>& st, double normal) const;
+  double slip_root(int i, const PointState<double>& st, double load) const;
   // Friction root of active point i in its mode: stick (N) or slip (m/s).
   double friction_root(int i, const PointState<double>& st, const double* z,
                        const Frames<double>& frames) const;
