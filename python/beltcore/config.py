@@ -294,13 +294,16 @@ class ContactConfig(_Strict):
         "values make sticking teeth chatter between stick and slip under small vibrations.",
     )
     damping_ramp_mm: float = Field(
-        0.0,
+        0.01,
         ge=0,
-        description="Penetration over which the contact damping ramps in from zero, mm. 0 is "
-        "the paper's linear spring-damper, whose force jumps at onset and restarts the "
-        "integrator; a small ramp makes the force continuous and the run faster: 0.01 took "
-        "30 % fewer steps over the paper's 18 test cases, sound powers within 0.43 dB "
-        "(RMS 0.16).",
+        description="Penetration over which the contact damping ramps in from zero, mm, as "
+        "in ADAMS' IMPACT function (the code the paper used): the damping coefficient is "
+        "STEP(x, 0, 0, d, c), a cubic from 0 at contact to its full value at this "
+        "penetration, so the contact force is continuous at onset and the integrator need "
+        "not restart there. 0 is the paper's linear spring-damper, whose force jumps at "
+        "onset. Over the paper's 18 test cases 0.01 takes 28 % fewer steps than 0 and 12 % "
+        "less engine time; against a run with every tolerance ten times tighter the levels "
+        "lie within 0.27 dB (RMS 0.12), where 0 lies within 0.33 dB (RMS 0.20).",
     )
     point_of_applied_force_mm: float = Field(
         1.44, ge=0, description="Height of the flank force above the land, mm. Paper: 1.44."
@@ -349,9 +352,11 @@ class SimulationConfig(_Strict):
         gt=0,
         description="IDA absolute tolerance on velocities, mm/s. The error control follows "
         "the teeth's 60-75 kHz cord and joint oscillations (sub-nanometre amplitudes) to "
-        "this tolerance: 0.1 takes about twice the steps of 1, for sound powers within "
-        "0.4 dB over the paper's 18 test cases (2 + 2 revolutions); 3 takes 32 % fewer "
-        "steps than 1, sound powers within 0.57 dB (RMS 0.17).",
+        "this tolerance. 1 is the loosest that keeps an undamped drive's energy within "
+        "0.1 % over a crank revolution at 2000 r/min (2.4e-4; 2 mm/s: 1.9e-3, 3 mm/s: "
+        "4.6e-3, with brief contacts missed). Over the paper's 18 test cases, against a "
+        "run with every tolerance ten times tighter: within 0.27 dB (RMS 0.12) at 1, "
+        "0.32 dB (0.15) at 2 with 32 % fewer steps, 0.39 dB (0.16) at 3 with 45 % fewer.",
     )
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."

@@ -322,9 +322,12 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
 // (the radial contact forces derive from their elastic energy), so kinetic plus elastic
 // energy stays constant while the teeth run onto and off both pulleys, hundreds of
 // contact onsets and separations. Over one revolution of a 22-tooth crank at 2000 r/min
-// (30 ms) the drift stays below 0.1 % (5e-4 measured); it is integration error: 10x
-// tighter absolute tolerances and rtol 1e-8 give 3e-5.
-TEST(BeltModel, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
+// (30 ms) the drift stays below 0.1 %; it is integration error: at the velocity
+// tolerance of these tests (0.1 mm/s) 6.6e-5, at the configuration's default (1 mm/s)
+// 2.4e-4 (2 mm/s: 1.9e-3, over the limit; docs/solver-options.md).
+class EnergyAtTolerance : public ::testing::TestWithParam<double> {};
+
+TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   ModelSpec spec;
   spec.belt = testing::paper_belt(100);
   spec.belt.bending_damping_n_m_s_per_rad = 0.0;
@@ -350,6 +353,7 @@ TEST(BeltModel, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   spec.contact.back_damping_n_s_per_m = 0.0;
   spec.contact.flank_damping_n_s_per_m = 0.0;
   spec.simulation = testing::default_simulation();
+  spec.simulation.velocity_tolerance_m_per_s = GetParam();
   auto m = assemble(spec);
   MultibodySystem& sys = *m->system;
   const int n = sys.free_count(), N = m->teeth;
@@ -380,6 +384,9 @@ TEST(BeltModel, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   RecordProperty("energy_drift", std::to_string(worst));
   RecordProperty("events", std::to_string(r.stats.events));
 }
+
+// The tests' velocity tolerance and the configuration's default (config.py), m/s.
+INSTANTIATE_TEST_SUITE_P(BeltModel, EnergyAtTolerance, ::testing::Values(1e-4, 1e-3));
 
 // Frequency of the largest Hann-windowed spectral peak of x (uniform samples at fs)
 // between f_lo and f_hi, by a fine scan of the windowed Fourier sum, Hz.

@@ -345,6 +345,30 @@ TEST(ToothContact, RestickingStartsInsideTheLimitAndUnloadingSlipsOn) {
   EXPECT_GT(g[1], 0.0);
 }
 
+// With a damping ramp d the damper's coefficient rises as ADAMS' STEP(x, 0, 0, d, c) =
+// c u^2 (3 - 2 u), u = x / d, over the first d of penetration x: continuous at onset
+// (no damper force at x = 0), half of it at u = 1/2, all of it from x = d on.
+TEST(ToothContact, DampingRampsInAsAdamsStep) {
+  Fixture fx;
+  fx.law.friction_coefficient = 0.0;
+  ContactLaw ramped = fx.law;
+  ramped.damping_ramp_m = 1e-5;
+  ToothPulleyContact full(0, 1, fx.element, fx.pulley, fx.law);
+  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, ramped);
+  for (const double lift : {-2.5e-6, -5e-6, -10e-6, -20e-6}) {
+    double z[kElementInputs], normal[5], elastic[5], paper[5];
+    fx.seated(0.0, lift, z);
+    z[3] = -0.01;  // moving in at 10 mm/s
+    contact.initialise_modes(0.0, z);
+    full.initialise_modes(0.0, z);
+    contact.normal_forces(z, normal, elastic);
+    full.normal_forces(z, paper);  // the paper's law: spring plus the whole damper
+    const double x = elastic[0] / 1e6, u = std::min(1.0, x / 1e-5);
+    EXPECT_NEAR(normal[0] - elastic[0], u * u * (3.0 - 2.0 * u) * (paper[0] - elastic[0]), 1e-12)
+        << lift;
+  }
+}
+
 // Value and automatic derivatives agree with central finite differences.
 TEST(ToothContact, DerivativesMatchFiniteDifferences) {
   Fixture fx;

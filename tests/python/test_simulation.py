@@ -260,15 +260,19 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
                 assert np.prod(d.chunks) * d.dtype.itemsize <= 2**20, d.name
 
 
+PAPER_LAW = "\n[contact]\ndamping_ramp_mm = 0.0\n"  # the paper's linear spring-damper
+
+
 def test_peak_tooth_load_counts_the_impacts_between_samples(small_run):
-    # A tooth landing on a pulley at v meets the radial damper's c v at once, decaying in
-    # m / c = 2 us: the samples (every 25-200 us here) miss it, the peak over every state
-    # the integration accepted does not. At 5 and 40 kHz the trajectories differ only by
-    # where the sample times split the root checks (a few steps); the onset's force c v
-    # then moves with v at the velocity tolerance, 1 mm/s on about 0.15 m/s: 0.7 %.
+    # With the paper's linear contact law (no damping ramp) a tooth landing on a pulley at
+    # v meets the radial damper's c v at once, decaying in m / c = 2 us: the samples (every
+    # 25-200 us here) miss it, the peak over every state the integration accepted does
+    # not. At 5 and 40 kHz the trajectories differ only by where the sample times split
+    # the root checks (a few steps); the onset's force c v then moves with v at the
+    # velocity tolerance, 1 mm/s on about 0.15 m/s: 0.7 %.
     peaks, sampled = [], []
     for rate in (5000.0, 40000.0):
-        text = SMALL.replace("sample_rate_hz = 20000.0", f"sample_rate_hz = {rate}")
+        text = SMALL.replace("sample_rate_hz = 20000.0", f"sample_rate_hz = {rate}") + PAPER_LAW
         result = simulate(beltcore.parse_config(text, "small.toml"))
         peak = result.contact_force_peak_n
         total = result.contact_force_n.sum(axis=2)
@@ -383,6 +387,7 @@ def test_reused_jacobians_keep_newton_converging():
         sample_rate_hz=20000.0,
         jacobian_cj_change=0.25,
     )
+    data.setdefault("contact", {})["damping_ramp_mm"] = 0.0  # the law these counts are of
     solver = simulate(validate_config(data)).solver
     assert solver["jacobian_reuses"] > solver["jacobian_evaluations"] / 2
     assert solver["nonlinear_convergence_failures"] <= 2 * 26
@@ -408,14 +413,6 @@ def test_onsets_record_one_strike_per_tooth_passage(small_run):
         steps = np.diff(teeth)
         assert (steps == steps[0]).all() and abs(steps[0]) == 1, teeth
         np.testing.assert_allclose(np.diff(t[mine]), period, rtol=0.005)
-    # The radial damper answers a land's onset at once with c v: the tooth's peak load
-    # over that sample interval (which holds the restart's state) is at least that.
-    c = result.spec["contact"]["radial_damping_n_s_per_m"]
-    land = [ONSET_POINTS.index("land_rear"), ONSET_POINTS.index("land_front")]
-    sample = np.searchsorted(result.time_s, t)  # the first sample at or after the onset
-    for k in np.where(np.isin(result.onset_point, land))[0]:
-        peak = result.contact_force_peak_n[sample[k], result.onset_tooth[k]]
-        assert peak >= c * result.onset_speed_m_per_s[k] * (1 - 1e-9)
     # The summary: strikes per tooth passage and their closing speeds, beside eq. 1.
     summary = summarize(result, layout)
     for j, p in enumerate(summary["pulleys"]):
@@ -425,6 +422,22 @@ def test_onsets_record_one_strike_per_tooth_passage(small_run):
         assert p["impact_speed_max_mm_per_s"] == speeds.max()
         eq1 = layout["pulleys"][j]["impact_velocity_mm_per_s"]
         assert p["impact_speed_eq1_mm_per_s"] == eq1
+
+
+def test_the_papers_law_meets_a_landing_with_the_dampers_force_at_once():
+    # With the paper's linear law the radial damper answers a land's onset at once with
+    # c v: the tooth's peak load over that sample interval (which holds the restart's
+    # state) is at least that. (The default damping ramp makes it continuous instead.)
+    result = simulate(beltcore.parse_config(SMALL + PAPER_LAW, "small.toml"))
+    t = result.onset_time_s
+    c = result.spec["contact"]["radial_damping_n_s_per_m"]
+    land = [ONSET_POINTS.index("land_rear"), ONSET_POINTS.index("land_front")]
+    sample = np.searchsorted(result.time_s, t)  # the first sample at or after the onset
+    onsets = np.where(np.isin(result.onset_point, land))[0]
+    assert onsets.size > 10
+    for k in onsets:
+        peak = result.contact_force_peak_n[sample[k], result.onset_tooth[k]]
+        assert peak >= c * result.onset_speed_m_per_s[k] * (1 - 1e-9)
 
 
 def test_results_files_without_the_onsets_load_without_impacts(small_run, tmp_path):

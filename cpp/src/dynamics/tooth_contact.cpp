@@ -226,14 +226,16 @@ ToothPulleyContact::PointState<S> ToothPulleyContact::point_state(int i, const S
 
 template <typename S>
 S ToothPulleyContact::normal_force(const PointState<S>& st) const {
-  // Linear spring-damper on the penetration -gap. With a ramp, the damper comes in linearly
-  // over the first damping_ramp_m of penetration, so the force is continuous at onset (as
-  // in the IMPACT law of general multibody codes) and needs no integrator restart.
+  // Linear spring-damper on the penetration -gap. With a ramp d, the damper comes in
+  // over the first d of penetration as in ADAMS' IMPACT function, its coefficient
+  // STEP(x, 0, 0, d, c) = c u^2 (3 - 2 u), u = x / d (a cubic, flat at both ends), so the
+  // force is continuous at onset and needs no integrator restart.
   const double ramp = law_.damping_ramp_m;
   const double depth = -value_of(st.gap);
   if (ramp > 0.0 && depth < ramp) {
     if (depth <= 0.0) return -st.stiffness * st.gap;
-    return -st.stiffness * st.gap + st.gap / ramp * st.damping * st.gap_rate;
+    const S x = -st.gap / ramp;
+    return -st.stiffness * st.gap - x * x * (3.0 - 2.0 * x) * st.damping * st.gap_rate;
   }
   return -st.stiffness * st.gap - st.damping * st.gap_rate;
 }
