@@ -109,10 +109,13 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   /// inside the Coulomb limit, so that its stick root mu N - |F_t| starts positive: a
   /// root starting at exactly 0 (the limit itself) is not seen to fall through 0, and the
   /// point then stuck on with any tangential force (five times mu N was seen on a loaded
-  /// driver, its teeth climbing their flanks). The margin is also a small hysteresis: at
-  /// 1e-3 points at the edge of sliding switched back and forth some 250,000 times per
-  /// validation case (10 times the events of 1e-2, twice its engine time).
-  static constexpr double kStickMargin = 1e-2;
+  /// driver, its teeth climbing their flanks). The margin is also a hysteresis against
+  /// crossings that the step's interpolant of the positions makes and its velocities
+  /// deny (the stick root falls through 0 while its rate, -k times the slip root, rises):
+  /// over the paper's 18 test cases 1e-3 took 10 times the events of 1e-2 and twice its
+  /// engine time; 3e-2 takes 36 % fewer events and 15 % less engine time than 1e-2, the
+  /// levels within 0.05 dB (RMS 0.02) of it.
+  static constexpr double kStickMargin = 3e-2;
   /// A Coulomb limit below this (N) holds nothing: the point slips with that force (the
   /// anchor's place is known to about 1e-18 m, 1e-12 N on the stick spring).
   static constexpr double kFrictionFloor = 1e-6;
