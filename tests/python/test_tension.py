@@ -88,7 +88,7 @@ def test_a_loaded_drive_transfers_the_torque_at_fixed_centres():
 def test_a_fast_drive_runs_above_its_installation_tension():
     # 22/48 at 100 N and 1000 r/min, unloaded: the spans run 15 % above the static
     # tension (fixed centres keep the belt's length; rho v^2 is 1.6 N). The rise grows
-    # with the speed, not its square (7.6 % at 500 r/min, 36 % at 2000), so it is not
+    # with the speed, not its square (7.5 % at 500 r/min, 35 % at 2000), so it is not
     # inertial: the paper's viscous hinge damper, whose moment at the departures (where
     # each hinge unbends by 2 pi / z in a pitch's travel) equals the hinge spring's at
     # 1000 r/min, holds the leaving belt bent and lengthens its path; without it the rise
