@@ -30,9 +30,10 @@ struct RelaxReport {
 inline constexpr int kRelaxIterations = 400;
 inline constexpr double kRelaxTolerance = 1e-7;
 /// The static stage relaxes the chain, re-anchoring its sticking points each time, at
-/// most this many times, until the span tension changes by less than this fraction.
+/// most this many times, until the span tension changes by less than this fraction (1e-5:
+/// 3 mN at 300 N, a tenth of the adjuster's tolerance).
 inline constexpr int kSettleRounds = 30;
-inline constexpr double kSettleTolerance = 1e-6;
+inline constexpr double kSettleTolerance = 1e-5;
 /// The preload adjuster: secant steps on the relaxed static tension, at most this many,
 /// until within this fraction of the preload. A run whose adjuster ends more than
 /// kPreloadLimit of the preload away is refused.
