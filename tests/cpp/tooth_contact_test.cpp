@@ -76,6 +76,26 @@ struct Fixture {
   }
 };
 
+// A contact with friction (stick damping 100 N s/m) and its frictionless twin: the
+// difference of their forces on the tooth is the friction force (x, y, N).
+struct FrictionPair {
+  explicit FrictionPair(Fixture& fx)
+      : contact(0, 1, fx.element, fx.pulley, with_stick_damping(fx.law, 0.3)),
+        normal_only(0, 1, fx.element, fx.pulley, with_stick_damping(fx.law, 0.0)) {}
+  static ContactLaw with_stick_damping(ContactLaw law, double mu) {
+    law.stick_damping_n_s_per_m = 100.0;
+    law.friction_coefficient = mu;
+    return law;
+  }
+  Eigen::Vector2d friction(const double* z) const {
+    double f[6], fn[6];
+    contact.forces(0.0, z, f);
+    normal_only.forces(0.0, z, fn);
+    return {f[0] - fn[0], f[1] - fn[1]};
+  }
+  ToothPulleyContact contact, normal_only;
+};
+
 // The flank gaps are backlash/2 -+ s cos(b) + u sin(b), s = r delta the circumferential
 // offset of the tooth root and u its lift; onset roots report them (plus the onset depth,
 // 1 pm) while open.
@@ -213,12 +233,9 @@ TEST(ToothContact, OnsetsReportTheClosingSpeedAndWhetherTheyStrike) {
 // it).
 TEST(ToothContact, FrictionBearsOnTheSpringsLoad) {
   Fixture fx;
-  fx.law.stick_damping_n_s_per_m = 100.0;
-  ContactLaw frictionless = fx.law;
-  frictionless.friction_coefficient = 0.0;
-  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  ToothPulleyContact normal_only(0, 1, fx.element, fx.pulley, frictionless);
-  double z[kElementInputs], g[10], f[6], fn[6];
+  FrictionPair pair(fx);
+  ToothPulleyContact& contact = pair.contact;
+  double z[kElementInputs], g[10];
   fx.penetrating(0.05, z);  // moving out: the lands' force is clamped at 0
   contact.initialise_modes(0.0, z);
   ASSERT_TRUE(contact.active(0));
@@ -236,7 +253,7 @@ TEST(ToothContact, FrictionBearsOnTheSpringsLoad) {
   open[3] = 0.05, open[4] = 0.01;  // moving out and sliding
   fill_input_rotations(open);
   contact.initialise_modes(0.0, open);
-  normal_only.initialise_modes(0.0, open);
+  pair.normal_only.initialise_modes(0.0, open);
   ASSERT_TRUE(contact.active(0));
   contact.roots(0.0, open, g);
   EXPECT_EQ(g[1], 1.0);
@@ -247,31 +264,26 @@ TEST(ToothContact, FrictionBearsOnTheSpringsLoad) {
   contact.roots(0.0, open, g);
   EXPECT_EQ(g[1], 1.0);
   EXPECT_EQ(g[3], 1.0);
-  contact.forces(0.0, open, f);
-  normal_only.forces(0.0, open, fn);
-  EXPECT_LT(std::hypot(f[0] - fn[0], f[1] - fn[1]), 2 * ToothPulleyContact::kFrictionFloor);
+  EXPECT_LT(pair.friction(open).norm(), 2 * ToothPulleyContact::kFrictionFloor);
 }
 
 // A tooth landing while it slides along the pulley slips from its onset: friction bears
 // on the contact spring's load (none yet at the onset's gap), so the stick damper alone
-// would be past the limit. Sticking instead, its stick limit
-// started below 0 and was never seen to cross: the point stuck on whatever its
-// tangential force (five times mu F on a loaded driver's flanks). Pressed 10 um in, still
+// would be past the limit. Sticking instead, its stick limit started below 0 and was
+// never seen to cross: the point stuck on whatever its tangential force (five times mu F
+// on a loaded driver's flanks). Pressed 10 um in, still
 // sliding, it slips with mu (-k g) against the slip, its slip root positive.
 TEST(ToothContact, ALandingWhileSlidingSlipsFromItsOnset) {
   Fixture fx;
-  fx.law.stick_damping_n_s_per_m = 100.0;
-  ContactLaw frictionless = fx.law;
-  frictionless.friction_coefficient = 0.0;
-  ToothPulleyContact contact(0, 1, fx.element, fx.pulley, fx.law);
-  ToothPulleyContact normal_only(0, 1, fx.element, fx.pulley, frictionless);
+  FrictionPair pair(fx);
+  ToothPulleyContact& contact = pair.contact;
   double z[kElementInputs], g[10];
   fx.seated(0.0, 0.0, z);
   z[3] = -0.01;  // landing at 10 mm/s
   z[4] = 0.5;    // while sliding at 0.5 m/s
   int found[10] = {0};
   found[0] = found[2] = -1;  // both lands' onset roots fall
-  for (ToothPulleyContact* c : {&contact, &normal_only}) {
+  for (ToothPulleyContact* c : {&pair.contact, &pair.normal_only}) {
     c->initialise_modes(0.0, fx.clear(z));
     c->update_modes(0.0, found, z);
     ASSERT_TRUE(c->active(0));
@@ -289,17 +301,15 @@ TEST(ToothContact, ALandingWhileSlidingSlipsFromItsOnset) {
   EXPECT_GT(g[1], 0.0);
   double normal[5], elastic[5];
   contact.normal_forces(in, normal, elastic);
-  double f[6], fn[6];
-  contact.forces(0.0, in, f);
-  normal_only.forces(0.0, in, fn);
+  const Eigen::Vector2d friction = pair.friction(in);
   const double limit = 0.3 * (elastic[0] + elastic[1]);
   EXPECT_GT(limit, 1.0);
   // (each land's friction along the tangent at its point, (Rc cos psi - PLD, +-p/2) from
   // the pulley centre, 10 um in: their sum has the cosine of that point's angle)
   const double x = fx.Rc * std::cos(fx.psi) - 10e-6 - fx.element.land_m;
   const double along = x / std::hypot(x, 0.5 * fx.element.pitch_m);
-  EXPECT_NEAR(std::hypot(f[0] - fn[0], f[1] - fn[1]), limit * along, 1e-9 * limit);
-  EXPECT_LT(f[1] - fn[1], 0.0);
+  EXPECT_NEAR(friction.norm(), limit * along, 1e-9 * limit);
+  EXPECT_LT(friction.y(), 0.0);
 }
 
 // A point that sticks again is anchored just inside the limit, its stick root starting

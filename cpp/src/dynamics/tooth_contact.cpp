@@ -313,7 +313,7 @@ double ToothPulleyContact::slip_root(int i, const PointState<double>& st, double
   // is -k times this root, so a crossing of the limit starts a slip whose root is
   // positive. Without a load to speak of (below kFrictionFloor) there is no friction to
   // stop: no root.
-  if (!(law_.friction_coefficient * load > kFrictionFloor)) return 1.0;
+  if (!holds(load)) return 1.0;
   return friction_mode_[i] * st.slip + law_.friction_coefficient * st.gap_rate;
 }
 
@@ -377,8 +377,7 @@ double ToothPulleyContact::friction_root(int i, const PointState<double>& st, co
   // Stick until the stick spring's force reaches the Coulomb limit; slip until the anchor
   // stops.
   if (friction_mode_[i] == 0) {
-    // A limit below kFrictionFloor holds nothing: the point slips (a root past 0).
-    if (!(law_.friction_coefficient * load > kFrictionFloor)) return -1.0;
+    if (!holds(load)) return -1.0;  // nothing to stick with: slip (a root past 0)
     return law_.friction_coefficient * load -
            std::abs(st.stiffness * stick_stretch(i, st, z, frames));
   }
@@ -390,10 +389,10 @@ void ToothPulleyContact::switch_friction(int i, const double* z, Frames<double>&
   const double load = friction_load(st);
   const double limit = (1.0 - kStickMargin) * law_.friction_coefficient * load;
   if (friction_mode_[i] == 0) {
-    // Stick to slip: the slip opposes the stick spring's force. At a crossing of the
-    // limit the slip root starts positive (slip_root); where it does not (a root started
-    // at or past 0, as a point that re-sticks just inside the limit while its load falls
-    // faster than its stretch relaxes), the point sticks on just inside the limit.
+    // Stick to slip: the slip opposes the stick spring's force. At a true crossing of the
+    // limit the slip root starts positive (slip_root). Where it does not, the crossing is
+    // the step interpolant's and the velocities deny it (kStickMargin), or the point was
+    // switched at the limit's edge: it sticks on, re-anchored just inside the limit.
     const double spring = -st.stiffness * stick_stretch(i, st, z, frames);
     friction_mode_[i] = spring > 0.0 ? -1 : 1;
     if (!(slip_root(i, st, load) > 0.0)) {
@@ -406,7 +405,7 @@ void ToothPulleyContact::switch_friction(int i, const double* z, Frames<double>&
   // the stick damper's part -c slip starts there). With no load to speak of there is
   // nothing to stick with: the point slips on the other way, still with no friction.
   const int direction = friction_mode_[i];
-  if (!(law_.friction_coefficient * load > kFrictionFloor)) {
+  if (!holds(load)) {
     friction_mode_[i] = -direction;
     return;
   }

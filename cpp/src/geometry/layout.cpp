@@ -44,6 +44,13 @@ std::vector<Eigen::Vector2d> nominal_centers(const ModelSpec& spec) {
   return centers;
 }
 
+// The belt's contact arc on pulley i, rad. A turn just short of 360 deg is a small
+// negative wrap: the belt bends away from the pulley and does not touch it (no real wrap
+// exceeds 359 deg: that needs a pulley inside another).
+double contact_wrap(const BeltPath& path, int i) {
+  return path.wrap[i] > kTwoPi - kMinWrapRad ? path.wrap[i] - kTwoPi : path.wrap[i];
+}
+
 // Checks that hold for any candidate centres; returns the path or throws InputError.
 BeltPath feasible_path(const ModelSpec& spec, const std::vector<Eigen::Vector2d>& centers) {
   const int n = static_cast<int>(spec.pulleys.size());
@@ -73,11 +80,9 @@ BeltPath feasible_path(const ModelSpec& spec, const std::vector<Eigen::Vector2d>
                          " with these sides: centre distance must exceed " + mm(std::abs(e.delta)),
                      mm(e.distance));
   }
-  // Wraps. A turn just short of 360 deg is a small negative wrap: the belt bends away
-  // from the pulley and does not touch it (no real wrap exceeds 359 deg: that needs a
-  // pulley inside another).
+  // Wraps (contact_wrap).
   for (int i = 0; i < n; ++i) {
-    const double wrap = path.wrap[i] > kTwoPi - kMinWrapRad ? path.wrap[i] - kTwoPi : path.wrap[i];
+    const double wrap = contact_wrap(path, i);
     if (wrap < kMinWrapRad) {
       throw InputError(pulley_key(i),
                        "wrap angle on " + quoted(spec.pulleys[i].name) + " must be >= 1 deg",
@@ -150,13 +155,13 @@ double bending_length(const ModelSpec& spec, const BeltPath& path, double tensio
   if (!(ei > 0.0) || !(tension_n > 0.0)) return 0.0;
   const double lambda = std::sqrt(ei / tension_n);
   double total = 0.0;
-  for (std::size_t i = 0; i < spec.pulleys.size(); ++i) {
+  for (int i = 0; i < static_cast<int>(spec.pulleys.size()); ++i) {
     const double R = path_radius(spec.belt, spec.pulleys[i]);
-    double half = 2.0 * std::asin(std::min(1.0, lambda / (2.0 * R)));  // detachment angle
-    const double wrap = path.wrap[i] > kTwoPi - kMinWrapRad ? path.wrap[i] - kTwoPi : path.wrap[i];
-    half = std::min(half, 0.5 * std::max(wrap, 0.0));
-    const double u = std::sin(0.5 * half);
-    total += 2.0 * 2.0 * R * (2.0 * u - std::asin(u) - u * std::sqrt(1.0 - u * u));
+    // The detachment angle theta0 (sin(theta0 / 2) = u), at most half the wrap.
+    const double theta0 = std::min(2.0 * std::asin(std::min(1.0, lambda / (2.0 * R))),
+                                   0.5 * std::max(contact_wrap(path, i), 0.0));
+    const double u = std::sin(0.5 * theta0);
+    total += 2.0 * 2.0 * R * (2.0 * u - std::asin(u) - u * std::sqrt(1.0 - u * u));  // 2 ends
   }
   return total;
 }

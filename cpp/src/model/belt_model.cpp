@@ -230,10 +230,13 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
   for (int j = 0; j < P; ++j) {
     const PulleySpec& p = spec.pulleys[j];
     PulleyContactGeometry& g = (*contact)[j];
-    // Half-angle of a chord on a fulcrum circle of radius R, and the radial load one
-    // element puts on its pulley at the static tension: 2 T sin(psi).
+    // Half-angle of a chord on a fulcrum circle of radius R.
     auto half = [chord](double R) { return std::asin(std::min(1.0, chord / (2.0 * R))); };
     const double R0 = circles[j].radius;
+    // Plain pulleys: the circle on which the unstretched chain's chords p subtend p / R0,
+    // its polygon as long per radian as the pitch-line circle.
+    const double plain_psi = belt.pitch_m / (2.0 * R0);
+    const double plain_seat = belt.pitch_m / (2.0 * std::sin(plain_psi));
     // Wrapped chord: the joint's gap vector g cos(psi) must carry the tension.
     auto wrapped = [&](double psi) { return belt.pitch_m + tension_n / (k_cord * std::cos(psi)); };
     // The belt's PLD and back thickness are its seated ones at the static tension: each
@@ -269,15 +272,14 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
       circles[j].radius = solve_radius(land_point, g.land_radius_m - sink, 0.5 * seat, 2.0 * seat);
     } else if (p.side == PulleySide::kBack) {
       // The pulley for the chain, as for the toothed ones: an unstretched chain's fulcrums
-      // on the circle whose polygon is as long per radian as the pulley's pitch-line
-      // radius R0 (chord p subtending p / R0), so that the wrap takes the belt length the
-      // layout stage gives it; its surface where the backs of that chain lie (a rigid
-      // link cuts inside the arc by about p^2 / (8 R0): 0.36 mm on a 60 mm idler).
+      // on plain_seat, so that the wrap takes the belt length the layout stage gives it;
+      // its surface where the backs of that chain lie (a rigid link cuts inside the arc by
+      // about p^2 / (8 R0): 0.36 mm on a 60 mm idler).
       g.kind = ContactKind::kBack;
-      const double seat = belt.pitch_m / (2.0 * std::sin(belt.pitch_m / (2.0 * R0)));
-      const double psi0 = belt.pitch_m / (2.0 * R0);
-      g.surface_radius_m = std::hypot(seat * std::sin(psi0), seat * std::cos(psi0) - back) + seated;
-      chords->wrap[j] = wrapped(half(seat));
+      g.surface_radius_m =
+          std::hypot(plain_seat * std::sin(plain_psi), plain_seat * std::cos(plain_psi) - back) +
+          seated;
+      chords->wrap[j] = wrapped(half(plain_seat));
       // The stretched chain on it: the pulley is outside the loop, each back point lies
       // `back` inside its fulcrum, on the surface sunk by the seat compression.
       auto fulcrum_to_back = [&](double R) {
@@ -289,12 +291,11 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
           solve_radius(fulcrum_to_back, g.surface_radius_m - sink, g.surface_radius_m,
                        g.surface_radius_m + 2.0 * back + 0.01 * R0);
     } else {
-      // Tooth tips (middle of each element) on a plain pulley, its surface again where an
-      // unstretched chain's tips lie on the polygon as long per radian as R0.
+      // Tooth tips (middle of each element) on a plain pulley, its surface where the tips of
+      // an unstretched chain on plain_seat lie.
       g.kind = ContactKind::kPlainTeeth;
-      const double seat = belt.pitch_m / (2.0 * std::sin(belt.pitch_m / (2.0 * R0)));
-      g.surface_radius_m = seat * std::cos(belt.pitch_m / (2.0 * R0)) - pld - h + seated;
-      chords->wrap[j] = wrapped(half(seat));
+      g.surface_radius_m = plain_seat * std::cos(plain_psi) - pld - h + seated;
+      chords->wrap[j] = wrapped(half(plain_seat));
       auto tip = [&](double R) { return R * std::cos(half(R)) - pld - h; };
       const double sink = seat_compression_m(spec, j, tension_n, chord);
       circles[j].radius = solve_radius(tip, g.surface_radius_m - sink, g.surface_radius_m,

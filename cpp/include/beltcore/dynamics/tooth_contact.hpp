@@ -28,9 +28,10 @@
 /// stays in contact with no force, and pushes again as soon as it turns back. (Separating
 /// at F = 0 instead would leave such a point penetrating with no force until its gap
 /// opened, however deep it was pushed back in meanwhile.) Friction:
-/// Coulomb with an elastic stick phase: while sticking, a tangential spring-damper (the
-/// contact's own stiffness and damping) holds the tooth point to an anchor on the pulley;
-/// it slips when the tangential force reaches mu F, the anchor then following the point
+/// Coulomb with an elastic stick phase, bearing on the contact spring's load F = -k g (not
+/// on the damper's part): while sticking, a tangential spring-damper (the contact's own
+/// stiffness, the stick damping) holds the tooth point to an anchor on the pulley; it
+/// slips when the stick spring's force reaches mu F, the anchor then following the point
 /// at the limit, and sticks again when the anchor stops (the slip less the limit's own
 /// rate of change: a point whose normal force falls slips on while it stands), re-anchored
 /// just inside the limit so the force stays continuous and its next limit is seen (unless
@@ -199,6 +200,8 @@ class ToothPulleyContact : public ForceElementT<ToothPulleyContact> {
   // The load friction bears on: the contact spring's force max(0, -k g), N.
   template <typename S>
   S friction_load(const PointState<S>& st) const;
+  // Whether a load holds anything: its Coulomb limit above kFrictionFloor.
+  bool holds(double load) const { return law_.friction_coefficient * load > kFrictionFloor; }
   template <typename S>
   S stick_stretch(int i, const PointState<S>& st, const S* z, const Frames<S>& frames) const;
   template <typename S>
