@@ -89,6 +89,22 @@ class BeltConfig(_Strict):
         description="Fulcrum position: the joints sit on the cord line at +-pitch/2 + this "
         "from the tooth centre, mm (the paper calls it one of the most important parameters).",
     )
+    model: Literal["paper", "land"] = Field(
+        "paper",
+        description="Belt model. 'paper': the paper's chain, one rigid element per pitch with "
+        "spring-dampers at a hinge (the fulcrum). 'land': the land resolved, a rigid tooth over "
+        "its root width on the cord and the cord over the land as land_segments rigid "
+        "segments, each hinge with the land's bending stiffness EI = k_h (pitch - tooth "
+        "width) over its share of the land (k_h the bending stiffness above, so the long-wave "
+        "stiffness is the paper's); fulcrum_offset_mm does not apply. Not yet validated: see "
+        "docs/land-model.md.",
+    )
+    land_segments: int = Field(
+        2,
+        ge=1,
+        le=16,
+        description="model = 'land': rigid segments per land (cord between two teeth).",
+    )
 
     @model_validator(mode="after")
     def _tooth_fits(self) -> BeltConfig:
@@ -728,6 +744,8 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
         "bending_damping_n_m_s_per_rad": belt.bending_damping_nmms_per_deg * mm * 180.0 / math.pi,
         "cord_damping_n_s_per_m": belt.cord_damping_ns_per_m,
         "fulcrum_offset_m": belt.fulcrum_offset_mm * mm,
+        "model": belt.model,
+        "land_segments": belt.land_segments,
     }
     pulleys = [_resolve_pulley(p, config) for p in config.pulley]
     preload_set = "tension_n" in config.preload.model_fields_set or config.preload.adjust

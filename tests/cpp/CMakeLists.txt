@@ -26,6 +26,7 @@ beltcore_test(multibody_test LIBS beltcore_dynamics)
 beltcore_test(tooth_contact_test LIBS beltcore_dynamics)
 beltcore_test(belt_model_test LIBS beltcore_sampling)
 beltcore_test(span_probes_test LIBS beltcore_sampling)
+beltcore_test(land_model_test LIBS beltcore_sampling)
 beltcore_test(bem_test LIBS beltcore_acoustics OpenMP::OpenMP_CXX)
 
 if(BELTCORE_BUILD_APP)

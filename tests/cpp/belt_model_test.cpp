@@ -260,7 +260,7 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
   auto m = assemble(spec);
   MultibodySystem& sys = *m->system;
   std::vector<double> y = m->y0;
-  relax_to_equilibrium(sys, y, m->teeth, kPitch);
+  relax_to_equilibrium(sys, y, m->teeth, m->pulleys, kPitch);
   const int N = m->teeth;
   // Joint tensions and the teeth in flank contact with the cam (pulley 1).
   std::vector<double> tension(N);

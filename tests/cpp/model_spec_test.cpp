@@ -51,6 +51,22 @@ TEST(ModelSpec, RejectsUnknownAndMissingKeys) {
   EXPECT_EQ(message_of(j), "pulley[0].side: must be one of 'teeth', 'back' (got 'front')");
 }
 
+TEST(ModelSpec, BeltModelKeys) {
+  nlohmann::json j = spec_to_json(two_pulley());
+  EXPECT_EQ(j["belt"]["model"], "paper");
+  j["belt"]["model"] = "beam";
+  EXPECT_EQ(message_of(j), "belt.model: must be one of 'paper', 'land' (got 'beam')");
+  j = spec_to_json(two_pulley());
+  j["belt"]["land_segments"] = 0;
+  EXPECT_EQ(message_of(j), "belt.land_segments: must be between 1 and 16 (got 0)");
+  // Both keys are optional: a spec written before them reads as the paper's model.
+  j = spec_to_json(two_pulley());
+  j["belt"].erase("model");
+  j["belt"].erase("land_segments");
+  EXPECT_EQ(spec_from_json(j).belt.model, BeltModelKind::kPaper);
+  EXPECT_EQ(spec_from_json(j).belt.land_segments, 2);
+}
+
 TEST(ModelSpec, InvariantMessages) {
   nlohmann::json j = spec_to_json(two_pulley());
   j["belt"]["teeth"] = -3;

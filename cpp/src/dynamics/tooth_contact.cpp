@@ -69,9 +69,14 @@ ToothPulleyContact::ToothPulleyContact(int tooth_body, int pulley_body,
   }
   switch (pulley_.kind) {
     case ContactKind::kToothedTeeth:
-      kinds_ = {ContactPoint::kLandRear, ContactPoint::kLandFront, ContactPoint::kTip,
-                ContactPoint::kFlankFront, ContactPoint::kFlankRear};
-      point_count_ = 5;
+      if (pulley_.tooth_lands) {
+        kinds_ = {ContactPoint::kLandRear, ContactPoint::kLandFront, ContactPoint::kTip,
+                  ContactPoint::kFlankFront, ContactPoint::kFlankRear};
+        point_count_ = 5;
+      } else {
+        kinds_ = {ContactPoint::kTip, ContactPoint::kFlankFront, ContactPoint::kFlankRear};
+        point_count_ = 3;
+      }
       BELTCORE_DEMAND(pulley_.teeth > 0 && pulley_.land_radius_m > 0.0 &&
                           pulley_.flank_radius_m > 0.0 && pulley_.root_radius_m > 0.0,
                       "toothed pulley geometry");
@@ -83,6 +88,12 @@ ToothPulleyContact::ToothPulleyContact(int tooth_body, int pulley_body,
     case ContactKind::kBack:
       kinds_[0] = kinds_[1] = ContactPoint::kBack;
       point_count_ = 2;
+      break;
+    case ContactKind::kLand:
+      kinds_[0] = ContactPoint::kLandRear;
+      kinds_[1] = ContactPoint::kLandFront;
+      point_count_ = 2;
+      BELTCORE_DEMAND(pulley_.land_radius_m > 0.0, "land segment geometry");
       break;
   }
 }

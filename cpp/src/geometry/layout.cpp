@@ -295,6 +295,10 @@ Eigen::Vector2d adjusted_center(const PulleySpec& p, const Eigen::Vector2d& dire
          p.eccentric_radius_m * Eigen::Vector2d(std::cos(travel), std::sin(travel));
 }
 
+double wrap_radius_m(const BeltSpec& belt, const PulleySpec& pulley) {
+  return path_radius(belt, pulley);
+}
+
 double seat_compression_m(const ModelSpec& spec, int pulley, double tension_n, double chord_m) {
   const PulleySpec& p = spec.pulleys[pulley];
   const ContactSpec& c = spec.contact;

@@ -41,4 +41,51 @@ ToothSection tooth_section(const BeltSpec& belt) {
   return s;
 }
 
+std::vector<LinkSection> link_sections(const BeltSpec& belt) {
+  const ToothSection element = tooth_section(belt);
+  if (belt.model == BeltModelKind::kPaper) {
+    return {
+        {belt.pitch_m, element.mass_kg, element.centroid_offset_m, element.inertia_kg_m2, true}};
+  }
+  const double back = belt.pitch_line_to_back_m;
+  const double pld = belt.pitch_line_differential_m;
+  const double b = belt.tooth_width_m;
+  const double h = belt.tooth_height_m;
+  const double t = back + pld;
+  const double rho_w = element.density_kg_per_m3 * belt.width_m;  // kg/m^3 x m
+  // A body strip of length a (rectangle a x t, y in [-back, pld]) about the pitch line:
+  // area, first moment, polar moment about the strip's middle on the pitch line.
+  struct Moments {
+    double area, first, polar;
+  };
+  auto strip = [&](double a) -> Moments {
+    return {a * t, a * t * 0.5 * (pld - back),
+            a * a * a * t / 12.0 + a * (pld * pld * pld + back * back * back) / 3.0};
+  };
+  auto link = [&](const Moments& m, bool tooth) {
+    LinkSection l;
+    l.mass_kg = rho_w * m.area;
+    l.centroid_offset_m = m.first / m.area;
+    l.inertia_kg_m2 = rho_w * (m.polar - m.area * l.centroid_offset_m * l.centroid_offset_m);
+    l.tooth = tooth;
+    return l;
+  };
+  // The tooth (tooth_section's parabola) on the strip over its root width.
+  Moments tooth = strip(b);
+  const double tooth_area = 2.0 * b * h / 3.0;
+  const double tooth_u1 = 4.0 * b * h * h / 15.0;
+  tooth.area += tooth_area;
+  tooth.first += tooth_u1 + pld * tooth_area;
+  tooth.polar += 16.0 * b * h * h * h / 105.0 + 2.0 * pld * tooth_u1 + pld * pld * tooth_area +
+                 b * b * b * h / 30.0;
+  std::vector<LinkSection> links{link(tooth, true)};
+  links[0].length_m = b;
+  const double a = (belt.pitch_m - b) / belt.land_segments;
+  for (int s = 0; s < belt.land_segments; ++s) {
+    links.push_back(link(strip(a), false));
+    links.back().length_m = a;
+  }
+  return links;
+}
+
 }  // namespace beltcore

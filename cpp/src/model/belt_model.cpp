@@ -14,7 +14,7 @@ static_assert(kMaxStepLimit == kRootRefreshInterval,
 
 const ToothPulleyContact& BeltModel::contact(int i, int j) const {
   return static_cast<const ToothPulleyContact&>(
-      *system->elements()[first_contact + i * pulleys + j]);
+      *system->elements()[tooth_contact[i * pulleys + j]]);
 }
 
 namespace {
@@ -98,7 +98,7 @@ double solve_radius(const F& r, double target, double lo, double hi) {
 }  // namespace
 
 RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth,
-                                 double pitch) {
+                                 int pulleys, double pitch) {
   // Newton on the generalized forces at rest, f(q) = 0, modes from the current gaps,
   // with the stiffness K = -df/dq from the same element derivatives as the integrator's
   // Jacobian. A small diagonal shift fixes directions without stiffness (free rotation
@@ -156,7 +156,7 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
     auto largest_motion = [&](const Eigen::VectorXd& step) {
       double largest = 0.0;
       for (int body = 0; body < static_cast<int>(sys.bodies().size()); ++body) {
-        const double size = body < teeth ? pitch : 0.1;
+        const double size = body >= teeth && body < teeth + pulleys ? 0.1 : pitch;
         for (int k = 0; k < 3; ++k) {
           const int i = sys.free_index(body, k);
           if (i >= 0) largest = std::max(largest, std::abs(step[i]) * (k < 2 ? 1.0 : size));
@@ -187,15 +187,16 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
   return report;
 }
 
-double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y, int teeth,
+double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y,
                          const std::vector<Eigen::Vector2d>& centers,
                          const ChainPlacement& placement) {
   // Joints more than two pitches from every fulcrum circle are on free spans.
   double sum = 0.0;
   int count = 0;
   double z[kElementInputs], f[6];
-  for (int i = 0; i < teeth; ++i) {
-    const Eigen::Vector2d joint = placement.fulcrums[(i + 1) % teeth];
+  const int joints = static_cast<int>(placement.fulcrums.size());
+  for (int i = 0; i < joints; ++i) {
+    const Eigen::Vector2d joint = placement.fulcrums[(i + 1) % joints];
     bool free_span = true;
     for (std::size_t j = 0; j < centers.size(); ++j) {
       if ((joint - centers[j]).norm() < placement.circles[j].radius + 2.0 * placement.chords.span) {
@@ -305,7 +306,158 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
   return circles;
 }
 
-namespace {}  // namespace
+double land_seat_compression_m(const ModelSpec& spec, int pulley, double tension_n) {
+  const PulleySpec& p = spec.pulleys[pulley];
+  const ContactSpec& c = spec.contact;
+  const BeltSpec& belt = spec.belt;
+  const int m = belt.land_segments;
+  // The radial load of one pitch, 2 T sin(angle / 2) for the angle a pitch wraps, shared
+  // by its land points (two per segment), its tooth tip, or its back points (two per link).
+  const double angle = p.side == PulleySide::kTeeth && p.toothed()
+                           ? 2.0 * M_PI / p.teeth
+                           : belt.pitch_m / wrap_radius_m(belt, p);
+  const double load = 2.0 * tension_n * std::sin(0.5 * angle);
+  if (p.side == PulleySide::kTeeth && p.toothed()) {
+    return load / (2.0 * m * c.radial_stiffness_n_per_m);
+  }
+  return p.side == PulleySide::kBack ? load / (2.0 * (m + 1) * c.back_stiffness_n_per_m)
+                                     : load / c.back_stiffness_n_per_m;
+}
+
+std::vector<PathCircle> land_chain_geometry(const ModelSpec& spec, const LayoutReport& layout,
+                                            const std::vector<Eigen::Vector2d>& centers,
+                                            double tension_n, std::vector<double>* pitch_chords,
+                                            std::vector<PulleyContactGeometry>* contact) {
+  const BeltSpec& belt = spec.belt;
+  const ContactSpec& c = spec.contact;
+  const std::vector<LinkSection> links = link_sections(belt);
+  const int L = static_cast<int>(links.size());
+  const double k_joint = belt.cord_stiffness_n * L / belt.pitch_m;
+  // Each link's chord: its length and the stretch of the joint after it (on the wraps
+  // too: a link turns there by about its length over the radius, 0.05 rad for 3 mm on a
+  // 60 mm pulley, and its joint's gap vector is shorter than the axial stretch by the
+  // cosine, 0.1 %).
+  pitch_chords->clear();
+  for (const LinkSection& l : links) pitch_chords->push_back(l.length_m + tension_n / k_joint);
+  const double b = links[0].length_m, a = links[1].length_m;
+  const double a_stretched = (*pitch_chords)[1], b_stretched = (*pitch_chords)[0];
+  const double pld = belt.pitch_line_differential_m, back = belt.pitch_line_to_back_m;
+  const double h = belt.tooth_height_m;
+  const int P = static_cast<int>(spec.pulleys.size());
+  std::vector<PathCircle> circles = path_circles(spec, centers);
+  contact->assign(P, PulleyContactGeometry{});
+  // The angle one pitch of links, unstretched, subtends as chords of a circle of radius R.
+  auto pitch_angle = [&](double R) {
+    double angle = 0.0;
+    for (const LinkSection& l : links)
+      angle += 2.0 * std::asin(std::min(1.0, l.length_m / (2.0 * R)));
+    return angle;
+  };
+  // A point `depth` inside the middle (x = 0) or the end (x = chord / 2) of a chord of R.
+  auto inside_middle = [](double R, double chord, double depth) {
+    return R * std::cos(std::asin(std::min(1.0, chord / (2.0 * R)))) - depth;
+  };
+  auto inside_end = [](double R, double chord, double depth) {
+    const double psi = std::asin(std::min(1.0, chord / (2.0 * R)));
+    return std::hypot(R * std::sin(psi), R * std::cos(psi) - depth);
+  };
+  for (int j = 0; j < P; ++j) {
+    const PulleySpec& p = spec.pulleys[j];
+    PulleyContactGeometry& g = (*contact)[j];
+    const double R0 = circles[j].radius;
+    const bool meshing = p.side == PulleySide::kTeeth && p.toothed();
+    // The pulley's own geometry: the circle on which the unstretched links' polygon wraps
+    // as much belt per radian as the pitch line (a groove per pitch on a toothed pulley,
+    // p / R0 elsewhere), its surfaces raised by their seat compression at the static
+    // tension.
+    const double target = meshing ? 2.0 * M_PI / p.teeth : belt.pitch_m / R0;
+    const double seat =
+        solve_radius([&](double R) { return -pitch_angle(R); }, -target, 0.5 * R0, 2.0 * R0);
+    const double seated = land_seat_compression_m(spec, j, layout.preload_tension_n);
+    const double sink = land_seat_compression_m(spec, j, tension_n);
+    if (meshing) {
+      // The land segments' ends on the pulley's tip land, the tooth in its groove: its root
+      // (the middle of its chord, PLD inside) seated at flank_radius.
+      g.kind = ContactKind::kToothedTeeth;
+      g.tooth_lands = false;
+      g.teeth = p.teeth;
+      g.land_radius_m = inside_end(seat, a, pld) + seated;
+      g.flank_radius_m = inside_middle(seat, b, pld);
+      g.root_radius_m = g.flank_radius_m - h - c.tip_clearance_m;
+      g.backlash_m = c.backlash_m;
+      circles[j].radius = solve_radius([&](double R) { return inside_end(R, a_stretched, pld); },
+                                       g.land_radius_m - sink, 0.5 * seat, 2.0 * seat);
+    } else if (p.side == PulleySide::kBack) {
+      // The backs of every link's ends; the surface where the segments' lie.
+      g.kind = ContactKind::kBack;
+      g.surface_radius_m = inside_end(seat, a, back) + seated;
+      circles[j].radius = solve_radius([&](double R) { return inside_end(R, a_stretched, back); },
+                                       g.surface_radius_m - sink, 0.5 * seat, 2.0 * seat);
+    } else {
+      // The tooth tips on a plain pulley.
+      g.kind = ContactKind::kPlainTeeth;
+      g.surface_radius_m = inside_middle(seat, b, pld + h) + seated;
+      circles[j].radius =
+          solve_radius([&](double R) { return inside_middle(R, b_stretched, pld + h); },
+                       g.surface_radius_m - sink, 0.5 * seat, 2.0 * seat);
+    }
+  }
+  return circles;
+}
+
+std::vector<ElementGeometry> link_geometries(const BeltSpec& belt) {
+  const std::vector<LinkSection> links = link_sections(belt);
+  ElementGeometry element;
+  element.pitch_m = belt.pitch_m;
+  element.fulcrum_offset_m = belt.fulcrum_offset_m;
+  element.centroid_offset_m = tooth_section(belt).centroid_offset_m;
+  element.land_m = belt.pitch_line_differential_m;
+  element.tooth_height_m = belt.tooth_height_m;
+  element.tooth_width_m = belt.tooth_width_m;
+  element.back_m = belt.pitch_line_to_back_m;
+  std::vector<ElementGeometry> out;
+  for (const LinkSection& link : links) {
+    ElementGeometry g = element;
+    if (belt.model == BeltModelKind::kLand) {
+      g.pitch_m = link.length_m;
+      g.fulcrum_offset_m = 0.0;
+      g.centroid_offset_m = link.centroid_offset_m;
+      g.belt_pitch_m = belt.pitch_m;
+      if (!link.tooth) g.tooth_height_m = g.tooth_width_m = 0.0;
+    }
+    out.push_back(g);
+  }
+  return out;
+}
+
+void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>& link_geometry,
+                       int links, bool closed, const std::function<int(int)>& body,
+                       std::vector<std::unique_ptr<ForceElement>>& elements) {
+  const int L = static_cast<int>(link_geometry.size());
+  const int hinges = closed ? links : links - 1;
+  // Cord joints: link k's front point to link k + 1's rear, on the cord line.
+  auto end_point = [&](int s, double side) {
+    const ElementGeometry& g = link_geometry[s];
+    return Eigen::Vector2d(side * 0.5 * g.pitch_m + g.fulcrum_offset_m, -g.centroid_offset_m);
+  };
+  for (int k = 0; k < hinges; ++k) {
+    elements.push_back(std::make_unique<PointSpringDamper>(
+        body(k), end_point(k % L, 1.0), body((k + 1) % links), end_point((k + 1) % L, -1.0),
+        belt.cord_stiffness_n * L / belt.pitch_m, belt.cord_damping_n_s_per_m * L));
+  }
+  // Bending springs at the same hinges (the header gives the land's conversion).
+  const bool land = belt.model == BeltModelKind::kLand;
+  const int segments = L - 1;
+  for (int k = 0; k < hinges; ++k) {
+    const int s = k % L;
+    const double share = !land ? 1.0 : (s == 0 || s == L - 1 ? 2.0 * segments : segments);
+    // Angles are continuous around the loop; the last joint closes one full turn.
+    const double rest = closed && k == links - 1 ? -2.0 * M_PI : 0.0;
+    elements.push_back(std::make_unique<RotarySpringDamper>(
+        body(k), body((k + 1) % links), share * belt.bending_stiffness_n_m_per_rad,
+        share * belt.bending_damping_n_m_s_per_rad, rest));
+  }
+}
 
 std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   auto model = std::make_unique<BeltModel>();
@@ -313,19 +465,18 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   m.spec = spec;
   m.layout = analyze_layout(spec);
   const BeltSpec& belt = spec.belt;
-  const ToothSection section = tooth_section(belt);
   m.teeth = belt.teeth;
   m.pulleys = static_cast<int>(spec.pulleys.size());
   m.driver = m.layout.driver;
   const int N = m.teeth, P = m.pulleys;
 
-  m.element.pitch_m = belt.pitch_m;
-  m.element.fulcrum_offset_m = belt.fulcrum_offset_m;
-  m.element.centroid_offset_m = section.centroid_offset_m;
-  m.element.land_m = belt.pitch_line_differential_m;
-  m.element.tooth_height_m = belt.tooth_height_m;
-  m.element.tooth_width_m = belt.tooth_width_m;
-  m.element.back_m = belt.pitch_line_to_back_m;
+  // The chain's links: their sections and contact geometry (the paper's: the element).
+  const bool land = belt.model == BeltModelKind::kLand;
+  m.links = link_sections(belt);
+  m.links_per_pitch = static_cast<int>(m.links.size());
+  const int L = m.links_per_pitch;
+  m.link_geometry = link_geometries(belt);
+  m.element = m.link_geometry[0];
 
   // Chain placement on the solved path, consistent with the contact geometry: the chord
   // carries the static tension, each fulcrum circle sits where its contacts carry it.
@@ -339,10 +490,9 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   }
   const PulleySpec& drv = spec.pulleys[m.driver];
   m.driver_speed_rad_per_s = *drv.drive_speed_rad_per_s;
-  const double k_cord = belt.cord_stiffness_n / belt.pitch_m;
   std::vector<PulleyContactGeometry> geometry;
-  Chords chords;
-  const double cy = section.centroid_offset_m;
+  Chords chords;                     // the paper's chain
+  std::vector<double> pitch_chords;  // the land-resolved belt's links, one pitch
   const ContactSpec& c = spec.contact;
   ContactLaw law;
   law.flank_stiffness_n_per_m = c.flank_stiffness_n_per_m;
@@ -358,11 +508,21 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   law.force_angle_rad = c.force_angle_rad;
   law.flank_angle_rad = c.flank_angle_rad;
 
+  // The chain's circles, chords and the pulleys' contact geometry for pulley centres and a
+  // tension; the closure error of the chain on those circles.
+  auto chain_circles = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
+    return land ? land_chain_geometry(spec, m.layout, at, tension, &pitch_chords, &geometry)
+                : chain_geometry(spec, m.layout, at, tension, &chords, &geometry);
+  };
+  auto closure_of = [&](const std::vector<PathCircle>& circles) {
+    return land ? link_closure_error(circles, pitch_chords, N) : closure_error(circles, chords, N);
+  };
+  const int NL = N * L;
   // Polygon placement for pulley centres and a tension; sets the pulley phases so that a
   // groove of each meshing pulley faces a tooth on it.
   auto place = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
-    const auto circles = chain_geometry(spec, m.layout, at, tension, &chords, &geometry);
-    m.placement = place_chain(circles, chords, N);
+    const auto circles = chain_circles(at, tension);
+    m.placement = land ? place_links(circles, pitch_chords, N) : place_chain(circles, chords, N);
     m.pulley_phase_rad.assign(P, 0.0);
     for (int j = 0; j < P; ++j) {
       if (mesh_teeth[j] == 0) continue;
@@ -375,8 +535,8 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
       double reference = 0.0, offset = 0.0;
       int wrapped = 0;
       for (int i = 0; i < N; ++i) {
-        const Eigen::Vector2d fa = m.placement.fulcrums[i];
-        const Eigen::Vector2d fb = m.placement.fulcrums[(i + 1) % N];
+        const Eigen::Vector2d fa = m.placement.fulcrums[i * L];
+        const Eigen::Vector2d fb = m.placement.fulcrums[(i * L + 1) % NL];
         if (std::abs((fa - at[j]).norm() - rf) > 1e-9 ||
             std::abs((fb - at[j]).norm() - rf) > 1e-9) {
           continue;
@@ -395,11 +555,13 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   // loads, the driver held) or the dynamic one.
   auto build_system = [&](const std::vector<Eigen::Vector2d>& at, bool with_loads) {
     const ContactLaw& contact_law = law;
-    std::vector<Body> bodies(N + P);
-    for (int i = 0; i < N; ++i) {
-      bodies[i].name = "tooth" + std::to_string(i);
-      bodies[i].mass_kg = section.mass_kg;
-      bodies[i].inertia_kg_m2 = section.inertia_kg_m2;
+    std::vector<Body> bodies(N * L + P);
+    for (int k = 0; k < NL; ++k) {
+      const int i = k / L, s = k % L;
+      Body& body = bodies[m.link_body(k)];
+      body.name = "tooth" + std::to_string(i) + (s == 0 ? "" : "." + std::to_string(s));
+      body.mass_kg = m.links[s].mass_kg;
+      body.inertia_kg_m2 = m.links[s].inertia_kg_m2;
     }
     for (int j = 0; j < P; ++j) {
       const PulleySpec& p = spec.pulleys[j];
@@ -416,26 +578,29 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
       }
     }
     std::vector<std::unique_ptr<ForceElement>> elements;
-    const Eigen::Vector2d rear(-0.5 * belt.pitch_m + belt.fulcrum_offset_m, -cy);
-    const Eigen::Vector2d front(0.5 * belt.pitch_m + belt.fulcrum_offset_m, -cy);
     m.first_joint = 0;
-    for (int i = 0; i < N; ++i) {
-      elements.push_back(std::make_unique<PointSpringDamper>(i, front, (i + 1) % N, rear, k_cord,
-                                                             belt.cord_damping_n_s_per_m));
-    }
-    m.first_bending = N;
-    for (int i = 0; i < N; ++i) {
-      // Angles are continuous around the loop; the last joint closes one full turn.
-      const double rest = i == N - 1 ? -2.0 * M_PI : 0.0;
-      elements.push_back(
-          std::make_unique<RotarySpringDamper>(i, (i + 1) % N, belt.bending_stiffness_n_m_per_rad,
-                                               belt.bending_damping_n_m_s_per_rad, rest));
-    }
-    m.first_contact = 2 * N;
-    for (int i = 0; i < N; ++i) {
+    m.first_bending = NL;
+    add_cord_elements(
+        belt, m.link_geometry, NL, true, [&](int k) { return m.link_body(k); }, elements);
+    // Contacts: every link with every pulley it can touch (a land segment meets a toothed
+    // pulley's tip land and a back pulley; a plain pulley on the teeth side only the tips).
+    m.first_contact = 2 * NL;
+    m.contact_link.clear();
+    m.contact_pulley.clear();
+    m.tooth_contact.assign(static_cast<std::size_t>(N) * P, -1);
+    for (int k = 0; k < NL; ++k) {
+      const int s = k % L;
       for (int j = 0; j < P; ++j) {
-        elements.push_back(
-            std::make_unique<ToothPulleyContact>(i, N + j, m.element, geometry[j], contact_law));
+        PulleyContactGeometry g = geometry[j];
+        if (s > 0) {
+          if (g.kind == ContactKind::kPlainTeeth) continue;
+          if (g.kind == ContactKind::kToothedTeeth) g.kind = ContactKind::kLand;
+        }
+        if (s == 0) m.tooth_contact[(k / L) * P + j] = static_cast<int>(elements.size());
+        m.contact_link.push_back(k);
+        m.contact_pulley.push_back(j);
+        elements.push_back(std::make_unique<ToothPulleyContact>(
+            m.link_body(k), N + j, m.link_geometry[s], g, contact_law));
       }
     }
     m.first_load = static_cast<int>(elements.size());
@@ -456,18 +621,20 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     const int n = sys.free_count();
     std::vector<double> y(2 * n, 0.0);
     double theta_previous = 0.0;
-    for (int i = 0; i < N; ++i) {
-      const Eigen::Vector2d fa = m.placement.fulcrums[i];
-      const Eigen::Vector2d fb = m.placement.fulcrums[(i + 1) % N];
-      const Eigen::Vector2d va = chain_speed * m.placement.tangents[i];
-      const Eigen::Vector2d vb = chain_speed * m.placement.tangents[(i + 1) % N];
+    for (int k = 0; k < NL; ++k) {
+      const ElementGeometry& g = m.link_geometry[k % L];
+      const double cy = g.centroid_offset_m;
+      const Eigen::Vector2d fa = m.placement.fulcrums[k];
+      const Eigen::Vector2d fb = m.placement.fulcrums[(k + 1) % NL];
+      const Eigen::Vector2d va = chain_speed * m.placement.tangents[k];
+      const Eigen::Vector2d vb = chain_speed * m.placement.tangents[(k + 1) % NL];
       const double length = (fb - fa).norm();
       const Eigen::Vector2d t = (fb - fa) / length;
       double theta = std::atan2(t.y(), t.x());
-      if (i > 0) theta = theta_previous + wrap_angle(theta - theta_previous);
+      if (k > 0) theta = theta_previous + wrap_angle(theta - theta_previous);
       theta_previous = theta;
       // Rear body point sits half a gap after fulcrum a: origin = mid - offset t.
-      const Eigen::Vector2d origin = 0.5 * (fa + fb) - belt.fulcrum_offset_m * t;
+      const Eigen::Vector2d origin = 0.5 * (fa + fb) - g.fulcrum_offset_m * t;
       const Eigen::Vector2d normal(-t.y(), t.x());
       const Eigen::Vector2d centroid = origin + cy * normal;
       const double omega = (t.x() * (vb - va).y() - t.y() * (vb - va).x()) / length;
@@ -475,9 +642,10 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
       const Eigen::Vector2d velocity = 0.5 * (va + vb) + omega * Eigen::Vector2d(-arm.y(), arm.x());
       const double q[3] = {centroid.x(), centroid.y(), theta};
       const double u[3] = {velocity.x(), velocity.y(), omega};
-      for (int k = 0; k < 3; ++k) {
-        y[sys.free_index(i, k)] = q[k];
-        y[n + sys.free_index(i, k)] = u[k];
+      const int body = m.link_body(k);
+      for (int d = 0; d < 3; ++d) {
+        y[sys.free_index(body, d)] = q[d];
+        y[n + sys.free_index(body, d)] = u[d];
       }
     }
     for (int j = 0; j < P; ++j) {
@@ -508,8 +676,8 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     // a free idler's turning have no stiffness inside the backlash, and Newton wanders).
     double tension_now = 0.0;
     for (int round = 0; round < kSettleRounds; ++round) {
-      m.static_relaxation = relax_to_equilibrium(*sys, static_y, N, belt.pitch_m);
-      const double next = mean_span_tension(*sys, static_y, N, at, m.placement);
+      m.static_relaxation = relax_to_equilibrium(*sys, static_y, N, P, belt.pitch_m);
+      const double next = mean_span_tension(*sys, static_y, at, m.placement);
       const bool settled = std::abs(next - tension_now) <= kSettleTolerance * next;
       tension_now = next;
       m.settle_rounds = round + 1;
@@ -533,8 +701,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     auto closure = [&](double q) {
       std::vector<Eigen::Vector2d> at = centers;
       at[adj.pulley] = adjusted_center(p, adj.direction, q);
-      const auto circles = chain_geometry(spec, m.layout, at, tension, &chords, &geometry);
-      return closure_error(circles, chords, N);
+      return closure_of(chain_circles(at, tension));
     };
     const double step = p.mount == MountKind::kSlide ? 1e-4 : 1e-3;
     double q = secant_root(closure, adj.travel, adj.travel + step, 1e-13);
@@ -569,17 +736,14 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     m.static_tension_n = excess + tension;
   } else {
     // Fixed centres: the tension closes the polygon, then the chain relaxes.
-    auto closure = [&](double t) {
-      const auto circles = chain_geometry(spec, m.layout, centers, t, &chords, &geometry);
-      return closure_error(circles, chords, N);
-    };
+    auto closure = [&](double t) { return closure_of(chain_circles(centers, t)); };
     tension = secant_root(closure, tension, tension + 1.0, 1e-13);
     m.static_tension_n = static_tension(centers_now, tension);
   }
   m.centers_m = centers_now;
 
   // Fulcrum speed along the spans: one chord per tooth passing a toothed driver, else R w.
-  const double chord = chords.span;
+  const double chord = m.placement.chords.span;
   m.chain_speed_m_per_s =
       mesh_teeth[m.driver] > 0
           ? m.driver_speed_rad_per_s * mesh_teeth[m.driver] * chord / (2.0 * M_PI)

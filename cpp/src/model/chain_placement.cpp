@@ -123,4 +123,34 @@ ChainPlacement place_chain(const std::vector<PathCircle>& fulcrum_circles, const
   return out;
 }
 
+std::vector<double> walk_links(const PathWalker& walker, const std::vector<double>& pitch_chords,
+                               int pitches) {
+  const int L = static_cast<int>(pitch_chords.size());
+  std::vector<double> s(static_cast<std::size_t>(pitches) * L + 1, 0.0);
+  for (int k = 0; k < pitches * L; ++k) s[k + 1] = next_point(walker, s[k], pitch_chords[k % L]);
+  return s;
+}
+
+double link_closure_error(const std::vector<PathCircle>& circles,
+                          const std::vector<double>& pitch_chords, int pitches) {
+  const PathWalker walker(circles);
+  return walk_links(walker, pitch_chords, pitches).back() - walker.length();
+}
+
+ChainPlacement place_links(const std::vector<PathCircle>& circles,
+                           const std::vector<double>& pitch_chords, int pitches) {
+  BELTCORE_DEMAND(pitches > 2 && !pitch_chords.empty(), "place_links arguments");
+  const PathWalker walker(circles);
+  const std::vector<double> s = walk_links(walker, pitch_chords, pitches);
+  ChainPlacement out;
+  for (double c : pitch_chords) out.chords.span += c;
+  out.chords.wrap.assign(circles.size(), 0.0);
+  out.circles = circles;
+  for (std::size_t k = 0; k + 1 < s.size(); ++k) {
+    out.fulcrums.push_back(walker.point(s[k]));
+    out.tangents.push_back(walker.tangent(s[k]));
+  }
+  return out;
+}
+
 }  // namespace beltcore

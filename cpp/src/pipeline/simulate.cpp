@@ -57,12 +57,13 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   options.min_step_growth = sim.min_step_growth;
   options.reuse_jacobian = sim.reuse_jacobian;
   options.absolute_tolerances.assign(2 * n, sim.absolute_tolerance_m);
-  for (int b = 0; b < N + P; ++b) {
+  const int bodies = static_cast<int>(sys.bodies().size());
+  for (int b = 0; b < bodies; ++b) {
     const int k = sys.free_index(b, 2);
     if (k >= 0) options.absolute_tolerances[k] = sim.absolute_tolerance_m / model.spec.belt.pitch_m;
   }
   for (int i = 0; i < n; ++i) options.absolute_tolerances[n + i] = sim.velocity_tolerance_m_per_s;
-  for (int b = 0; b < N + P; ++b) {
+  for (int b = 0; b < bodies; ++b) {
     const int k = sys.free_index(b, 2);
     if (k >= 0) options.absolute_tolerances[n + k] /= model.spec.belt.pitch_m;
   }
@@ -71,19 +72,28 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   sys.initialise_modes(0.0, y.data());
   const double t_end = t_first_s + dt_s * static_cast<double>(samples - 1);
 
+  // The contact elements: [first_contact, contacts_end), each of one chain link (of the
+  // tooth link / L) with one pulley.
+  const int L = model.links_per_pitch;
+  const int contacts_end = model.first_contact + static_cast<int>(model.contact_link.size());
+  auto tooth_of = [&](int e) { return model.contact_link[e - model.first_contact] / L; };
+  auto pulley_of = [&](int e) { return model.contact_pulley[e - model.first_contact]; };
   // Each tooth's largest total normal contact force since the last sample, and the
   // pulley with the larger part of it, over the states the march accepts from the first
-  // sample on: the contacts in touch (awake) at each.
+  // sample on: the contacts in touch (awake) at each, summed over the pitch's links.
   std::vector<double> peak(N, 0.0), load(N, 0.0), part(N, 0.0);
   std::vector<std::int8_t> peak_with(N, -1), load_with(N, -1);
-  std::vector<int> touched;
+  std::vector<int> touched, pairs;
+  std::vector<double> pair_load(static_cast<std::size_t>(N) * P, 0.0);
+  std::vector<double> pair_spring(static_cast<std::size_t>(N) * P, 0.0);
+  std::vector<char> pair_seen(static_cast<std::size_t>(N) * P, 0);
   r.contact_force_elastic_peak_n.assign(static_cast<std::size_t>(N) * P, 0.0);
-  const int contacts_end = model.first_contact + N * P;
   auto track = [&](double t, const double* ys, const double*) {
     if (t < t_first_s) return;
     double z[kElementInputs], normals[ToothPulleyContact::kMaxPoints];
     double elastic[ToothPulleyContact::kMaxPoints];
     touched.clear();
+    pairs.clear();
     // (The awake list ascends; the contacts are the elements [first_contact, contacts_end).)
     const std::vector<int>& awake = sys.awake_elements();
     const auto end = std::lower_bound(awake.begin(), awake.end(), contacts_end);
@@ -97,14 +107,23 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
         sum += std::max(normals[k], 0.0);
         spring += elastic[k];
       }
-      double& spring_peak = r.contact_force_elastic_peak_n[e - model.first_contact];
-      spring_peak = std::max(spring_peak, spring);
+      const int pair = tooth_of(e) * P + pulley_of(e);
+      if (!pair_seen[pair]) pair_seen[pair] = 1, pairs.push_back(pair);
+      pair_spring[pair] += spring;
+      pair_load[pair] += sum;
+    }
+    for (const int pair : pairs) {
+      double& spring_peak = r.contact_force_elastic_peak_n[pair];
+      spring_peak = std::max(spring_peak, pair_spring[pair]);
+      const double sum = pair_load[pair];
+      pair_spring[pair] = pair_load[pair] = 0.0;
+      pair_seen[pair] = 0;
       if (!(sum > 0.0)) continue;
-      const int i = (e - model.first_contact) / P;
+      const int i = pair / P;
       if (load_with[i] < 0) touched.push_back(i);
       if (sum > part[i]) {
         part[i] = sum;
-        load_with[i] = static_cast<std::int8_t>((e - model.first_contact) % P);
+        load_with[i] = static_cast<std::int8_t>(pair % P);
       }
       load[i] += sum;
     }
@@ -129,33 +148,36 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
       r.tooth_state.insert(r.tooth_state.end(), {q[0], q[1], q[2], u[0], u[1], u[2]});
     }
     std::vector<double> torque(P, 0.0), hub(2 * P, 0.0);
-    for (int i = 0; i < N; ++i) {
-      double force[kContactKinds] = {0, 0, 0, 0};
-      std::int8_t with[kContactKinds] = {-1, -1, -1, -1};
-      for (int j = 0; j < P; ++j) {
-        const int e = model.first_contact + i * P + j;
-        const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
-        if (contact.dormant()) continue;  // no point in touch: no force
-        sys.element_inputs(e, t, ys, z);
-        contact.normal_forces(z, normals);
-        bool any = false;
-        for (int k = 0; k < contact.point_count(); ++k) {
-          if (normals[k] <= 0.0) continue;
-          const int kind = output_kind(contact.point_kind(k));
-          force[kind] += normals[k];
-          with[kind] = static_cast<std::int8_t>(j);
-          any = true;
-        }
-        if (!any) continue;
-        contact.forces(t, z, f);
-        hub[2 * j] += f[3];
-        hub[2 * j + 1] += f[4];
-        torque[j] += f[5];
+    const std::size_t first_force = r.contact_force_n.size();
+    r.contact_force_n.resize(first_force + static_cast<std::size_t>(N) * kContactKinds, 0.0);
+    r.contact_pulley.resize(first_force + static_cast<std::size_t>(N) * kContactKinds, -1);
+    for (int e = model.first_contact; e < contacts_end; ++e) {
+      const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
+      if (contact.dormant()) continue;  // no point in touch: no force
+      const int i = tooth_of(e), j = pulley_of(e);
+      double* force = &r.contact_force_n[first_force + static_cast<std::size_t>(i) * kContactKinds];
+      std::int8_t* with =
+          &r.contact_pulley[first_force + static_cast<std::size_t>(i) * kContactKinds];
+      sys.element_inputs(e, t, ys, z);
+      contact.normal_forces(z, normals);
+      bool any = false;
+      for (int k = 0; k < contact.point_count(); ++k) {
+        if (normals[k] <= 0.0) continue;
+        const int kind = output_kind(contact.point_kind(k));
+        force[kind] += normals[k];
+        with[kind] = static_cast<std::int8_t>(j);
+        any = true;
       }
-      r.contact_force_n.insert(r.contact_force_n.end(), force, force + kContactKinds);
-      r.contact_pulley.insert(r.contact_pulley.end(), with, with + kContactKinds);
-      // Cord tension: the joint force magnitude, negative if it pushes element i back.
-      const int e = model.first_joint + i;
+      if (!any) continue;
+      contact.forces(t, z, f);
+      hub[2 * j] += f[3];
+      hub[2 * j + 1] += f[4];
+      torque[j] += f[5];
+    }
+    for (int i = 0; i < N; ++i) {
+      // Cord tension: the joint force after the pitch's last link, negative if it pushes
+      // that link back.
+      const int e = model.first_joint + i * L + L - 1;
       sys.element_inputs(e, t, ys, z);
       sys.elements()[e]->forces(t, z, f);
       const double along = f[0] * z[12] + f[1] * z[13];  // along element i's axis
@@ -189,8 +211,8 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     if (t < t_first_s || e < model.first_contact || e >= contacts_end) return;
     const auto& contact = static_cast<const ToothPulleyContact&>(*sys.elements()[e]);
     r.onset_time_s.push_back(t);
-    r.onset_tooth.push_back((e - model.first_contact) / P);
-    r.onset_pulley.push_back(static_cast<std::int8_t>((e - model.first_contact) % P));
+    r.onset_tooth.push_back(tooth_of(e));
+    r.onset_pulley.push_back(static_cast<std::int8_t>(pulley_of(e)));
     r.onset_point.push_back(static_cast<std::int8_t>(contact.point_kind(onset.point)));
     r.onset_strike.push_back(onset.strike ? 1 : 0);
     r.onset_speed_m_per_s.push_back(onset.speed_m_per_s);

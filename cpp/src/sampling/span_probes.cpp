@@ -102,7 +102,7 @@ void sample_lines(std::vector<SpanProbes>& lines, const ElementGeometry& element
         if (d < best) best = d, m = i;
       }
       // The contiguous run of joints along the span, a few pitches beyond each end.
-      const double margin = 3.0 * element.pitch_m;
+      const double margin = 3.0 * element.chain_pitch();
       auto along = [&](int i) { return t.dot(node[i] - line.start_m); };
       int first = m, count = 1;
       while (count < N && along((first - 1 + N) % N) > -margin)

@@ -101,6 +101,8 @@ Enum parse_enum(const std::string& key, const std::string& value,
 
 const std::vector<std::pair<const char*, ToothProfile>> kProfiles = {
     {"parabolic", ToothProfile::kParabolic}};
+const std::vector<std::pair<const char*, BeltModelKind>> kBeltModels = {
+    {"paper", BeltModelKind::kPaper}, {"land", BeltModelKind::kLand}};
 const std::vector<std::pair<const char*, PulleySide>> kSides = {{"teeth", PulleySide::kTeeth},
                                                                 {"back", PulleySide::kBack}};
 const std::vector<std::pair<const char*, MountKind>> kMounts = {
@@ -174,6 +176,12 @@ void validate(const ModelSpec& spec) {
   if (!(std::abs(belt.fulcrum_offset_m) < 0.5 * belt.pitch_m)) {
     throw InputError("belt.fulcrum_offset_m", "must lie within half a pitch of the tooth centre",
                      format_number(belt.fulcrum_offset_m));
+  }
+
+  if (belt.land_segments < 1 || belt.land_segments > kMaxLandSegments) {
+    throw InputError("belt.land_segments",
+                     "must be between 1 and " + std::to_string(kMaxLandSegments),
+                     std::to_string(belt.land_segments));
   }
 
   if (spec.pulleys.size() < 2) {
@@ -356,6 +364,10 @@ ModelSpec spec_from_json(const json& root) {
   spec.belt.bending_damping_n_m_s_per_rad = belt.number("bending_damping_n_m_s_per_rad");
   spec.belt.cord_damping_n_s_per_m = belt.number("cord_damping_n_s_per_m");
   spec.belt.fulcrum_offset_m = belt.number("fulcrum_offset_m");
+  if (belt.has("model")) {
+    spec.belt.model = parse_enum("belt.model", belt.text("model"), kBeltModels);
+  }
+  if (belt.has("land_segments")) spec.belt.land_segments = belt.integer("land_segments");
   belt.finish();
 
   const json& pulleys = top.at("pulley");
@@ -456,7 +468,9 @@ json spec_to_json(const ModelSpec& spec) {
                {"bending_stiffness_n_m_per_rad", spec.belt.bending_stiffness_n_m_per_rad},
                {"bending_damping_n_m_s_per_rad", spec.belt.bending_damping_n_m_s_per_rad},
                {"cord_damping_n_s_per_m", spec.belt.cord_damping_n_s_per_m},
-               {"fulcrum_offset_m", spec.belt.fulcrum_offset_m}};
+               {"fulcrum_offset_m", spec.belt.fulcrum_offset_m},
+               {"model", enum_name(spec.belt.model, kBeltModels)},
+               {"land_segments", spec.belt.land_segments}};
   json pulleys = json::array();
   for (const PulleySpec& p : spec.pulleys) {
     pulleys.push_back(

@@ -21,7 +21,8 @@
 ///     by about d^3 / (3 R^2) while rising d^2 / (2 R): a flank steeper than
 ///     atan(2 d / 3 R) over the engaged depth jams it.)
 /// - plain pulley wrapped by the teeth: the tooth tip on the pulley surface;
-/// - any pulley wrapped by the back: the back at the two fulcrums (y = -back).
+/// - any pulley wrapped by the back: the back at the two fulcrums (y = -back);
+/// - a land segment on a toothed pulley (kLand): the land at its two ends on the tip circle.
 /// Normal law: linear spring-damper on the penetration, F = max(0, -k g - c g'), active
 /// between onset (g falls through 0) and separation (g rises through 0 again). The force
 /// never pulls: a point moving out faster than the damped spring relaxes (g' > -k g / c)
@@ -57,10 +58,15 @@ struct ElementGeometry {
   double tooth_height_m = 0.0;     ///< tooth from y = land to land + height
   double tooth_width_m = 0.0;      ///< root width of the parabolic tooth
   double back_m = 0.0;             ///< pitch line to back: the back at y = -back
+  /// The belt's pitch where the element is less than one (the land-resolved belt's tooth
+  /// or land segment), m; 0: pitch_m.
+  double belt_pitch_m = 0.0;
+  double chain_pitch() const { return belt_pitch_m > 0.0 ? belt_pitch_m : pitch_m; }
 };
 
-/// Which face of the element meets what.
-enum class ContactKind { kToothedTeeth, kPlainTeeth, kBack };
+/// Which face of the element meets what. kLand: a land segment of the land-resolved belt
+/// (BeltModelKind::kLand) on a toothed pulley's tip land, at its two ends.
+enum class ContactKind { kToothedTeeth, kPlainTeeth, kBack, kLand };
 
 /// The pulley side of a contact (m).
 struct PulleyContactGeometry {
@@ -71,6 +77,9 @@ struct PulleyContactGeometry {
   double root_radius_m = 0.0;     ///< toothed: groove bottom radius
   double surface_radius_m = 0.0;  ///< plain teeth side or back side: contact surface radius
   double backlash_m = 0.0;        ///< toothed: normal clearance of both flanks together
+  /// toothed: the element carries the land points (the paper's model); false for the
+  /// tooth of the land-resolved belt, whose land segments carry them (kLand).
+  bool tooth_lands = true;
 };
 
 /// Force laws (SI).

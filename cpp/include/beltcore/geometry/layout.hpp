@@ -106,6 +106,11 @@ Eigen::Vector2d adjusted_center(const PulleySpec& pulley, const Eigen::Vector2d&
 /// chord's half-angle on the pitch-line circle.
 double seat_compression_m(const ModelSpec& spec, int pulley, double tension_n, double chord_m);
 
+/// Radius of the belt's pitch line where it wraps the pulley, m: the pitch radius z p /
+/// (2 pi) of a toothed pulley on the teeth side, the outer radius plus the pitch line to
+/// back on the back side, the radius plus tooth height and PLD of a plain one on the teeth.
+double wrap_radius_m(const BeltSpec& belt, const PulleySpec& pulley);
+
 /// Path circles of the spec's pulleys with the given centres (pitch-line radius and
 /// sense from size and side).
 std::vector<PathCircle> path_circles(const ModelSpec& spec,

@@ -26,4 +26,21 @@ struct ToothSection {
 /// Computes the element's mass properties. Precondition: validate(spec) passed.
 ToothSection tooth_section(const BeltSpec& belt);
 
+/// One rigid link of the belt chain: the part of a pitch that one body carries, in its own
+/// frame (x along the cord from the link's middle, y towards the teeth), SI.
+struct LinkSection {
+  double length_m = 0.0;           ///< along the cord, unstretched, m
+  double mass_kg = 0.0;            ///< kg
+  double centroid_offset_m = 0.0;  ///< centroid above the pitch line (towards teeth), m
+  double inertia_kg_m2 = 0.0;      ///< about the centroid, out of the plane, kg m^2
+  bool tooth = false;              ///< carries the tooth
+};
+
+/// The links of one pitch, in the running direction, with the element's density (the
+/// same mass per pitch). The paper's model (BeltModelKind::kPaper): one link, the element
+/// (tooth_section). The land resolved (kLand): the tooth with the belt body over its root
+/// width b, then land_segments equal lengths (p - b) / land_segments of the body alone.
+/// Precondition: validate(spec) passed.
+std::vector<LinkSection> link_sections(const BeltSpec& belt);
+
 }  // namespace beltcore

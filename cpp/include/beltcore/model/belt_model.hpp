@@ -3,19 +3,35 @@
 /// initial state (../shared/STYLE.md item 2: the model is built once; the state lives in
 /// the integrator's vectors and the contact modes in the contact elements).
 ///
-/// Bodies: belt elements 0..N-1 (free x, y, theta), then the pulleys N..N+P-1 on fixed
-/// centres (the solved layout), their rotation prescribed when speed-driven and free
-/// (with inertia) otherwise. Elements, in this order: N cord joints (element i's front
-/// fulcrum to element i+1's rear, zero-length isotropic spring EA / pitch: a stiff penalty
-/// revolute whose stiffness is the cord's own), N bending springs, N x P tooth-pulley
-/// contacts (index first_contact + i P + j), then the load torques.
+/// The belt is a closed chain of N L rigid links, L per pitch (BeltSpec::model): the
+/// paper's model has one, the element; the land-resolved belt has the tooth over its root
+/// width b and then land_segments segments of the land (link_sections()). Link k of the
+/// chain is link k mod L of pitch k / L.
+///
+/// Bodies: the teeth (each pitch's link 0) 0..N-1 (free x, y, theta), then the pulleys
+/// N..N+P-1 on fixed centres (the solved layout), their rotation prescribed when
+/// speed-driven and free (with inertia) otherwise, then the other links of each pitch
+/// (link_body()). Elements, in this order: N L cord joints (link k's front point to link
+/// k+1's rear, zero-length isotropic spring EA L / p: a stiff penalty revolute whose
+/// stiffness is the cord's own over its share of the pitch), N L bending springs, the
+/// link-pulley contacts (contact_link, contact_pulley), then the load torques.
+///
+/// The land-resolved belt's bending: the land is a beam of bending stiffness EI = k_h (p -
+/// b), k_h the paper's hinge stiffness (BeltSpec::bending_stiffness_n_m_per_rad), so that
+/// its compliance per pitch is the paper's 1 / k_h; the tooth is rigid. Each hinge carries
+/// the land length between the middles of its two links (half a segment next to a tooth,
+/// a segment between two segments): stiffness EI over that length. Its damping is the
+/// paper's hinge damping converted the same way. The cord's axial spring EA / p per pitch
+/// is shared by its L joints in series (each EA L / p), and its damping likewise.
 
+#include <functional>
 #include <memory>
 #include <vector>
 
 #include "beltcore/dynamics/multibody.hpp"
 #include "beltcore/dynamics/tooth_contact.hpp"
 #include "beltcore/geometry/layout.hpp"
+#include "beltcore/geometry/tooth_section.hpp"
 #include "beltcore/model/chain_placement.hpp"
 #include "beltcore/spec/model_spec.hpp"
 
@@ -60,12 +76,24 @@ struct BeltModel {
   std::vector<Eigen::Vector2d> centers_m;  ///< (P) pulley centres (adjuster re-solved)
   double driver_speed_rad_per_s = 0.0;     ///< mean, in the belt's running sense
   int first_joint = 0, first_bending = 0, first_contact = 0, first_load = 0;
+  int links_per_pitch = 1;                     ///< L
+  std::vector<LinkSection> links;              ///< (L) each link of a pitch
+  std::vector<ElementGeometry> link_geometry;  ///< (L) their contact geometry
+  /// (contacts) chain link and pulley of each contact element first_contact + c.
+  std::vector<int> contact_link, contact_pulley;
+  /// (N x P) contact element of each tooth (link 0 of each pitch) with each pulley.
+  std::vector<int> tooth_contact;
   std::unique_ptr<MultibodySystem> system;
   std::vector<double> y0;   ///< initial state
   std::vector<double> yp0;  ///< initial derivatives (consistent)
 
   /// Body index of pulley j.
   int pulley_body(int j) const { return teeth + j; }
+  /// Body index of chain link k (0..N L - 1).
+  int link_body(int k) const {
+    const int i = k / links_per_pitch, s = k % links_per_pitch;
+    return s == 0 ? i : teeth + pulleys + i * (links_per_pitch - 1) + s - 1;
+  }
   /// The contact element of tooth i with pulley j.
   const ToothPulleyContact& contact(int i, int j) const;
 };
@@ -83,15 +111,47 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
                                        double tension_n, Chords* chords,
                                        std::vector<PulleyContactGeometry>* contact);
 
+/// The same for the land-resolved belt (BeltModelKind::kLand): the circles on which its
+/// links' ends (on the cord) lie at `tension_n` (N), each link's chord (its length and the
+/// stretch of the joint after it, one pitch of them into pitch_chords, m), and each pulley's
+/// contact geometry: the circle on which the unstretched links' polygon wraps as much belt
+/// per radian as the pulley's pitch line, the tip land (toothed) where the land segments'
+/// ends lie on it, the groove where the tooth's root does; elsewhere the surface where
+/// the segments' backs or the teeth's tips lie; each raised by its seat compression at the
+/// layout's static tension (land_seat_compression_m).
+std::vector<PathCircle> land_chain_geometry(const ModelSpec& spec, const LayoutReport& layout,
+                                            const std::vector<Eigen::Vector2d>& centers,
+                                            double tension_n, std::vector<double>* pitch_chords,
+                                            std::vector<PulleyContactGeometry>* contact);
+
+/// Radial compression of the land-resolved belt's contacts on pulley j at a tension (m): the
+/// radial load of a pitch, 2 T sin(angle / 2), shared evenly by its land points (toothed),
+/// its tooth tip (plain pulley, teeth side) or its links' back points.
+double land_seat_compression_m(const ModelSpec& spec, int pulley, double tension_n);
+
+/// The contact geometry of each link of a pitch (link_sections()): the paper's element, or
+/// the land-resolved belt's tooth (over its root width, fulcrum offset 0) and segments
+/// (no tooth), each with its own centroid.
+std::vector<ElementGeometry> link_geometries(const BeltSpec& belt);
+
+/// Appends the belt's cord joints, then its bending springs (as many: `links`, or links - 1
+/// for an open chain), to `elements`, for a chain of `links` links, link k of the type k mod
+/// link_geometry.size() (one pitch of them, link_sections()) on body body(k); closed, the
+/// last link joins the first one full turn round.
+void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>& link_geometry,
+                       int links, bool closed, const std::function<int(int)>& body,
+                       std::vector<std::unique_ptr<ForceElement>>& elements);
+
 /// Moves the free coordinates of y (positions; velocities are zeroed) to the static
 /// equilibrium of `sys` at t = 0 by Newton iterations on the element stiffness, at most
-/// kRelaxIterations. Bodies 0..teeth-1 are belt elements of the given pitch (m), the rest
-/// pulleys.
+/// kRelaxIterations. Bodies teeth..teeth+pulleys-1 are pulleys, the others belt links no
+/// longer than the pitch (m).
 RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth,
-                                 double pitch);
+                                 int pulleys, double pitch);
 
-/// Mean cord tension over the joints on free spans (first N elements are the joints), N.
-double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y, int teeth,
+/// Mean cord tension over the joints on free spans (the first elements are the joints, one
+/// after each of the placement's fulcrums), N.
+double mean_span_tension(MultibodySystem& sys, const std::vector<double>& y,
                          const std::vector<Eigen::Vector2d>& centers,
                          const ChainPlacement& placement);
 

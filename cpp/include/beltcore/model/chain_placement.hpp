@@ -70,4 +70,20 @@ struct ChainPlacement {
 ChainPlacement place_chain(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
                            int elements);
 
+/// A chain of links whose chords (m, rear point to the next link's rear point) repeat
+/// `pitch_chords` (one pitch, in the running direction) `pitches` times: the arc lengths of
+/// its pitches x pitch_chords.size() + 1 points from s = 0, each one chord after the last.
+std::vector<double> walk_links(const PathWalker& walker, const std::vector<double>& pitch_chords,
+                               int pitches);
+
+/// Closure error of that chain on the path through `circles`, m (0 when it closes).
+double link_closure_error(const std::vector<PathCircle>& circles,
+                          const std::vector<double>& pitch_chords, int pitches);
+
+/// Places the rear points of that chain's links (fulcrums, pitches x pitch_chords.size())
+/// on the path through `circles`, the first where the belt leaves circle 0. The placement's
+/// chords carry the pitch chord (the sum of pitch_chords) on spans and wraps alike.
+ChainPlacement place_links(const std::vector<PathCircle>& circles,
+                           const std::vector<double>& pitch_chords, int pitches);
+
 }  // namespace beltcore

@@ -20,6 +20,17 @@ namespace beltcore {
 enum class ToothProfile { kParabolic };
 
 /// The belt: cross-section and cord. JSON object "belt".
+/// How the belt is modelled (BeltSpec::model).
+///  - kPaper: the paper's chain, one rigid element per pitch, spring-dampers at a hinge
+///    (the fulcrum) between elements;
+///  - kLand: the land resolved: per pitch a rigid tooth over its root width on the cord
+///    and the cord over the land as `land_segments` rigid segments, all joined by the
+///    cord's axial spring and by bending springs whose stiffness is the land's EI over
+///    each hinge's share of the land (belt_model.hpp).
+enum class BeltModelKind { kPaper, kLand };
+/// Most rigid segments per land (BeltSpec::land_segments).
+inline constexpr int kMaxLandSegments = 16;
+
 struct BeltSpec {
   int teeth = 0;                ///< number of belt teeth (> 2)
   double pitch_m = 0.0;         ///< tooth pitch on the pitch (cord) line, m
@@ -39,6 +50,10 @@ struct BeltSpec {
   double cord_damping_n_s_per_m = 0.0;
   /// Fulcrums at x = +-pitch/2 + this along the pitch line from the tooth centre, m.
   double fulcrum_offset_m = 0.0;
+  /// The belt model (JSON "model": "paper" or "land", default "paper").
+  BeltModelKind model = BeltModelKind::kPaper;
+  /// kLand: rigid segments per land (JSON "land_segments", default 2, 1..16).
+  int land_segments = 2;
 };
 
 /// One harmonic of a drive or load, in the pulley's own rotation angle theta:

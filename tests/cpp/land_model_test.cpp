@@ -1,0 +1,178 @@
+// The land-resolved belt (BeltModelKind::kLand) beside the paper's chain: a free span rings
+// at the tensioned beam's closed-form frequencies, and a loop at rest holds its preload.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <string>
+
+#include "beltcore/model/belt_model.hpp"
+#include "beltcore/pipeline/simulate.hpp"
+#include "test_specs.hpp"
+
+namespace beltcore {
+namespace {
+
+struct BeltCase {
+  BeltModelKind model;
+  int land_segments;
+};
+
+std::string case_name(const ::testing::TestParamInfo<BeltCase>& info) {
+  return info.param.model == BeltModelKind::kPaper
+             ? std::string("Paper")
+             : "Land" + std::to_string(info.param.land_segments);
+}
+
+BeltSpec belt_for(const BeltCase& c) {
+  BeltSpec belt = testing::paper_belt(100);
+  belt.model = c.model;
+  belt.land_segments = c.land_segments;
+  return belt;
+}
+
+class BeltModels : public ::testing::TestWithParam<BeltCase> {};
+
+// The mass of one pitch is the belt's mass per length times the pitch, whatever the links.
+TEST_P(BeltModels, LinksCarryOnePitchOfBelt) {
+  const BeltSpec belt = belt_for(GetParam());
+  double mass = 0.0, length = 0.0;
+  for (const LinkSection& l : link_sections(belt)) mass += l.mass_kg, length += l.length_m;
+  EXPECT_NEAR(mass, belt.mass_per_length_kg_per_m * belt.pitch_m, 1e-15);
+  EXPECT_NEAR(length, belt.pitch_m, 1e-15);
+}
+
+// An open chain of 40 pitches, straight along x with tension T, its two end points on the
+// cord pinned (stiff springs to the ground, free to turn): the lowest five modes are the
+// transverse modes of a pinned-pinned beam under tension,
+//   f_n = (n / 2 l) sqrt(T / rho) sqrt(1 + EI (n pi / l)^2 / T),
+// with rho the mass per length and EI = k_h p the chain's long-wave bending stiffness (the
+// paper's hinge k_h once per pitch; the land's EI = k_h (p - b) over the land alone). At 50
+// N the bending raises mode 5 by 15 %, so the check sees the bending stiffness.
+TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
+  const BeltSpec belt = belt_for(GetParam());
+  const std::vector<LinkSection> links = link_sections(belt);
+  const std::vector<ElementGeometry> geometry = link_geometries(belt);
+  const int L = static_cast<int>(links.size()), pitches = 40, count = pitches * L;
+  const double T = 50.0;
+  const double k_joint = belt.cord_stiffness_n * L / belt.pitch_m;
+
+  // Bodies along x: link k's rear point at x_k, the joints stretched by T / k_joint.
+  std::vector<Body> bodies(count);
+  std::vector<double> y;
+  double x = T / k_joint;  // after the first pin's stretch
+  for (int k = 0; k < count; ++k) {
+    const LinkSection& l = links[k % L];
+    const ElementGeometry& g = geometry[k % L];
+    bodies[k].name = "link" + std::to_string(k);
+    bodies[k].mass_kg = l.mass_kg;
+    bodies[k].inertia_kg_m2 = l.inertia_kg_m2;
+    // Centroid: the link's middle plus its fulcrum offset back, cy above the cord.
+    y.insert(y.end(), {x + 0.5 * l.length_m - g.fulcrum_offset_m, l.centroid_offset_m, 0.0});
+    x += l.length_m + T / k_joint;
+  }
+  const double span = x;  // ground to ground
+  std::vector<std::unique_ptr<ForceElement>> elements;
+  add_cord_elements(
+      belt, geometry, count, false, [](int k) { return k; }, elements);
+  auto end_point = [&](int k, double side) {
+    const ElementGeometry& g = geometry[k % L];
+    return Eigen::Vector2d(side * 0.5 * g.pitch_m + g.fulcrum_offset_m, -g.centroid_offset_m);
+  };
+  elements.push_back(std::make_unique<PointSpringDamper>(
+      0, end_point(0, -1.0), -1, Eigen::Vector2d::Zero(), k_joint, 0.0, Eigen::Vector2d(0.0, 0.0)));
+  elements.push_back(std::make_unique<PointSpringDamper>(count - 1, end_point(count - 1, 1.0), -1,
+                                                         Eigen::Vector2d::Zero(), k_joint, 0.0,
+                                                         Eigen::Vector2d(span, 0.0)));
+  MultibodySystem sys(bodies, std::move(elements));
+  const int n = sys.free_count();
+  ASSERT_EQ(n, 3 * count);
+  std::vector<double> state(2 * n, 0.0);
+  for (int k = 0; k < count; ++k) {
+    for (int d = 0; d < 3; ++d) state[sys.free_index(k, d)] = y[3 * k + d];
+  }
+  // In equilibrium as placed (to the rounding of the positions, 1e-16 m on springs of
+  // 4e7-1.3e8 N/m).
+  std::vector<double> force(n);
+  sys.initialise_modes(0.0, state.data());
+  sys.generalized_forces(0.0, state.data(), force.data());
+  for (double f : force) ASSERT_LT(std::abs(f), 1e-6);
+
+  // Stiffness K = -df/dq (the residual's dF/dq rows) and the mass matrix.
+  std::vector<Eigen::Triplet<double>> triplets;
+  std::vector<double> yp(2 * n, 0.0);
+  sys.jacobian(0.0, 0.0, state.data(), yp.data(), triplets);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
+  for (const auto& t : triplets) {
+    if (t.row() >= n && t.col() < n) K(t.row() - n, t.col()) += t.value();
+  }
+  K = 0.5 * (K + K.transpose()).eval();
+  Eigen::VectorXd mass(n);
+  for (int k = 0; k < count; ++k) {
+    for (int d = 0; d < 3; ++d) {
+      mass[sys.free_index(k, d)] = d < 2 ? bodies[k].mass_kg : bodies[k].inertia_kg_m2;
+    }
+  }
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eigen(
+      K, mass.asDiagonal().toDenseMatrix());
+  ASSERT_EQ(eigen.info(), Eigen::Success);
+
+  const double rho = belt.mass_per_length_kg_per_m * belt.pitch_m * pitches / span;
+  const double EI = belt.bending_stiffness_n_m_per_rad * belt.pitch_m;
+  for (int mode = 1; mode <= 5; ++mode) {
+    const double k = mode * M_PI / span;
+    const double exact = mode / (2.0 * span) * std::sqrt(T / rho) * std::sqrt(1.0 + EI * k * k / T);
+    const double f = std::sqrt(eigen.eigenvalues()[mode - 1]) / (2.0 * M_PI);
+    EXPECT_NEAR(f / exact, 1.0, 0.02) << "mode " << mode << ": " << f << " Hz against " << exact;
+    RecordProperty("mode" + std::to_string(mode) + "_ratio", std::to_string(f / exact));
+  }
+}
+
+// A 100-tooth loop on a 22-tooth crank and a 48-tooth cam on a slide set to 300 N, at rest
+// over 20 ms: the span tension stays at the preload (the adjuster's aim) within 1 %.
+TEST_P(BeltModels, LoopAtRestHoldsItsPreload) {
+  ModelSpec spec;
+  spec.belt = belt_for(GetParam());
+  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
+  spec.pulleys[0].drive_speed_rad_per_s = 0.0;
+  spec.pulleys[1].mount = MountKind::kSlide;
+  spec.pulleys[1].slide_direction = {0.0, 1.0};
+  spec.pulleys[1].slide_travel_m = 0.05;
+  spec.preload = {300.0, "cam"};
+  spec.contact = testing::default_contact();
+  spec.simulation = testing::default_simulation();
+  auto m = assemble(spec);
+  EXPECT_NEAR(m->static_tension_n, 300.0, 300.0 * kPreloadTolerance);
+  const SimulationResult r = simulate_window(*m, 0.0, 2e-3, 11);
+  const int N = r.teeth;
+  for (long s = 0; s < static_cast<long>(r.time_s.size()); ++s) {
+    double sum = 0.0;
+    int joints = 0;
+    for (int i = 0; i < N; ++i) {
+      const double* q = &r.tooth_state[(s * N + i) * 6];
+      const Eigen::Vector2d p(q[0], q[1]);
+      bool free = true;
+      for (int j = 0; j < m->pulleys; ++j) {
+        if ((p - m->centers_m[j]).norm() <
+            m->placement.circles[j].radius + 2.0 * belt_for(GetParam()).pitch_m) {
+          free = false;
+        }
+      }
+      if (!free) continue;
+      sum += r.cord_force_n[s * N + i];
+      ++joints;
+    }
+    ASSERT_GT(joints, 10);
+    EXPECT_NEAR(sum / joints, 300.0, 3.0) << "at t = " << r.time_s[s] << " s";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BeltModel, BeltModels,
+                         ::testing::Values(BeltCase{BeltModelKind::kPaper, 1},
+                                           BeltCase{BeltModelKind::kLand, 1},
+                                           BeltCase{BeltModelKind::kLand, 2},
+                                           BeltCase{BeltModelKind::kLand, 4}),
+                         case_name);
+
+}  // namespace
+}  // namespace beltcore
