@@ -1,8 +1,9 @@
 cmake_minimum_required(VERSION 3.20)
 project(beltcore VERSION 0.1.0 LANGUAGES CXX)
 
-# Options. The Python wheel (scikit-build-core) builds only the extension; the
-# developer build (scripts/test.sh) builds the executable and the C++ tests too.
+# Options. The Python wheel (scikit-build-core) builds the extension and beltcore-sim,
+# which it installs beside the `beltcore` command; the developer build (scripts/test.sh)
+# builds the executable and the C++ tests too.
 option(BELTCORE_BUILD_TESTS "Build the ctest suite" ON)
 option(BELTCORE_BUILD_APP "Build the beltcore-sim executable" ON)
 option(BELTCORE_BUILD_PYTHON "Build the pybind11 extension beltcore._core" OFF)
@@ -10,7 +11,7 @@ if(DEFINED SKBUILD)
   # scikit-build-core sets SKBUILD=2: test for definition, not for a value.
   set(BELTCORE_BUILD_PYTHON ON)
   set(BELTCORE_BUILD_TESTS OFF)
-  set(BELTCORE_BUILD_APP OFF)
+  set(BELTCORE_BUILD_APP ON)
 endif()
 
 set(CMAKE_CXX_STANDARD 17)

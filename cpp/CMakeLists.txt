@@ -81,3 +81,9 @@ if(BELTCORE_BUILD_APP)
   add_executable(beltcore-sim app/beltcore_sim.cpp)
   target_link_libraries(beltcore-sim PRIVATE beltcore_io)
 endif()
+
+# The wheel installs beltcore-sim into its scripts folder: the environment's bin/, beside
+# the `beltcore` command.
+if(DEFINED SKBUILD AND BELTCORE_BUILD_APP)
+  install(TARGETS beltcore-sim RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+endif()

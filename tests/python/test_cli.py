@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from drives import EXAMPLE_TOML, REPO
+from drives import EXAMPLE_TOML
 
 from beltcore.errors import ConfigError
 
@@ -231,10 +231,23 @@ def test_layouts_lists_builtins(cli):
     ]
 
 
+def installed_sim() -> Path:
+    """The beltcore-sim the package installed beside the beltcore command."""
+    return Path(sys.executable).with_name("beltcore-sim")
+
+
 def sim_executable() -> str:
-    found = shutil.which("beltcore-sim") or str(REPO / "build" / "cpp" / "bin" / "beltcore-sim")
-    assert Path(found).exists(), "beltcore-sim is not built: run scripts/test.sh"
+    """The developer build's beltcore-sim when on PATH (scripts/test.sh), else the
+    package's."""
+    found = shutil.which("beltcore-sim") or str(installed_sim())
+    assert Path(found).exists(), "beltcore-sim is not installed: run scripts/bootstrap.sh"
     return found
+
+
+def test_the_package_installs_beltcore_sim_beside_beltcore():
+    proc = subprocess.run([str(installed_sim()), "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("usage: beltcore-sim SPEC.json -o RESULTS.h5\n")
 
 
 def test_spec_feeds_beltcore_sim_with_the_same_report(cli, tmp_path):
