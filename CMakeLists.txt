@@ -3,7 +3,8 @@ project(beltcore VERSION 0.1.0 LANGUAGES CXX)
 
 # Options. The Python wheel (scikit-build-core) builds the extension and beltcore-sim,
 # which it installs beside the `beltcore` command; the developer build (scripts/test.sh)
-# builds the executable and the C++ tests too.
+# builds the executable and the C++ tests, and `cmake --install` of it installs the
+# engine's libraries, headers, beltcore-sim and a CMake package (find_package(beltcore)).
 option(BELTCORE_BUILD_TESTS "Build the ctest suite" ON)
 option(BELTCORE_BUILD_APP "Build the beltcore-sim executable" ON)
 option(BELTCORE_BUILD_PYTHON "Build the pybind11 extension beltcore._core" OFF)
@@ -35,6 +36,7 @@ message(STATUS "beltcore: SUNDIALS ${SUNDIALS_VERSION}, Eigen ${Eigen3_VERSION}"
 # Executables (beltcore-sim, the test programs) in one folder: build/cpp/bin.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+include(GNUInstallDirs)
 add_subdirectory(cpp)
 
 if(BELTCORE_BUILD_PYTHON)

@@ -5,14 +5,19 @@
 #   (geometry, dynamics) <- model <- pipeline <- sampling <- io (HDF5, executable only)
 #   common <- acoustics (BEM; OpenMP, and OpenBLAS for the dense LU when found)
 
+# A module's library is beltcore_<name> here and beltcore::<name> to an installed
+# tree's users (cmake/beltcoreConfig.cmake.in); the list of modules feeds the install.
 function(beltcore_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_library(beltcore_${name} STATIC ${ARG_SOURCES})
   target_include_directories(beltcore_${name}
-    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(beltcore_${name} PUBLIC ${ARG_DEPS})
   target_compile_options(beltcore_${name} PRIVATE
     $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow>)
+  set_target_properties(beltcore_${name} PROPERTIES EXPORT_NAME ${name})
+  set_property(GLOBAL APPEND PROPERTY BELTCORE_MODULES beltcore_${name})
 endfunction()
 
 beltcore_module(common
@@ -76,14 +81,44 @@ if(BELTCORE_BUILD_APP)
   beltcore_module(io
     SOURCES src/io/results_h5.cpp
     DEPS beltcore_sampling)
-  target_include_directories(beltcore_io PRIVATE ${HDF5_INCLUDE_DIRS})
-  target_link_libraries(beltcore_io PRIVATE ${HDF5_C_LIBRARIES})
+  target_link_libraries(beltcore_io PRIVATE hdf5::hdf5)
   add_executable(beltcore-sim app/beltcore_sim.cpp)
   target_link_libraries(beltcore-sim PRIVATE beltcore_io)
 endif()
 
-# The wheel installs beltcore-sim into its scripts folder: the environment's bin/, beside
-# the `beltcore` command.
-if(DEFINED SKBUILD AND BELTCORE_BUILD_APP)
-  install(TARGETS beltcore-sim RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+# Install. The wheel takes only beltcore-sim, into its scripts folder (the environment's
+# bin/, beside `beltcore`); a plain build installs the engine for C++ programs too.
+if(DEFINED SKBUILD)
+  if(BELTCORE_BUILD_APP)
+    install(TARGETS beltcore-sim RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+  endif()
+  return()
 endif()
+get_property(modules GLOBAL PROPERTY BELTCORE_MODULES)
+install(TARGETS ${modules} EXPORT beltcoreTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+set(header_filter)
+if(NOT BELTCORE_BUILD_APP)
+  set(header_filter PATTERN io EXCLUDE)  # no io library without the executable
+endif()
+install(DIRECTORY include/beltcore DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} ${header_filter})
+if(BELTCORE_BUILD_APP)
+  install(TARGETS beltcore-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+include(CMakePackageConfigHelpers)
+set(config_dir ${CMAKE_INSTALL_LIBDIR}/cmake/beltcore)
+install(EXPORT beltcoreTargets NAMESPACE beltcore:: DESTINATION ${config_dir})
+set(BELTCORE_HAS_BLAS OFF)
+if(BLAS_FOUND)
+  set(BELTCORE_HAS_BLAS ON)
+endif()
+set(BELTCORE_HAS_IO ${BELTCORE_BUILD_APP})
+configure_package_config_file(cmake/beltcoreConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/beltcoreConfig.cmake INSTALL_DESTINATION ${config_dir})
+# 0.x: a minor version may change the API.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/beltcoreConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/beltcoreConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/beltcoreConfigVersion.cmake
+        DESTINATION ${config_dir})

@@ -36,3 +36,13 @@ if(BELTCORE_BUILD_APP)
   set_tests_properties(beltcore_sim_missing_file PROPERTIES
     PASS_REGULAR_EXPRESSION "error: /nonexistent/spec.json: cannot read the file")
 endif()
+
+# An installed tree builds and runs a program of its own (consumer.cmake): the package
+# file, the exported targets and their dependencies, the headers and the libraries.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+          -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DGENERATOR=${CMAKE_GENERATOR} -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 120)
