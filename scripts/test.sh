@@ -8,8 +8,8 @@ JOBS="${JOBS:-2}"
 echo "== format and lint"
 mapfile -t cxx < <(git ls-files 'cpp/*.cpp' 'cpp/*.hpp' 'bindings/*.cpp' 'tests/*.cpp' 'tests/*.hpp')
 clang-format --dry-run --Werror "${cxx[@]}"
-.venv/bin/ruff check python tests benchmarks examples
-.venv/bin/ruff format --check python tests benchmarks examples
+.venv/bin/ruff check python tests benchmarks examples scripts
+.venv/bin/ruff format --check python tests benchmarks examples scripts
 
 echo "== C++ build and ctest"
 cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release -DBELTCORE_BUILD_TESTS=ON >/dev/null
