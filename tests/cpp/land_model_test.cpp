@@ -4,10 +4,12 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <complex>
 #include <string>
 
 #include "beltcore/model/belt_model.hpp"
 #include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/sampling/span_probes.hpp"
 #include "test_specs.hpp"
 
 namespace beltcore {
@@ -165,6 +167,87 @@ TEST_P(BeltModels, LoopAtRestHoldsItsPreload) {
     ASSERT_GT(joints, 10);
     EXPECT_NEAR(sum / joints, 300.0, 3.0) << "at t = " << r.time_s[s] << " s";
   }
+}
+
+// The first harmonic, at the tooth frequency, of the distance from the centre of a pulley
+// of z grooves to the line a string (no bending stiffness) leaves it along: the support
+// function h(phi) = max over the cord's points on the circle R of R cos(angle from the
+// line's normal), phi the pulley's angle. A continuous cord lies on the circle except
+// over each tooth, whose rigid chord b spans beta = 2 asin(b / 2R): h = R outside the
+// chords, R max(cos phi, cos(beta - phi)) over one (phi from its start). Over a groove
+// period Theta = 2 pi / z the harmonic is
+//   H = (2 / Theta) | int_0^beta R (max(cos phi, cos(beta - phi)) - 1) exp(-2 pi i phi /
+//   Theta) dphi |,
+// 0.00675 mm on the 22-groove crank of a 9.525 mm belt with 3 mm teeth (the paper's chain,
+// one chord per pitch: 0.138 mm, 26 dB more). By Simpson's rule, m.
+double continuous_cord_harmonic_m(double R, int z, double b) {
+  const double theta = 2.0 * M_PI / z, beta = 2.0 * std::asin(b / (2.0 * R));
+  const int steps = 20000;
+  std::complex<double> sum = 0.0;
+  for (int k = 0; k <= steps; ++k) {
+    const double phi = beta * k / steps;
+    const double w = k == 0 || k == steps ? 1.0 : (k % 2 == 1 ? 4.0 : 2.0);
+    const double h = R * (std::max(std::cos(phi), std::cos(beta - phi)) - 1.0);
+    sum += w * h * std::polar(1.0, -2.0 * M_PI * phi / theta);
+  }
+  return 2.0 / theta * std::abs(sum * beta / (3.0 * steps));
+}
+
+// Quasi-static departure (the verification item, open): a string belt (no bending
+// stiffness, no bending damping) of 8 segments per land leaving the 22-tooth crank at 20
+// r/min (the meshing frequency, 7.3 Hz, a ninth of the span's first mode): 20 mm from the
+// crank's tangent point the span line should move at the tooth frequency as (1 - s/l) of
+// the crank's departure line plus s/l of the cam's, the continuous cord's closed form
+// (above) for both giving the bound: within 10 % of the crank's part, plus all of the
+// cam's. Measured on the span leaving the crank: 10.1 um against 6.3 +- 0.8 um (on the span
+// arriving on it 4.9 um); with the paper's bending damping, 21 um: a damper on the
+// curvature rate is singular where a string leaves a pulley (its moment m c_h v / R grows
+// with the land's resolution m), so the check is run without it. Disabled until the
+// difference is explained.
+TEST(LandModel, DISABLED_StringDepartsAsAContinuousCord) {
+  ModelSpec spec;
+  spec.belt = belt_for({BeltModelKind::kLand, 8});
+  spec.belt.bending_stiffness_n_m_per_rad = 0.0;
+  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
+  const double rpm = 20.0;
+  spec.pulleys[0].drive_speed_rad_per_s = rpm * M_PI / 30.0;
+  spec.pulleys[1].mount = MountKind::kSlide;
+  spec.pulleys[1].slide_direction = {0.0, 1.0};
+  spec.pulleys[1].slide_travel_m = 0.05;
+  spec.preload = {300.0, "cam"};
+  spec.contact = testing::default_contact();
+  spec.simulation = testing::default_simulation();
+  auto m = assemble(spec);
+  const double period = 60.0 / (22.0 * rpm);  // s, one groove
+  const long samples = 200;
+  const SimulationResult r = simulate_window(*m, 0.4, period / samples, samples);
+  std::vector<SpanProbes> lines = span_lines(*m);
+  SpanProbes* line = nullptr;
+  for (SpanProbes& l : lines) {
+    if (l.from == 0) line = &l;
+  }
+  ASSERT_NE(line, nullptr);
+  const double s0 = 0.02, l = line->length_m;
+  line->position_m = {s0};
+  std::vector<SpanProbes> one{*line};
+  sample_lines(one, m->link_geometry, m->teeth * m->links_per_pitch, r.time_s, r.link_state,
+               {1.0 / period});
+  const double measured = std::abs(one[0].displacement_amplitude_m[0]);
+  const double b = spec.belt.tooth_width_m;
+  const double crank = continuous_cord_harmonic_m(m->placement.circles[0].radius, 22, b);
+  const double cam = continuous_cord_harmonic_m(m->placement.circles[1].radius, 48, b);
+  EXPECT_NEAR(measured, (1.0 - s0 / l) * crank, 0.1 * (1.0 - s0 / l) * crank + s0 / l * cam);
+  RecordProperty("measured_mm", std::to_string(measured * 1e3));
+  RecordProperty("crank_closed_form_mm", std::to_string(crank * 1e3));
+  RecordProperty("cam_closed_form_mm", std::to_string(cam * 1e3));
+}
+
+// The closed form itself: 0.00675 mm on the 22-groove crank (a quadrature of 20,000 steps
+// against one of 200,000, done once by hand: 0.0067500 mm).
+TEST(LandModel, ContinuousCordHarmonicOnTheCrank) {
+  const double R = 22 * 9.525e-3 / (2.0 * M_PI);
+  EXPECT_NEAR(continuous_cord_harmonic_m(R, 22, 3e-3), 6.7500e-6, 1e-9);
 }
 
 INSTANTIATE_TEST_SUITE_P(BeltModel, BeltModels,

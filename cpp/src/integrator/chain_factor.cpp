@@ -1,4 +1,4 @@
-#include "chain_factor.hpp"
+#include "beltcore/integrator/chain_factor.hpp"
 
 #include <algorithm>
 #include <cmath>

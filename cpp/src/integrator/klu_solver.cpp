@@ -1,6 +1,6 @@
 #include "klu_solver.hpp"
 
-#include "chain_factor.hpp"
+#include "beltcore/integrator/chain_factor.hpp"
 
 #include <klu.h>
 #include <nvector/nvector_serial.h>

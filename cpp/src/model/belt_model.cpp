@@ -6,6 +6,7 @@
 #include "beltcore/common/error.hpp"
 #include "beltcore/dynamics/planar.hpp"
 #include "beltcore/geometry/tooth_section.hpp"
+#include "beltcore/integrator/chain_factor.hpp"
 
 namespace beltcore {
 
@@ -97,8 +98,8 @@ double solve_radius(const F& r, double target, double lo, double hi) {
 
 }  // namespace
 
-RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth,
-                                 int pulleys, double pitch) {
+RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int links,
+                                 int pulleys, double pitch, bool chain_blocks) {
   // Newton on the generalized forces at rest, f(q) = 0, modes from the current gaps,
   // with the stiffness K = -df/dq from the same element derivatives as the integrator's
   // Jacobian. A small diagonal shift fixes directions without stiffness (free rotation
@@ -106,7 +107,51 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
   const int n = sys.free_count();
   for (int i = n; i < 2 * n; ++i) y[i] = 0.0;
   std::vector<double> yp(2 * n, 0.0), force(n);
-  std::vector<Eigen::Triplet<double>> triplets, stiffness;
+  // The stiffness's pattern: the dF/dq block of the system's fixed Jacobian structure and
+  // the diagonal, analysed once; each iteration and each shift only factorises, by the
+  // chain's 3 x 3 blocks (integrator/chain_factor.hpp) where asked and where that
+  // factorisation takes it, else by a sparse LU (analysed at every iteration, the sparse
+  // LU was 45 % of a land-resolved run's time).
+  std::vector<int> rows, columns;
+  BELTCORE_DEMAND(sys.jacobian_structure(rows, columns), "a fixed Jacobian structure");
+  std::vector<int> picked;  // entries of the structure in K
+  std::vector<Eigen::Triplet<double>> pattern;
+  for (std::size_t e = 0; e < rows.size(); ++e) {
+    if (rows[e] >= n && columns[e] < n) {
+      picked.push_back(static_cast<int>(e));
+      pattern.emplace_back(rows[e] - n, columns[e], 0.0);
+    }
+  }
+  for (int i = 0; i < n; ++i) pattern.emplace_back(i, i, 0.0);
+  Eigen::SparseMatrix<double> K(n, n);
+  K.setFromTriplets(pattern.begin(), pattern.end());
+  K.makeCompressed();
+  auto slot = [&](int r, int c) { return &K.coeffRef(r, c) - K.valuePtr(); };
+  std::vector<std::ptrdiff_t> place(picked.size()), diagonal_place(n);
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    place[k] = slot(rows[picked[k]] - n, columns[picked[k]]);
+  }
+  for (int i = 0; i < n; ++i) diagonal_place[i] = slot(i, i);
+  std::vector<sunindextype> pointers(K.outerIndexPtr(), K.outerIndexPtr() + n + 1);
+  std::vector<sunindextype> indices(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
+  ChainFactor chain;
+  const bool chained = chain_blocks && chain.analyse(n, pointers.data(), indices.data());
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  bool analysed = false;
+  // Solves K step = force for K's current values; false when K is singular.
+  auto solve = [&](Eigen::VectorXd& step) {
+    step = Eigen::Map<Eigen::VectorXd>(force.data(), n);
+    if (chained && chain.factor(K.valuePtr())) {
+      chain.solve(step.data());
+      return true;
+    }
+    if (!analysed) lu.analyzePattern(K), analysed = true;
+    lu.factorize(K);
+    if (lu.info() != Eigen::Success) return false;
+    step = lu.solve(step).eval();
+    return lu.info() == Eigen::Success;
+  };
+  std::vector<double> values(rows.size()), stiffness(K.nonZeros());
   // Modes once from the placement: sticking contacts anchor there, which holds the chain
   // (and idle pulleys) tangentially with the placement's uniform tension. Afterwards only
   // the roots that reached zero switch (a contact opening or closing as the chain
@@ -138,15 +183,13 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
     report.iterations = iteration;
     report.residual = worst;
     if (worst < kRelaxTolerance) break;
-    triplets.clear();
-    sys.jacobian(0.0, 0.0, y.data(), yp.data(), triplets);
-    stiffness.clear();
+    sys.jacobian_values(0.0, 0.0, y.data(), yp.data(), values.data());
+    std::fill(stiffness.begin(), stiffness.end(), 0.0);
     double diagonal = 0.0;
-    for (const auto& t : triplets) {
-      if (t.row() >= n && t.col() < n) {
-        stiffness.emplace_back(t.row() - n, t.col(), t.value());
-        if (t.row() - n == t.col()) diagonal = std::max(diagonal, std::abs(t.value()));
-      }
+    for (std::size_t k = 0; k < picked.size(); ++k) {
+      const int e = picked[k];
+      stiffness[place[k]] += values[e];
+      if (rows[e] - n == columns[e]) diagonal = std::max(diagonal, std::abs(values[e]));
     }
     // Levenberg-Marquardt: a diagonal shift lambda grows until the step stays within
     // the trust region (no point moving more than 1 mm, the scale of the span's bending
@@ -156,7 +199,7 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
     auto largest_motion = [&](const Eigen::VectorXd& step) {
       double largest = 0.0;
       for (int body = 0; body < static_cast<int>(sys.bodies().size()); ++body) {
-        const double size = body >= teeth && body < teeth + pulleys ? 0.1 : pitch;
+        const double size = body >= links && body < links + pulleys ? 0.1 : pitch;
         for (int k = 0; k < 3; ++k) {
           const int i = sys.free_index(body, k);
           if (i >= 0) largest = std::max(largest, std::abs(step[i]) * (k < 2 ? 1.0 : size));
@@ -164,19 +207,12 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
       }
       return largest;
     };
-    const std::size_t base = stiffness.size();
     Eigen::VectorXd step;
     bool solved = false;
     for (double lambda = 1e-9; lambda < 1.0 && !solved; lambda *= 100.0) {
-      stiffness.resize(base);
-      for (int i = 0; i < n; ++i) stiffness.emplace_back(i, i, lambda * diagonal);
-      Eigen::SparseMatrix<double> K(n, n);
-      K.setFromTriplets(stiffness.begin(), stiffness.end());
-      Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
-      lu.compute(K);
-      if (lu.info() != Eigen::Success) continue;
-      step = lu.solve(Eigen::Map<Eigen::VectorXd>(force.data(), n));
-      if (lu.info() != Eigen::Success || !step.allFinite()) continue;
+      std::copy(stiffness.begin(), stiffness.end(), K.valuePtr());
+      for (int i = 0; i < n; ++i) K.valuePtr()[diagonal_place[i]] += lambda * diagonal;
+      if (!solve(step) || !step.allFinite()) continue;
       solved = largest_motion(step) <= 1e-3;
     }
     if (step.size() != n) break;
@@ -565,7 +601,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     }
     for (int j = 0; j < P; ++j) {
       const PulleySpec& p = spec.pulleys[j];
-      Body& body = bodies[N + j];
+      Body& body = bodies[m.pulley_body(j)];
       body.name = p.name;
       body.mass_kg = 1.0;  // centre prescribed: the mass does not enter
       body.inertia_kg_m2 = p.inertia_kg_m2;
@@ -600,7 +636,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
         m.contact_link.push_back(k);
         m.contact_pulley.push_back(j);
         elements.push_back(std::make_unique<ToothPulleyContact>(
-            m.link_body(k), N + j, m.link_geometry[s], g, contact_law));
+            m.link_body(k), m.pulley_body(j), m.link_geometry[s], g, contact_law));
       }
     }
     m.first_load = static_cast<int>(elements.size());
@@ -610,7 +646,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
         continue;
       }
       elements.push_back(std::make_unique<AppliedTorque>(
-          N + j,
+          m.pulley_body(j),
           load_law(m.pulley_phase_rad[j], m.pulley_sense[j], p.load_torque_n_m, p.load_harmonics)));
     }
     return std::make_unique<MultibodySystem>(std::move(bodies), std::move(elements));
@@ -649,7 +685,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
       }
     }
     for (int j = 0; j < P; ++j) {
-      const int idx = sys.free_index(N + j, 2);
+      const int idx = sys.free_index(m.pulley_body(j), 2);
       if (idx < 0) continue;
       const PulleySpec& p = spec.pulleys[j];
       // A meshing pulley turns one groove per chord passing; a plain one rolls.
@@ -676,7 +712,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     // a free idler's turning have no stiffness inside the backlash, and Newton wanders).
     double tension_now = 0.0;
     for (int round = 0; round < kSettleRounds; ++round) {
-      m.static_relaxation = relax_to_equilibrium(*sys, static_y, N, P, belt.pitch_m);
+      m.static_relaxation = relax_to_equilibrium(*sys, static_y, NL, P, belt.pitch_m, land);
       const double next = mean_span_tension(*sys, static_y, at, m.placement);
       const bool settled = std::abs(next - tension_now) <= kSettleTolerance * next;
       tension_now = next;

@@ -75,6 +75,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   // The contact elements: [first_contact, contacts_end), each of one chain link (of the
   // tooth link / L) with one pulley.
   const int L = model.links_per_pitch;
+  if (L > 1) r.link_state.reserve(static_cast<std::size_t>(samples) * N * L * 6);
   const int contacts_end = model.first_contact + static_cast<int>(model.contact_link.size());
   auto tooth_of = [&](int e) { return model.contact_link[e - model.first_contact] / L; };
   auto pulley_of = [&](int e) { return model.contact_pulley[e - model.first_contact]; };
@@ -144,8 +145,13 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     double z[kElementInputs], f[6], normals[ToothPulleyContact::kMaxPoints];
     for (int i = 0; i < N; ++i) {
       double q[3], u[3];
-      sys.body_state(i, t, ys, q, u);
+      sys.body_state(model.tooth_body(i), t, ys, q, u);
       r.tooth_state.insert(r.tooth_state.end(), {q[0], q[1], q[2], u[0], u[1], u[2]});
+    }
+    for (int k = 0; L > 1 && k < N * L; ++k) {
+      double q[3], u[3];
+      sys.body_state(model.link_body(k), t, ys, q, u);
+      r.link_state.insert(r.link_state.end(), {q[0], q[1], q[2], u[0], u[1], u[2]});
     }
     std::vector<double> torque(P, 0.0), hub(2 * P, 0.0);
     const std::size_t first_force = r.contact_force_n.size();
@@ -189,7 +195,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     std::fill(peak_with.begin(), peak_with.end(), std::int8_t{-1});
     for (int j = 0; j < P; ++j) {
       double q[3], u[3];
-      sys.body_state(N + j, t, ys, q, u);
+      sys.body_state(model.pulley_body(j), t, ys, q, u);
       r.pulley_angle_rad.push_back(q[2]);
       r.pulley_speed_rad_per_s.push_back(u[2]);
       r.pulley_torque_n_m.push_back(torque[j]);

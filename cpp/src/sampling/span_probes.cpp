@@ -55,7 +55,16 @@ double cubic(const double* x, const double* y, double x0) {
 void sample_lines(std::vector<SpanProbes>& lines, const ElementGeometry& element, int teeth,
                   const std::vector<double>& time_s, const std::vector<double>& tooth_state,
                   const std::vector<double>& analysis_frequencies_hz) {
-  const int N = teeth;
+  sample_lines(lines, std::vector<ElementGeometry>{element}, teeth, time_s, tooth_state,
+               analysis_frequencies_hz);
+}
+
+void sample_lines(std::vector<SpanProbes>& lines, const std::vector<ElementGeometry>& links,
+                  int link_count, const std::vector<double>& time_s,
+                  const std::vector<double>& tooth_state,
+                  const std::vector<double>& analysis_frequencies_hz) {
+  const int N = link_count, L = static_cast<int>(links.size());
+  const ElementGeometry& element = links[0];
   const long S = static_cast<long>(time_s.size());
   BELTCORE_DEMAND(static_cast<long>(tooth_state.size()) == S * N * 6, "tooth_state shape");
   for (SpanProbes& line : lines) {
@@ -70,10 +79,12 @@ void sample_lines(std::vector<SpanProbes>& lines, const ElementGeometry& element
     line.displacement_m.assign(S * P, 0.0);
     line.velocity_m_per_s.assign(S * P, 0.0);
   }
-  // Fulcrums in an element's centre-of-mass frame.
-  const double cy = element.centroid_offset_m;
-  const Eigen::Vector2d rear(-0.5 * element.pitch_m + element.fulcrum_offset_m, -cy);
-  const Eigen::Vector2d front(0.5 * element.pitch_m + element.fulcrum_offset_m, -cy);
+  // Fulcrums in each link's centre-of-mass frame.
+  std::vector<Eigen::Vector2d> rear, front;
+  for (const ElementGeometry& g : links) {
+    rear.emplace_back(-0.5 * g.pitch_m + g.fulcrum_offset_m, -g.centroid_offset_m);
+    front.emplace_back(0.5 * g.pitch_m + g.fulcrum_offset_m, -g.centroid_offset_m);
+  }
   std::vector<Eigen::Vector2d> node(N), node_velocity(N);
   std::vector<double> xi, eta, rate;
   for (long k = 0; k < S; ++k) {
@@ -87,8 +98,8 @@ void sample_lines(std::vector<SpanProbes>& lines, const ElementGeometry& element
     };
     for (int i = 0; i < N; ++i) {
       Eigen::Vector2d va, vb;
-      const Eigen::Vector2d a = point(i, front, &va);
-      const Eigen::Vector2d b = point((i + 1) % N, rear, &vb);
+      const Eigen::Vector2d a = point(i, front[i % L], &va);
+      const Eigen::Vector2d b = point((i + 1) % N, rear[(i + 1) % L], &vb);
       node[i] = 0.5 * (a + b);
       node_velocity[i] = 0.5 * (va + vb);
     }
@@ -163,8 +174,14 @@ void check_sampling(const BeltModel& model) {
 
 std::vector<SpanProbes> sample_spans(const BeltModel& model, const SimulationResult& result) {
   std::vector<SpanProbes> lines = span_lines(model);
-  sample_lines(lines, model.element, model.teeth, result.time_s, result.tooth_state,
-               model.spec.acoustics.analysis_frequencies_hz);
+  if (model.links_per_pitch > 1) {
+    BELTCORE_DEMAND(!result.link_state.empty(), "a land-resolved belt's link states");
+    sample_lines(lines, model.link_geometry, model.teeth * model.links_per_pitch, result.time_s,
+                 result.link_state, model.spec.acoustics.analysis_frequencies_hz);
+  } else {
+    sample_lines(lines, model.element, model.teeth, result.time_s, result.tooth_state,
+                 model.spec.acoustics.analysis_frequencies_hz);
+  }
   return lines;
 }
 

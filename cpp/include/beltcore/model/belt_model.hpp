@@ -8,10 +8,11 @@
 /// width b and then land_segments segments of the land (link_sections()). Link k of the
 /// chain is link k mod L of pitch k / L.
 ///
-/// Bodies: the teeth (each pitch's link 0) 0..N-1 (free x, y, theta), then the pulleys
-/// N..N+P-1 on fixed centres (the solved layout), their rotation prescribed when
-/// speed-driven and free (with inertia) otherwise, then the other links of each pitch
-/// (link_body()). Elements, in this order: N L cord joints (link k's front point to link
+/// Bodies: the links 0..N L-1 in the chain's order (free x, y, theta; tooth i is link i L),
+/// so that the iteration matrix keeps the chain's block-tridiagonal form
+/// (integrator/chain_factor.hpp), then the pulleys N L..N L+P-1 on fixed centres (the
+/// solved layout), their rotation prescribed when speed-driven and free (with inertia)
+/// otherwise. Elements, in this order: N L cord joints (link k's front point to link
 /// k+1's rear, zero-length isotropic spring EA L / p: a stiff penalty revolute whose
 /// stiffness is the cord's own over its share of the pitch), N L bending springs, the
 /// link-pulley contacts (contact_link, contact_pulley), then the load torques.
@@ -88,12 +89,11 @@ struct BeltModel {
   std::vector<double> yp0;  ///< initial derivatives (consistent)
 
   /// Body index of pulley j.
-  int pulley_body(int j) const { return teeth + j; }
+  int pulley_body(int j) const { return teeth * links_per_pitch + j; }
   /// Body index of chain link k (0..N L - 1).
-  int link_body(int k) const {
-    const int i = k / links_per_pitch, s = k % links_per_pitch;
-    return s == 0 ? i : teeth + pulleys + i * (links_per_pitch - 1) + s - 1;
-  }
+  int link_body(int k) const { return k; }
+  /// Body index of tooth i (0..N - 1).
+  int tooth_body(int i) const { return i * links_per_pitch; }
   /// The contact element of tooth i with pulley j.
   const ToothPulleyContact& contact(int i, int j) const;
 };
@@ -144,10 +144,14 @@ void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>&
 
 /// Moves the free coordinates of y (positions; velocities are zeroed) to the static
 /// equilibrium of `sys` at t = 0 by Newton iterations on the element stiffness, at most
-/// kRelaxIterations. Bodies teeth..teeth+pulleys-1 are pulleys, the others belt links no
-/// longer than the pitch (m).
-RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int teeth,
-                                 int pulleys, double pitch);
+/// kRelaxIterations. Bodies 0..links-1 are belt links no longer than the pitch (m), the
+/// next `pulleys` the pulleys. `chain_blocks`: the Newton steps by the chain's 3 x 3 blocks
+/// (integrator/chain_factor.hpp: the land-resolved paper-layout-3 settles in 0.32 s, in 2.7 s
+/// by sparse LU) rather than by a general sparse LU, which the paper's chain keeps: with friction
+/// the equilibrium reached depends on the Newton path (where the contacts stick), so another
+/// solver's rounding moves the paper's pinned results (a tooth load by 3 %).
+RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int links,
+                                 int pulleys, double pitch, bool chain_blocks = false);
 
 /// Mean cord tension over the joints on free spans (the first elements are the joints, one
 /// after each of the placement's fulcrums), N.

@@ -22,6 +22,10 @@ struct SimulationResult {
   std::vector<double> time_s;  ///< (samples)
   /// (samples x teeth x 6): centre of mass x, y (m), rotation (rad), vx, vy (m/s), omega.
   std::vector<double> tooth_state;
+  /// (samples x links x 6) the same for every link of the land-resolved belt (BeltModel::
+  /// links_per_pitch > 1: the span probes' joints); empty for the paper's chain, whose
+  /// links are its teeth.
+  std::vector<double> link_state;
   /// (samples x teeth x 4) normal contact force by kind (flank, tip, land, back), N.
   std::vector<double> contact_force_n;
   /// (samples x teeth x 4) pulley each force acts with, -1 for none.

@@ -8,7 +8,8 @@
 /// centres as solved). A probe at distance s from the span's start records, at every
 /// output time, the pitch line's transverse displacement from that line and the normal
 /// velocity of the belt material passing it. The pitch line is the chain of joint points
-/// (each the midpoint of two adjacent elements' fulcrums); it is interpolated between the
+/// (each the midpoint of two adjacent elements' fulcrums; of the land-resolved belt, of two
+/// adjacent links' ends); it is interpolated between the
 /// joints passing the probe by the cubic through the four nearest (in the coordinate
 /// along the span), so waves of k pitch < 0.8 are resolved to about 1 %. Positive is
 /// toward the belt's tooth side (left of the running direction). When idlers or
@@ -63,6 +64,14 @@ std::vector<SpanProbes> sample_spans(const BeltModel& model, const SimulationRes
 /// with the model's element geometry; used by sample_spans and by verification.
 void sample_lines(std::vector<SpanProbes>& lines, const ElementGeometry& element, int teeth,
                   const std::vector<double>& time_s, const std::vector<double>& tooth_state,
+                  const std::vector<double>& analysis_frequencies_hz);
+
+/// The same for a chain of `count` links, link k of the geometry links[k mod links.size()]
+/// (the land-resolved belt's, BeltModel::link_geometry), with their states (samples x count
+/// x 6): the joint points are those between consecutive links.
+void sample_lines(std::vector<SpanProbes>& lines, const std::vector<ElementGeometry>& links,
+                  int count, const std::vector<double>& time_s,
+                  const std::vector<double>& tooth_state,
                   const std::vector<double>& analysis_frequencies_hz);
 
 }  // namespace beltcore
