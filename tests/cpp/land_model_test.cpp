@@ -33,6 +33,22 @@ BeltSpec belt_for(const BeltCase& c) {
   return belt;
 }
 
+// A 100-tooth belt on a 22-tooth crank turning at `rpm` and a 48-tooth cam 310 mm above
+// it on a slide that sets 300 N.
+ModelSpec crank_cam(const BeltSpec& belt, double rpm) {
+  ModelSpec spec;
+  spec.belt = belt;
+  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
+  spec.pulleys[0].drive_speed_rad_per_s = rpm * M_PI / 30.0;
+  spec.pulleys[1].mount = MountKind::kSlide;
+  spec.pulleys[1].slide_direction = {0.0, 1.0};
+  spec.pulleys[1].slide_travel_m = 0.05;
+  spec.preload = {300.0, "cam"};
+  spec.contact = testing::default_contact();
+  spec.simulation = testing::default_simulation();
+  return spec;
+}
+
 class BeltModels : public ::testing::TestWithParam<BeltCase> {};
 
 // The mass of one pitch is the belt's mass per length times the pitch, whatever the links.
@@ -133,17 +149,7 @@ TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
 // A 100-tooth loop on a 22-tooth crank and a 48-tooth cam on a slide set to 300 N, at rest
 // over 20 ms: the span tension stays at the preload (the adjuster's aim) within 1 %.
 TEST_P(BeltModels, LoopAtRestHoldsItsPreload) {
-  ModelSpec spec;
-  spec.belt = belt_for(GetParam());
-  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
-  spec.pulleys[0].drive_speed_rad_per_s = 0.0;
-  spec.pulleys[1].mount = MountKind::kSlide;
-  spec.pulleys[1].slide_direction = {0.0, 1.0};
-  spec.pulleys[1].slide_travel_m = 0.05;
-  spec.preload = {300.0, "cam"};
-  spec.contact = testing::default_contact();
-  spec.simulation = testing::default_simulation();
-  auto m = assemble(spec);
+  auto m = assemble(crank_cam(belt_for(GetParam()), 0.0));
   EXPECT_NEAR(m->static_tension_n, 300.0, 300.0 * kPreloadTolerance);
   const SimulationResult r = simulate_window(*m, 0.0, 2e-3, 11);
   const int N = r.teeth;
@@ -205,19 +211,11 @@ double continuous_cord_harmonic_m(double R, int z, double b) {
 // with the land's resolution m), so the check is run without it. Disabled until the
 // difference is explained.
 TEST(LandModel, DISABLED_StringDepartsAsAContinuousCord) {
-  ModelSpec spec;
-  spec.belt = belt_for({BeltModelKind::kLand, 8});
-  spec.belt.bending_stiffness_n_m_per_rad = 0.0;
-  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
-  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
+  BeltSpec belt = belt_for({BeltModelKind::kLand, 8});
+  belt.bending_stiffness_n_m_per_rad = 0.0;
+  belt.bending_damping_n_m_s_per_rad = 0.0;
   const double rpm = 20.0;
-  spec.pulleys[0].drive_speed_rad_per_s = rpm * M_PI / 30.0;
-  spec.pulleys[1].mount = MountKind::kSlide;
-  spec.pulleys[1].slide_direction = {0.0, 1.0};
-  spec.pulleys[1].slide_travel_m = 0.05;
-  spec.preload = {300.0, "cam"};
-  spec.contact = testing::default_contact();
-  spec.simulation = testing::default_simulation();
+  const ModelSpec spec = crank_cam(belt, rpm);
   auto m = assemble(spec);
   const double period = 60.0 / (22.0 * rpm);  // s, one groove
   const long samples = 200;
