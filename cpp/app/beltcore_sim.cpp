@@ -7,7 +7,9 @@
 // Exit status: 0 on success, 2 on bad input or usage (one line "error: ..."), 1 on an
 // internal error.
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -35,6 +37,33 @@ constexpr const char* kUsage =
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// Checks, before any work is done, that an output file can be written at path: its
+// folder exists and takes a new file (tried with the temporary name the writers use).
+void check_output_path(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    throw beltcore::InputError("-o", "is a folder, not a file name", "'" + path.string() + "'");
+  }
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  if (!fs::exists(folder, ec)) {
+    throw beltcore::InputError("-o", "its folder does not exist", "'" + path.string() + "'");
+  }
+  if (!fs::is_directory(folder, ec)) {
+    throw beltcore::InputError("-o", "'" + folder.string() + "' is a file, not a folder");
+  }
+  fs::path probe = path;
+  probe += ".tmp";
+  const bool existed = fs::exists(probe, ec);
+  std::FILE* f = std::fopen(probe.c_str(), "ab");
+  if (f == nullptr) {
+    throw beltcore::InputError(
+        "-o", "cannot write in '" + folder.string() + "' (" + std::strerror(errno) + ")");
+  }
+  std::fclose(f);
+  if (!existed) fs::remove(probe, ec);
+}
 
 // Writes text to path through a temporary name, so no partial file is ever left.
 void write_atomically(const std::filesystem::path& path, const std::string& text) {
@@ -91,6 +120,7 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (!output_path.empty()) check_output_path(output_path);
     std::ifstream in(spec_path, std::ios::binary);
     if (!in) throw beltcore::InputError("", "cannot read the file");
     std::ostringstream text;

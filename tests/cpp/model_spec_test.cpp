@@ -23,14 +23,17 @@ ModelSpec two_pulley() {
   return spec;
 }
 
-std::string message_of(const nlohmann::json& j) {
+// The InputError message of reading a spec from its JSON text, or "no error".
+std::string message_of_text(const std::string& text) {
   try {
-    spec_from_json(j);
+    spec_from_json_text(text);
   } catch (const InputError& e) {
     return e.what();
   }
   return "no error";
 }
+
+std::string message_of(const nlohmann::json& j) { return message_of_text(j.dump()); }
 
 TEST(ModelSpec, JsonRoundTripIsExact) {
   const ModelSpec spec = two_pulley();
@@ -76,6 +79,62 @@ TEST(ModelSpec, InvariantMessages) {
   EXPECT_EQ(message_of(j),
             "preload.adjust: pulley 'cam' is on a fixed mount (give it a slide or an eccentric)");
   EXPECT_THROW(spec_from_json_text("{not json"), InputError);
+}
+
+// The spec's text with the number 12345.678 at `key` replaced by `token`.
+std::string with_token(nlohmann::json j, const nlohmann::json::json_pointer& key,
+                       const std::string& token) {
+  j[key] = 12345.678;
+  std::string text = j.dump();
+  return text.replace(text.find("12345.678"), 9, token);
+}
+
+TEST(ModelSpec, IntegersAreReadAs64BitAndRangeChecked) {
+  nlohmann::json j = spec_to_json(two_pulley());
+  j["belt"]["teeth"] = 4294967412;  // 116 in 32 bits
+  EXPECT_EQ(message_of(j), "belt.teeth: must be <= 10000 (got 4294967412)");
+  j["belt"]["teeth"] = std::int64_t{-1099511627776};
+  EXPECT_EQ(message_of(j), "belt.teeth: must be >= 3 (got -1099511627776)");
+  j = spec_to_json(two_pulley());
+  j["pulley"][0]["teeth"] = std::uint64_t{18446744073709551615u};
+  EXPECT_EQ(message_of(j), "pulley[0].teeth: must be <= 10000 (got 18446744073709551615)");
+  j["pulley"][0]["teeth"] = 1000000000000;
+  EXPECT_EQ(message_of(j), "pulley[0].teeth: must be <= 10000 (got 1000000000000)");
+  j = spec_to_json(two_pulley());
+  j["pulley"][0]["drive_harmonics"] = {
+      {{"order", 4294967298}, {"amplitude_rad_per_s", 1.0}, {"phase_rad", 0.0}}};
+  EXPECT_EQ(message_of(j), "pulley[0].drive_harmonics[0].order: must be <= 1000 (got 4294967298)");
+  j = spec_to_json(two_pulley());
+  j["simulation"]["max_order"] = 4294967298;
+  EXPECT_EQ(message_of(j), "simulation.max_order: must be in 1..5 (got 4294967298)");
+}
+
+TEST(ModelSpec, NonFiniteNumbersNameTheirKey) {
+  const nlohmann::json j = spec_to_json(two_pulley());
+  using P = nlohmann::json::json_pointer;
+  EXPECT_EQ(message_of_text(with_token(j, P("/belt/pitch_m"), "Infinity")),
+            "belt.pitch_m: must be finite (got Infinity)");
+  EXPECT_EQ(message_of_text(with_token(j, P("/belt/pitch_m"), "1e400")),
+            "belt.pitch_m: must be finite (got 1e400)");
+  EXPECT_EQ(message_of_text(with_token(j, P("/belt/pitch_m"), "1" + std::string(400, '0'))),
+            "belt.pitch_m: must be finite (got 1" + std::string(400, '0') + ")");
+  EXPECT_EQ(message_of_text(with_token(j, P("/pulley/1/load_torque_n_m"), "NaN")),
+            "pulley[1].load_torque_n_m: must be finite (got NaN)");
+  EXPECT_EQ(message_of_text(with_token(j, P("/preload/tension_n"), "-Infinity")),
+            "preload.tension_n: must be finite (got -Infinity)");
+  EXPECT_EQ(message_of_text(with_token(j, P("/pulley/0/center_m/0"), "NaN")),
+            "pulley[0].center_m: must be an array of two finite numbers [x, y] (got [NaN,0.0])");
+  // The same words inside a string are left alone.
+  nlohmann::json named = j;
+  named["pulley"][1]["name"] = "NaN Infinity";
+  EXPECT_EQ(message_of_text(named.dump()), "no error");
+}
+
+TEST(ModelSpec, NamesWithoutControlCharacters) {
+  nlohmann::json j = spec_to_json(two_pulley());
+  j["pulley"][0]["name"] = std::string("cr\0ank", 6);
+  EXPECT_EQ(message_of(j),
+            "pulley[0].name: must not contain control characters (got 'cr\\x00ank')");
 }
 
 }  // namespace

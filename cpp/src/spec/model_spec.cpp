@@ -1,6 +1,10 @@
 #include "beltcore/spec/model_spec.hpp"
 
+#include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -11,6 +15,72 @@ namespace beltcore {
 using nlohmann::json;
 
 namespace {
+
+// A number JSON cannot hold (NaN, Infinity, -Infinity, 1e400) is carried through the parse
+// as a string with this prefix and the text as written, so the reader can name its key.
+constexpr const char* kNonFinite = "\x01non-finite:";
+
+bool is_non_finite(const json& value) {
+  return value.is_string() && value.get_ref<const std::string&>().rfind(kNonFinite, 0) == 0;
+}
+
+// A value as an error message shows it: JSON text, non-finite numbers as written.
+std::string show(const json& value) {
+  if (is_non_finite(value)) {
+    return value.get_ref<const std::string&>().substr(std::char_traits<char>::length(kNonFinite));
+  }
+  if (value.is_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < value.size(); ++i) out += (i ? "," : "") + show(value[i]);
+    return out + "]";
+  }
+  return value.dump();
+}
+
+// JSON text with each non-finite number outside strings replaced by a kNonFinite string.
+std::string mark_non_finite(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size();) {
+    const char c = text[i];
+    if (in_string) {
+      out += c;
+      if (c == '\\' && i + 1 < text.size()) {
+        out += text[++i];
+      } else if (c == '"') {
+        in_string = false;
+      }
+      ++i;
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+      out += c;
+      ++i;
+      continue;
+    }
+    // A token: NaN, Infinity, -Infinity, or a number that overflows a double.
+    std::size_t end = i;
+    while (end < text.size() && (std::isalnum(static_cast<unsigned char>(text[end])) ||
+                                 text[end] == '-' || text[end] == '+' || text[end] == '.')) {
+      ++end;
+    }
+    if (end == i) {
+      out += c;
+      ++i;
+      continue;
+    }
+    const std::string token = text.substr(i, end - i);
+    bool non_finite = token == "NaN" || token == "Infinity" || token == "-Infinity";
+    if (!non_finite && (std::isdigit(static_cast<unsigned char>(token[0])) || token[0] == '-')) {
+      non_finite = !std::isfinite(std::strtod(token.c_str(), nullptr));
+    }
+    out += non_finite ? json(kNonFinite + token).dump() : token;
+    i = end;
+  }
+  return out;
+}
 
 // Reads one JSON object strictly: every key asked for must be present with the right
 // type, and finish() rejects keys nobody asked for.
@@ -30,21 +100,33 @@ class ObjectReader {
 
   double number(const std::string& key) {
     const json& value = at(key);
+    if (is_non_finite(value)) throw InputError(key_path(key), "must be finite", show(value));
     if (!value.is_number()) throw InputError(key_path(key), "must be a number", value.dump());
     double x = value.get<double>();
-    if (!std::isfinite(x)) throw InputError(key_path(key), "must be finite", value.dump());
+    if (!std::isfinite(x)) throw InputError(key_path(key), "must be finite", format_number(x));
     return x;
   }
   std::optional<double> optional_number(const std::string& key) {
     if (at(key).is_null()) return std::nullopt;
     return number(key);
   }
-  int integer(const std::string& key) {
+  // An integer in [lo, hi], read as 64-bit so that no value wraps into the range.
+  int integer(const std::string& key, int lo, int hi, const std::string& range = "") {
     const json& value = at(key);
     if (!value.is_number_integer()) {
-      throw InputError(key_path(key), "must be an integer", value.dump());
+      throw InputError(key_path(key), "must be an integer", show(value));
     }
-    return value.get<int>();
+    const bool too_large = value.is_number_unsigned()
+                               ? value.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
+                               : value.get<std::int64_t>() > hi;
+    const bool too_small = !value.is_number_unsigned() && value.get<std::int64_t>() < lo;
+    if (too_large || too_small) {
+      const std::string rule = !range.empty() ? range
+                               : too_large    ? "must be <= " + std::to_string(hi)
+                                              : "must be >= " + std::to_string(lo);
+      throw InputError(key_path(key), rule, value.dump());
+    }
+    return static_cast<int>(value.get<std::int64_t>());
   }
   std::string text(const std::string& key) {
     const json& value = at(key);
@@ -53,6 +135,10 @@ class ObjectReader {
   }
   Eigen::Vector2d vec2(const std::string& key) {
     const json& value = at(key);
+    if (value.is_array() && value.size() == 2 &&
+        (is_non_finite(value[0]) || is_non_finite(value[1]))) {
+      throw InputError(key_path(key), "must be an array of two finite numbers [x, y]", show(value));
+    }
     if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number()) {
       throw InputError(key_path(key), "must be an array of two numbers [x, y]", value.dump());
     }
@@ -67,7 +153,7 @@ class ObjectReader {
     std::vector<double> out;
     for (const json& x : value) {
       if (!x.is_number() || !std::isfinite(x.get<double>())) {
-        throw InputError(key_path(key), "must be an array of finite numbers", value.dump());
+        throw InputError(key_path(key), "must be an array of finite numbers", show(value));
       }
       out.push_back(x.get<double>());
     }
@@ -125,7 +211,7 @@ std::vector<Harmonic> harmonics(const json& list, const std::string& path,
   for (std::size_t i = 0; i < list.size(); ++i) {
     ObjectReader r(list[i], path + "[" + std::to_string(i) + "]");
     Harmonic h;
-    h.order = r.integer("order");
+    h.order = r.integer("order", 1, kMaxHarmonicOrder);
     h.amplitude = r.number(amplitude_key);
     h.phase_rad = r.number("phase_rad");
     r.finish();
@@ -149,11 +235,34 @@ void require_non_negative(const std::string& key, double value) {
   if (!(value >= 0.0)) throw InputError(key, "must be >= 0", format_number(value));
 }
 
+// A name is shown in reports and stored in HDF5 attributes: printable text only. The
+// message shows a control character as \xNN.
+void require_printable(const std::string& key, const std::string& name) {
+  bool printable = true;
+  std::string shown;
+  for (const char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof escaped, "\\x%02x", u);
+      shown += escaped;
+      printable = false;
+    } else {
+      shown += c;
+    }
+  }
+  if (!printable) throw InputError(key, "must not contain control characters", "'" + shown + "'");
+}
+
 }  // namespace
 
 void validate(const ModelSpec& spec) {
   const BeltSpec& belt = spec.belt;
   if (belt.teeth < 3) throw InputError("belt.teeth", "must be >= 3", std::to_string(belt.teeth));
+  if (belt.teeth > kMaxTeeth) {
+    throw InputError("belt.teeth", "must be <= " + std::to_string(kMaxTeeth),
+                     std::to_string(belt.teeth));
+  }
   require_positive("belt.pitch_m", belt.pitch_m);
   require_positive("belt.width_m", belt.width_m);
   require_positive("belt.tooth_height_m", belt.tooth_height_m);
@@ -186,10 +295,15 @@ void validate(const ModelSpec& spec) {
     const PulleySpec& p = spec.pulleys[i];
     const std::string at = "pulley[" + std::to_string(i) + "]";
     if (p.name.empty()) throw InputError(at + ".name", "must not be empty", "''");
+    require_printable(at + ".name", p.name);
     if (!names.insert(p.name).second) {
       throw InputError(at + ".name", "must be unique", "'" + p.name + "'");
     }
     if (p.teeth < 0) throw InputError(at + ".teeth", "must be >= 0", std::to_string(p.teeth));
+    if (p.teeth > kMaxTeeth) {
+      throw InputError(at + ".teeth", "must be <= " + std::to_string(kMaxTeeth),
+                       std::to_string(p.teeth));
+    }
     if (p.toothed()) {
       if (p.teeth < 6) {
         throw InputError(at + ".teeth", "a toothed pulley needs at least 6 teeth",
@@ -234,6 +348,10 @@ void validate(const ModelSpec& spec) {
         const std::string hk = at + "." + which + "[" + std::to_string(h) + "]";
         if (list[h].order < 1) {
           throw InputError(hk + ".order", "must be >= 1", std::to_string(list[h].order));
+        }
+        if (list[h].order > kMaxHarmonicOrder) {
+          throw InputError(hk + ".order", "must be <= " + std::to_string(kMaxHarmonicOrder),
+                           std::to_string(list[h].order));
         }
         if (!std::isfinite(list[h].amplitude) || !std::isfinite(list[h].phase_rad)) {
           throw InputError(hk, "amplitude and phase must be finite");
@@ -342,7 +460,7 @@ ModelSpec spec_from_json(const json& root) {
   ObjectReader top(root, "");
 
   ObjectReader belt(top.at("belt"), "belt");
-  spec.belt.teeth = belt.integer("teeth");
+  spec.belt.teeth = belt.integer("teeth", 3, kMaxTeeth);
   spec.belt.pitch_m = belt.number("pitch_m");
   spec.belt.width_m = belt.number("width_m");
   spec.belt.tooth_height_m = belt.number("tooth_height_m");
@@ -364,7 +482,7 @@ ModelSpec spec_from_json(const json& root) {
     ObjectReader r(pulleys[i], "pulley[" + std::to_string(i) + "]");
     PulleySpec p;
     p.name = r.text("name");
-    p.teeth = r.integer("teeth");
+    p.teeth = r.integer("teeth", 0, kMaxTeeth);
     p.diameter_m = r.number("diameter_m");
     p.side = parse_enum(r.key_path("side"), r.text("side"), kSides);
     p.center_m = r.vec2("center_m");
@@ -411,7 +529,7 @@ ModelSpec spec_from_json(const json& root) {
   sim.relative_tolerance = simulation.number("relative_tolerance");
   sim.absolute_tolerance_m = simulation.number("absolute_tolerance_m");
   sim.velocity_tolerance_m_per_s = simulation.number("velocity_tolerance_m_per_s");
-  sim.max_order = simulation.integer("max_order");
+  sim.max_order = simulation.integer("max_order", 1, 5, "must be in 1..5");
   sim.max_step_s = simulation.number("max_step_s");
   sim.jacobian_cj_change = simulation.number("jacobian_cj_change");
   sim.min_step_growth = simulation.number("min_step_growth");
@@ -435,8 +553,8 @@ ModelSpec spec_from_json(const json& root) {
 ModelSpec spec_from_json_text(const std::string& text) {
   json root;
   try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
+    root = json::parse(mark_non_finite(text));
+  } catch (const json::exception& e) {  // a syntax error, or an integer past a double's range
     throw InputError("", std::string("model spec is not valid JSON: ") + e.what());
   }
   return spec_from_json(root);

@@ -16,12 +16,18 @@
 
 namespace beltcore {
 
+/// Most teeth a belt or a toothed pulley may have: far beyond any timing belt drive, and
+/// the integer range the spec reader accepts (the configuration's MAX_TEETH).
+inline constexpr int kMaxTeeth = 10000;
+/// Highest order of a drive or load harmonic (the configuration's MAX_HARMONIC_ORDER).
+inline constexpr int kMaxHarmonicOrder = 1000;
+
 /// Tooth profile families. Only the parabolic one (paper Table 1) has mass properties.
 enum class ToothProfile { kParabolic };
 
 /// The belt: cross-section and cord. JSON object "belt".
 struct BeltSpec {
-  int teeth = 0;                ///< number of belt teeth (> 2)
+  int teeth = 0;                ///< number of belt teeth, 3..kMaxTeeth
   double pitch_m = 0.0;         ///< tooth pitch on the pitch (cord) line, m
   double width_m = 0.0;         ///< belt width, m
   double tooth_height_m = 0.0;  ///< tooth height from land to tip, m
@@ -44,7 +50,7 @@ struct BeltSpec {
 /// One harmonic of a drive or load, in the pulley's own rotation angle theta:
 /// amplitude cos(order theta + phase).
 struct Harmonic {
-  int order = 1;           ///< 1..
+  int order = 1;           ///< 1..kMaxHarmonicOrder
   double amplitude = 0.0;  ///< rad/s for a speed drive, N m for a load torque
   double phase_rad = 0.0;
 };
@@ -57,7 +63,7 @@ enum class MountKind { kFixed, kSlide, kEccentric };
 
 /// A pulley, idler or sprocket. JSON array "pulley", in the order the belt runs.
 struct PulleySpec {
-  std::string name;         ///< unique name
+  std::string name;         ///< unique name, without control characters
   int teeth = 0;            ///< grooves of a toothed pulley; 0 for a plain one
   double diameter_m = 0.0;  ///< plain pulley outer diameter, m (0 if toothed)
   PulleySide side = PulleySide::kTeeth;
@@ -160,8 +166,10 @@ int find_pulley(const ModelSpec& spec, const std::string& name);
 int driver_index(const ModelSpec& spec);
 
 /// Parses a spec from JSON and validates it. Unknown and missing keys are errors
-/// (InputError with the key path).
+/// (InputError with the key path); integers are read as 64-bit and range-checked.
 ModelSpec spec_from_json(const nlohmann::json& json);
+/// spec_from_json on JSON text. The non-JSON numbers NaN, Infinity and -Infinity, and
+/// numbers too large for a double (1e400), are refused naming their key ("must be finite").
 ModelSpec spec_from_json_text(const std::string& text);
 
 /// Serialises a spec to JSON (the inverse of spec_from_json).
