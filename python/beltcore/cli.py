@@ -17,19 +17,33 @@ from typing import Any
 import tomllib
 
 from beltcore import __version__
-from beltcore.config import builtin_layouts, load_config, read_config_text, resolve_spec
-from beltcore.errors import ConfigError, from_core
-from beltcore.files import write_text_atomically
+from beltcore.config import (
+    MAX_COORDINATE_MM,
+    MAX_FREQUENCY_HZ,
+    MAX_HARMONIC_ORDER,
+    builtin_layouts,
+    load_config,
+    read_config_text,
+    resolve_spec,
+)
+from beltcore.errors import ConfigError, from_core, show_value
+from beltcore.files import check_output_folder, write_text_atomically
 
 DEFAULT_LAYOUT = "paper-layout-3"
 
 
-def _output_path(value: str) -> Path:
+def _output_path(value: str, key: str = "-o", made: Path | None = None) -> Path:
+    """An output file's path, checked before any work: not a folder, and in a folder that
+    exists (or is `made`, the command's output folder) and takes a new file."""
     path = Path(value)
     if path.is_dir():
-        raise ConfigError(value, "-o", "is a folder, not a file name")
-    if not (path.parent if str(path.parent) else Path(".")).is_dir():
-        raise ConfigError(value, "-o", "its folder does not exist")
+        raise ConfigError(value, key, "is a folder, not a file name")
+    folder = path.parent if str(path.parent) else Path(".")
+    if made is not None and folder.resolve() == made.resolve():
+        return path
+    check_output_folder(folder, value, key)  # a file in the way, or no room for a new one
+    if not folder.is_dir():
+        raise ConfigError(value, key, "its folder does not exist")
     return path
 
 
@@ -48,14 +62,15 @@ def cmd_check(args: argparse.Namespace) -> int:
 def cmd_spec(args: argparse.Namespace) -> int:
     from beltcore import _core
 
+    output = _output_path(args.output) if args.output else None
     config = load_config(args.config)
-    spec = resolve_spec(config)
+    spec = resolve_spec(config, str(args.config))
     try:
         text = json.dumps(json.loads(_core.normalize_spec(json.dumps(spec))), indent=2) + "\n"
     except _core.InputError as exc:
         raise from_core(exc, str(args.config)) from None
-    if args.output:
-        write_text_atomically(_output_path(args.output), text)
+    if output:
+        write_text_atomically(output, text)
         print(f"wrote {args.output}", file=sys.stderr)
     else:
         sys.stdout.write(text)
@@ -66,15 +81,19 @@ def cmd_tension(args: argparse.Namespace) -> int:
     from beltcore import _core
 
     checks = [
-        ("--span-length-mm", args.span_length_mm),
-        ("--frequency-hz", args.frequency_hz),
-        ("--mass-per-length-kg-per-m", args.mass_per_length_kg_per_m),
+        ("--span-length-mm", args.span_length_mm, MAX_COORDINATE_MM),
+        ("--frequency-hz", args.frequency_hz, MAX_FREQUENCY_HZ),
+        ("--mass-per-length-kg-per-m", args.mass_per_length_kg_per_m, 100.0),
     ]
-    for flag, value in checks:
+    for flag, value, limit in checks:
         if not (value > 0 and value < float("inf")):
             raise ConfigError("tension", flag, "must be a finite number > 0", value)
+        if value > limit:
+            raise ConfigError("tension", flag, f"must be <= {show_value(limit)}", value)
     if args.mode < 1:
         raise ConfigError("tension", "--mode", "must be >= 1", args.mode)
+    if args.mode > MAX_HARMONIC_ORDER:
+        raise ConfigError("tension", "--mode", f"must be <= {MAX_HARMONIC_ORDER}", args.mode)
     tension = _core.string_tension_from_frequency(
         args.span_length_mm * 1e-3, args.frequency_hz, args.mass_per_length_kg_per_m, args.mode
     )
@@ -266,9 +285,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     from beltcore.layout import check_layout
     from beltcore.simulation import simulate, summarize
 
-    out_dir = Path(args.output)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ConfigError(args.output, "-o", "is a file, not a folder")
+    out_dir = _out_dir(args.output)
+    if args.summary_json:
+        _output_path(args.summary_json, "--summary-json", made=out_dir)
     report = run_writes_report(args)
     config_name = args.config if args.config is not None else DEFAULT_LAYOUT
     _check_rerun_budget(args, str(config_name))
@@ -308,9 +327,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
     result.config_toml = read_config_text(config_name)[1]
-    out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "results.h5"
-    result.save(path)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        result.save(path)
+    except OSError as exc:
+        raise ConfigError(args.output, "-o", f"cannot write results.h5: {exc.strerror}") from None
     print(f"wrote {path}", file=sys.stderr)
     summary = summarize(result, layout, target_n=target)
     sound = None
@@ -320,7 +342,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         sound = sound_power(result, source=str(config_name))
         summary["acoustics"] = sound.summary()
     if args.summary_json:
-        write_text_atomically(_output_path(args.summary_json), json.dumps(summary, indent=2) + "\n")
+        write_text_atomically(
+            _output_path(args.summary_json, "--summary-json"), json.dumps(summary, indent=2) + "\n"
+        )
     if not args.quiet:
         print(_format_summary(summary, str(config_name)))
     if report:
@@ -346,7 +370,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         result = load_result(source)
     except (OSError, KeyError) as exc:
         raise ConfigError(args.results, "", f"not a beltcore results file ({exc})") from None
-    html_path = _output_path(args.output) if args.output else source.parent / "report.html"
+    if args.output:
+        html_path = _output_path(args.output)
+    else:
+        html_path = source.parent / "report.html"
+        check_output_folder(html_path.parent, str(html_path), "-o")
     if html_path.suffix not in (".html", ".htm"):
         raise ConfigError(str(html_path), "-o", "the report's file name must end in .html")
     config = load_config(args.config) if args.config else None
@@ -391,9 +419,12 @@ def _progress_bar(quiet: bool, desc: str, unit: str = "case"):
 
 
 def _out_dir(value: str) -> Path:
+    """An output folder, checked before any work: a folder, or one that can be made, that
+    takes a new file."""
     path = Path(value)
     if path.exists() and not path.is_dir():
         raise ConfigError(value, "-o", "is a file, not a folder")
+    check_output_folder(path, value, "-o")
     return path
 
 

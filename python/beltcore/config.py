@@ -23,45 +23,77 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from beltcore import layouts
 from beltcore.errors import ConfigError, show_value
 
-Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+# Upper bounds for values that have no physical one of their own: far beyond any timing
+# belt drive, low enough that no product of them overflows. Every number is also finite
+# (allow_inf_nan=False below).
+MAX_TEETH = 10_000  # a belt or a pulley; the C++ spec reader's kMaxTeeth
+MAX_HARMONIC_ORDER = 1_000  # the C++ spec reader's kMaxHarmonicOrder
+MAX_COORDINATE_MM = 1.0e5  # 100 m from the drive's origin
+MAX_LENGTH_MM = 1.0e4  # a pulley diameter, a slide's travel
+MAX_SECTION_MM = 100.0  # belt pitch, tooth and section sizes
+MAX_SPEED_RPM = 1.0e5
+MAX_TORQUE_NM = 1.0e6
+MAX_TENSION_N = 1.0e6
+MAX_STIFFNESS = 1.0e12  # contact stiffnesses N/m, cord stiffness N
+MAX_DAMPING = 1.0e6  # dampings and the bending stiffness, in each key's own unit
+MAX_FREQUENCY_HZ = 1.0e6
+MAX_REVOLUTIONS = 1.0e6
+
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE_MM, le=MAX_COORDINATE_MM)]
+Vec2 = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
+# A name is shown in reports and stored in HDF5 attributes: printable text only.
+_CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f]")
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=False, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=False, frozen=True, allow_inf_nan=False)
 
 
 class BeltConfig(_Strict):
     """``[belt]``: the belt's section and cord."""
 
-    teeth: int = Field(gt=2, description="Number of belt teeth (required).")
+    teeth: int = Field(gt=2, le=MAX_TEETH, description="Number of belt teeth (required).")
     pitch_mm: float = Field(
-        gt=0, description="Tooth pitch on the pitch (cord) line, mm (required)."
+        gt=0, le=MAX_SECTION_MM, description="Tooth pitch on the pitch (cord) line, mm (required)."
     )
-    width_mm: float = Field(25.0, gt=0, description="Belt width, mm. Paper Table 1: 25 mm.")
+    width_mm: float = Field(
+        25.0, gt=0, le=1000.0, description="Belt width, mm. Paper Table 1: 25 mm."
+    )
     tooth_height_mm: float = Field(
-        3.5, gt=0, description="Tooth height from land to tip, mm. Paper Table 1: 3.5 mm."
+        3.5,
+        gt=0,
+        le=MAX_SECTION_MM,
+        description="Tooth height from land to tip, mm. Paper Table 1: 3.5 mm.",
     )
     tooth_width_mm: float = Field(
-        3.0, gt=0, description="Tooth width at its root, mm. Paper Table 1: 3 mm."
+        3.0,
+        gt=0,
+        le=MAX_SECTION_MM,
+        description="Tooth width at its root, mm. Paper Table 1: 3 mm.",
     )
     profile: Literal["parabolic"] = Field(
         "parabolic", description="Tooth profile. Paper Table 1: parabolic."
     )
     mass_per_length_kg_per_m: float = Field(
-        0.12, gt=0, description="Belt mass per metre, kg/m. Estimate (range 0.10-0.14)."
+        0.12, gt=0, le=100.0, description="Belt mass per metre, kg/m. Estimate (range 0.10-0.14)."
     )
     cord_stiffness_n: float = Field(
-        4.0e5, gt=0, description="Cord axial stiffness EA, N per unit strain. Estimate (2e5-6e5)."
+        4.0e5,
+        gt=0,
+        le=MAX_STIFFNESS,
+        description="Cord axial stiffness EA, N per unit strain. Estimate (2e5-6e5).",
     )
     pitch_line_to_back_mm: float = Field(
         1.3,
         gt=0,
+        le=MAX_SECTION_MM,
         description="Cord (pitch) line to belt back, mm: a back-side pulley of radius r "
         "carries the pitch line at r + this.",
     )
     pitch_line_differential_mm: float = Field(
         0.686,
         gt=0,
+        le=MAX_SECTION_MM,
         description="PLD, pitch line to belt land, mm: a toothed pulley's outside diameter "
         "is its pitch diameter minus 2 PLD.",
     )
@@ -69,18 +101,21 @@ class BeltConfig(_Strict):
     bending_stiffness_nmm_per_deg: float = Field(
         17.3,
         ge=0,
+        le=MAX_DAMPING,
         description="Rotational stiffness at each fulcrum (paper: bending stiffness), N mm/deg. "
         "Paper Table 6: 17.3 (= 0.99 N m/rad).",
     )
     bending_damping_nmms_per_deg: float = Field(
         0.05,
         ge=0,
+        le=MAX_DAMPING,
         description="Rotational damping at each fulcrum (paper: bending damping), N mm s/deg. "
         "Paper Table 6: 0.05.",
     )
     cord_damping_ns_per_m: float = Field(
         20.0,
         ge=0,
+        le=MAX_DAMPING,
         description="Cord damping at each fulcrum, N s/m. Estimate: about 5 % of critical "
         "for one element on its cord stiffness EA / pitch.",
     )
@@ -106,23 +141,33 @@ class BeltConfig(_Strict):
 class SpeedHarmonic(_Strict):
     """One speed fluctuation: amplitude_rpm cos(order theta + phase), theta the pulley angle."""
 
-    order: int = Field(ge=1, description="Order in the pulley's own rotation (required).")
-    amplitude_rpm: float = Field(description="Speed amplitude, r/min (required).")
+    order: int = Field(
+        ge=1, le=MAX_HARMONIC_ORDER, description="Order in the pulley's own rotation (required)."
+    )
+    amplitude_rpm: float = Field(
+        ge=-MAX_SPEED_RPM, le=MAX_SPEED_RPM, description="Speed amplitude, r/min (required)."
+    )
     phase_deg: float = Field(0.0, description="Phase, deg.")
 
 
 class TorqueHarmonic(_Strict):
     """One torque fluctuation: amplitude_nm cos(order theta + phase), theta the pulley angle."""
 
-    order: int = Field(ge=1, description="Order in the pulley's own rotation (required).")
-    amplitude_nm: float = Field(description="Torque amplitude, N m (required).")
+    order: int = Field(
+        ge=1, le=MAX_HARMONIC_ORDER, description="Order in the pulley's own rotation (required)."
+    )
+    amplitude_nm: float = Field(
+        ge=-MAX_TORQUE_NM, le=MAX_TORQUE_NM, description="Torque amplitude, N m (required)."
+    )
     phase_deg: float = Field(0.0, description="Phase, deg.")
 
 
 class DriveConfig(_Strict):
     """``drive = { speed_rpm = ... }``: the pulley is driven at a set speed."""
 
-    speed_rpm: float = Field(gt=0, description="Mean drive speed, r/min (required in a drive).")
+    speed_rpm: float = Field(
+        gt=0, le=MAX_SPEED_RPM, description="Mean drive speed, r/min (required in a drive)."
+    )
     harmonics: list[SpeedHarmonic] = Field(
         default_factory=list, max_length=5, description="Speed fluctuation, up to 5 harmonics."
     )
@@ -131,7 +176,12 @@ class DriveConfig(_Strict):
 class LoadConfig(_Strict):
     """``load = { torque_nm = ... }``: a resisting torque the belt must supply."""
 
-    torque_nm: float = Field(0.0, description="Mean load torque absorbed from the belt, N m.")
+    torque_nm: float = Field(
+        0.0,
+        ge=-MAX_TORQUE_NM,
+        le=MAX_TORQUE_NM,
+        description="Mean load torque absorbed from the belt, N m.",
+    )
     harmonics: list[TorqueHarmonic] = Field(
         default_factory=list,
         max_length=5,
@@ -146,11 +196,15 @@ class PulleyConfig(_Strict):
     teeth: int | None = Field(
         None,
         ge=6,
+        le=MAX_TEETH,
         description="Grooves of a toothed pulley; pitch diameter = teeth x pitch / pi. "
         "Give teeth or diameter_mm (one is required).",
     )
     diameter_mm: float | None = Field(
-        None, gt=0, description="Outer diameter of a plain pulley, mm (or give teeth)."
+        None,
+        gt=0,
+        le=MAX_LENGTH_MM,
+        description="Outer diameter of a plain pulley, mm (or give teeth).",
     )
     center_mm: Vec2 = Field(description="Centre [x, y] in the drive plane seen from the front, mm.")
     side: Literal["teeth", "back"] | None = Field(
@@ -163,6 +217,7 @@ class PulleyConfig(_Strict):
     tip_land_mm: float | None = Field(
         None,
         gt=0,
+        le=MAX_SECTION_MM,
         description="Toothed pulley: tooth thickness on the pitch circle (h of paper eq. 1), mm. "
         "Default: pitch_mm - belt tooth_width_mm (estimate).",
     )
@@ -173,7 +228,10 @@ class PulleyConfig(_Strict):
         "along its hub load, where the belt length changes fastest.",
     )
     slide_travel_mm: float = Field(
-        100.0, gt=0, description="Slide mount: travel either way from center_mm, mm."
+        100.0,
+        gt=0,
+        le=MAX_LENGTH_MM,
+        description="Slide mount: travel either way from center_mm, mm.",
     )
     eccentric_pivot_mm: Vec2 | None = Field(
         None, description="Eccentric mount: pivot [x, y] the centre turns about, mm."
@@ -181,17 +239,21 @@ class PulleyConfig(_Strict):
     eccentric_radius_mm: float | None = Field(
         None,
         gt=0,
+        le=MAX_LENGTH_MM,
         description="Eccentric mount: throw, mm. Default: distance from the pivot to center_mm.",
     )
     inertia_kg_m2: float | None = Field(
         None,
         gt=0,
+        le=1.0e6,
         description="Rotary inertia with its shaft, kg m^2 (for pulleys not speed-driven). "
         "Default: a solid steel disc of the outer diameter, belt width + 5 mm wide (estimate).",
     )
 
     @model_validator(mode="after")
     def _one_size(self) -> PulleyConfig:
+        if _CONTROL_CHARACTERS.search(self.name):
+            raise _KeyError("name", "must not contain control characters", self.name)
         if (self.teeth is None) == (self.diameter_mm is None):
             both = self.teeth is not None
             raise _KeyError(
@@ -241,6 +303,7 @@ class PreloadConfig(_Strict):
     tension_n: float = Field(
         150.0,
         gt=0,
+        le=MAX_TENSION_N,
         description="Static (installation) span tension, N. Reached by moving the 'adjust' "
         "pulley; without 'adjust' the geometry sets the tension and a given value is only "
         "compared with it. Default 150 N (the paper's lower preload).",
@@ -256,39 +319,44 @@ class ContactConfig(_Strict):
     flank_stiffness_n_per_m: float = Field(
         5.0e5,
         gt=0,
+        le=MAX_STIFFNESS,
         description="Belt tooth flank vs groove flank, N/m. Estimate (tooth shear "
         "stiffness, physics reference).",
     )
     flank_damping_ns_per_m: float = Field(
-        50.0, ge=0, description="Flank contact damping, N s/m. Estimate."
+        50.0, ge=0, le=MAX_DAMPING, description="Flank contact damping, N s/m. Estimate."
     )
     radial_stiffness_n_per_m: float = Field(
         1.0e6,
         gt=0,
+        le=MAX_STIFFNESS,
         description="Belt land on pulley tooth tip and tooth tip on groove bottom, "
         "N/m per contact point. Estimate.",
     )
     radial_damping_ns_per_mm: float = Field(
-        1.0, ge=0, description="Paper's radial damping, N s/mm. Paper Table 6: 1.0."
+        1.0, ge=0, le=MAX_DAMPING, description="Paper's radial damping, N s/mm. Paper Table 6: 1.0."
     )
     back_stiffness_n_per_m: float = Field(
         1.0e6,
         gt=0,
+        le=MAX_STIFFNESS,
         description="Belt back on idlers (and teeth on plain pulleys), N/m per "
         "contact point. Estimate.",
     )
     back_damping_ns_per_mm: float = Field(
-        0.49, ge=0, description="Paper's back damping, N s/mm. Paper Table 6: 0.49."
+        0.49, ge=0, le=MAX_DAMPING, description="Paper's back damping, N s/mm. Paper Table 6: 0.49."
     )
     friction_coefficient: float = Field(
         0.3,
         ge=0,
+        le=10.0,
         description="Coulomb friction, nylon facing on steel (catalogue 0.2-0.4); sticking "
         "contacts hold elastically with the contact's own stiffness, without creep.",
     )
     stick_damping_ns_per_mm: float = Field(
         0.1,
         ge=0,
+        le=MAX_DAMPING,
         description="Tangential damping of a sticking contact, N s/mm. Estimate: about critical "
         "for one tooth on the stick spring (2 sqrt(k m) = 0.09 N s/mm at 1e6 N/m, 2 g). Higher "
         "values make sticking teeth chatter between stick and slip under small vibrations.",
@@ -296,6 +364,7 @@ class ContactConfig(_Strict):
     damping_ramp_mm: float = Field(
         0.01,
         ge=0,
+        le=MAX_SECTION_MM,
         description="Penetration over which the contact damping ramps in from zero, mm, as "
         "in ADAMS' IMPACT function (the code the paper used): the damping coefficient is "
         "STEP(x, 0, 0, d, c), a cubic from 0 at contact to its full value at this "
@@ -306,7 +375,10 @@ class ContactConfig(_Strict):
         "lie within 0.27 dB (RMS 0.12), where 0 lies within 0.33 dB (RMS 0.20).",
     )
     point_of_applied_force_mm: float = Field(
-        1.44, ge=0, description="Height of the flank force above the land, mm. Paper: 1.44."
+        1.44,
+        ge=0,
+        le=MAX_SECTION_MM,
+        description="Height of the flank force above the land, mm. Paper: 1.44.",
     )
     angle_of_applied_force_rad: float = Field(
         0.175,
@@ -326,10 +398,11 @@ class ContactConfig(_Strict):
     backlash_mm: float = Field(
         0.2,
         ge=0,
+        le=MAX_SECTION_MM,
         description="Normal flank clearance of a seated tooth, both flanks together, mm. Estimate.",
     )
     tip_clearance_mm: float = Field(
-        0.2, ge=0, description="Groove depth minus tooth height, mm. Estimate."
+        0.2, ge=0, le=MAX_SECTION_MM, description="Groove depth minus tooth height, mm. Estimate."
     )
 
 
@@ -337,19 +410,25 @@ class SimulationConfig(_Strict):
     """``[simulation]``: integration and output."""
 
     settle_revolutions: float = Field(
-        2.0, ge=0, description="Revolutions of the driving pulley discarded as transient."
+        2.0,
+        ge=0,
+        le=MAX_REVOLUTIONS,
+        description="Revolutions of the driving pulley discarded as transient.",
     )
     record_revolutions: float = Field(
-        2.0, gt=0, description="Revolutions of the driving pulley recorded."
+        2.0, gt=0, le=MAX_REVOLUTIONS, description="Revolutions of the driving pulley recorded."
     )
-    sample_rate_hz: float = Field(20000.0, gt=0, description="Output sample rate, Hz.")
+    sample_rate_hz: float = Field(
+        20000.0, gt=0, le=10 * MAX_FREQUENCY_HZ, description="Output sample rate, Hz."
+    )
     relative_tolerance: float = Field(1.0e-5, gt=0, lt=0.1, description="IDA relative tolerance.")
     absolute_tolerance_mm: float = Field(
-        1.0e-5, gt=0, description="IDA absolute tolerance on positions, mm."
+        1.0e-5, gt=0, le=1.0e3, description="IDA absolute tolerance on positions, mm."
     )
     velocity_tolerance_mm_per_s: float = Field(
         1.0,
         gt=0,
+        le=1.0e6,
         description="IDA absolute tolerance on velocities, mm/s. The error control follows "
         "the teeth's 60-75 kHz cord and joint oscillations (sub-nanometre amplitudes) to "
         "this tolerance. 1 is the loosest that keeps an undamped drive's energy within "
@@ -406,16 +485,20 @@ class AcousticsConfig(_Strict):
     probe_spacing_mm: float = Field(
         4.0,
         gt=0,
+        le=MAX_LENGTH_MM,
         description="Probes on each free span's static line, every this many mm (the "
         "paper's vibrometer grid: 4 mm).",
     )
     meshing_harmonics: int = Field(
         1,
         ge=0,
+        le=MAX_HARMONIC_ORDER,
         description="Analyse the meshing frequency (belt speed / pitch) and its harmonics up "
         "to this order (0: none).",
     )
-    rotation_orders: list[float] = Field(
+    rotation_orders: list[
+        Annotated[float, Field(ge=-MAX_HARMONIC_ORDER, le=MAX_HARMONIC_ORDER)]
+    ] = Field(
         default_factory=list,
         description="Also analyse these orders of the driving pulley's rotation (1 = once per "
         "revolution).",
@@ -423,15 +506,17 @@ class AcousticsConfig(_Strict):
     span_modes: int = Field(
         0,
         ge=0,
+        le=MAX_HARMONIC_ORDER,
         description="Also analyse each span's first this many natural frequencies (axially "
         "moving string at its quasi-static tension).",
     )
-    frequencies_hz: list[Annotated[float, Field(gt=0)]] = Field(
+    frequencies_hz: list[Annotated[float, Field(gt=0, le=MAX_FREQUENCY_HZ)]] = Field(
         default_factory=list, description="Also analyse these frequencies, Hz."
     )
     strip_thickness_mm: float | None = Field(
         None,
         gt=0,
+        le=MAX_SECTION_MM,
         description="Thickness of the closed strip that stands for each free span in the "
         "sound radiation model, mm; the strip reaches from the belt back toward the tooth "
         "side. Default: the belt's full height, belt.pitch_line_to_back_mm + "
@@ -441,6 +526,7 @@ class AcousticsConfig(_Strict):
     strip_width_mm: float | None = Field(
         None,
         gt=0,
+        le=1000.0,
         description="Width of the closed strip (along the pulley axes, from its lower edge), "
         "mm. Default: belt.width_mm. Another width radiates the belt's own span motion from "
         "a wider or narrower strip, the dynamics unchanged: the radiation's share of a width "
@@ -449,6 +535,7 @@ class AcousticsConfig(_Strict):
     element_size_mm: float | None = Field(
         None,
         gt=0,
+        le=MAX_LENGTH_MM,
         description="Boundary element length along the spans, mm; across the section the "
         "faces are the strip thickness over ceil(thickness / this), and the width is cut "
         "into faces of the same size. Default: one sixth of the shorter of the sound "
@@ -474,6 +561,7 @@ class AcousticsConfig(_Strict):
     plane_gap_mm: float = Field(
         2.0,
         gt=0,
+        le=MAX_LENGTH_MM,
         description="Gap between the belt's lower edge and the rigid plane, mm (with "
         "rigid_plane = true). Default 2 mm: a project estimate, the paper gives no value.",
     )
@@ -582,15 +670,22 @@ _TOML_POSITION = re.compile(r"^(?P<msg>.*?)\s*\(at line (?P<line>\d+), column (?
 
 def parse_config(text: str, label: str = "<string>") -> DriveFile:
     """Parses and validates TOML text (label names it in errors)."""
+    return validate_config(parse_toml(text, label), label)
+
+
+def parse_toml(text: str, label: str = "<string>") -> dict[str, Any]:
+    """Parses TOML text; raises ConfigError naming the line and column (label names the
+    text)."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         match = _TOML_POSITION.match(str(exc))
         if match:
             where = f"line {match['line']}, column {match['col']}"
             raise ConfigError(label, where, f"invalid TOML: {match['msg']}") from None
         raise ConfigError(label, "", f"invalid TOML: {exc}") from None
-    return validate_config(data, label)
+    except RecursionError:
+        raise ConfigError(label, "", "invalid TOML: arrays or tables nested too deeply") from None
 
 
 def validate_config(data: dict[str, Any], label: str = "<dict>") -> DriveFile:
@@ -706,10 +801,12 @@ def _first_error(exc: ValidationError, label: str) -> ConfigError:
 # Resolution into the SI model spec
 
 
-def resolve_spec(config: DriveFile) -> dict[str, Any]:
+def resolve_spec(config: DriveFile, source: str = "") -> dict[str, Any]:
     """Resolves a configuration into the model spec (SI, every field explicit).
 
     The spec's keys are the C++ core's (``beltcore::spec_from_json``); it checks them again.
+    Raises ConfigError (naming `source`) where the analysis frequencies need the layout
+    stage and it finds the layout infeasible.
     """
     mm = 1e-3
     belt = config.belt
@@ -776,18 +873,22 @@ def resolve_spec(config: DriveFile) -> dict[str, Any]:
             "analysis_frequencies_hz": [],
         },
     }
-    spec["acoustics"]["analysis_frequencies_hz"] = _analysis_frequencies(config, spec)
+    spec["acoustics"]["analysis_frequencies_hz"] = _analysis_frequencies(config, spec, source)
     return spec
 
 
-def _analysis_frequencies(config: DriveFile, spec: dict[str, Any]) -> list[float]:
+def _analysis_frequencies(config: DriveFile, spec: dict[str, Any], source: str) -> list[float]:
     """The ``[acoustics]`` selection as a sorted list of distinct frequencies, Hz."""
     driver = next(p for p in config.pulley if p.drive)
     report = None
     if config.acoustics.span_modes > 0 or driver.teeth is None:
         from beltcore import _core
+        from beltcore.errors import from_core
 
-        report = json.loads(_core.analyze_layout(json.dumps(spec)))
+        try:
+            report = json.loads(_core.analyze_layout(json.dumps(spec)))
+        except _core.InputError as exc:
+            raise from_core(exc, source) from None
     return _frequency_list(config, report, check=False)
 
 

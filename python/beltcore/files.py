@@ -12,9 +12,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TypeVar
 
-import tomllib
 from pydantic import BaseModel, ValidationError
 
+from beltcore.config import parse_toml
 from beltcore.errors import ConfigError
 
 Model = TypeVar("Model", bound=BaseModel)
@@ -26,11 +26,12 @@ def read_toml_model(path: str | Path, model: type[Model], root_key: str) -> tupl
     whole), the rule and the value."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(str(path), "", f"cannot read the file: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(str(path), "", f"invalid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(path), "", f"cannot read the file: {exc}") from None
+    data = parse_toml(text, str(path))
     try:
         return model.model_validate(data), path.parent
     except ValidationError as exc:
@@ -52,6 +53,23 @@ def read_csv_rows(path: str | Path) -> tuple[list[str], list[dict[str, str]]]:
             return list(reader.fieldnames or []), list(reader)
     except OSError as exc:
         raise ConfigError(str(path), "", f"cannot read the file: {exc.strerror}") from None
+
+
+def check_output_folder(folder: str | Path, label: str, key: str) -> None:
+    """Checks, before any work is done, that `folder` is or can be made a folder this
+    process can write in: its nearest existing ancestor is a folder that takes a new file.
+    Raises ConfigError naming `label` (the path as given) and `key` (the option)."""
+    existing = Path(folder) if str(folder) else Path(".")
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ConfigError(label, key, f"'{existing}' is a file, not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".beltcore-probe.", suffix=".tmp", dir=existing)
+    except OSError as exc:
+        raise ConfigError(label, key, f"cannot write in '{existing}' ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 @contextmanager

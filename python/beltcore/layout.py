@@ -15,7 +15,7 @@ def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
 
     Raises ConfigError (naming `source`) for an infeasible layout.
     """
-    spec = resolve_spec(config)
+    spec = resolve_spec(config, source)
     try:
         return json.loads(_core.analyze_layout(json.dumps(spec)))
     except _core.InputError as exc:

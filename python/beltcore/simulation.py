@@ -260,7 +260,7 @@ def simulate(
     else:
         source, text = read_config_text(drive)
         config = parse_config(text, source)
-    spec = resolve_spec(config)
+    spec = resolve_spec(config, source)
     try:
         raw = _core.simulate(json.dumps(spec), progress)
     except _core.InputError as exc:

@@ -64,10 +64,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-import tomllib
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from beltcore.config import DriveFile, read_config_text, resolve_spec, validate_config
+from beltcore.config import DriveFile, parse_toml, read_config_text, resolve_spec, validate_config
 from beltcore.errors import ConfigError
 from beltcore.files import atomic_path, read_toml_model, write_text_atomically
 
@@ -344,7 +343,7 @@ def base_data(base: str, folder: Path | None = None) -> tuple[str, dict[str, Any
     if folder is not None and not candidate.is_absolute() and (folder / candidate).is_file():
         candidate = folder / candidate
     label, text = read_config_text(candidate if candidate.is_file() else base)
-    return label, tomllib.loads(text)
+    return label, parse_toml(text, label)
 
 
 def sweep_cases(sweep: SweepFile) -> list[dict[str, Any]]:
