@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from beltcore.errors import ConfigError
-from beltcore.files import write_text_atomically
+from beltcore.files import check_output_folder, write_text_atomically
 
 STARTER_TOML = """\
 # A beltcore drive: edit the numbers, then
@@ -81,7 +81,9 @@ def write_starter(path: str | Path, *, force: bool = False) -> Path:
         raise ConfigError(str(path), "init", "is a folder, not a file name")
     if path.exists() and not force:
         raise ConfigError(str(path), "init", "the file exists; pass --force to overwrite it")
-    if not (path.parent if str(path.parent) else Path(".")).is_dir():
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
         raise ConfigError(str(path), "init", "its folder does not exist")
+    check_output_folder(folder, str(path), "init")
     write_text_atomically(path, starter_toml(path.name))
     return path

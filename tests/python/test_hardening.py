@@ -319,6 +319,11 @@ def test_output_below_a_file_or_in_an_unwritable_folder(cli, write_toml, tmp_pat
     assert line.startswith(f"error: {target}: -o: cannot write in '/proc' ("), line
 
 
+def test_init_into_an_unwritable_folder(cli):
+    line = one_error_line(cli("init", "/proc/drive.toml"))
+    assert line.startswith("error: /proc/drive.toml: init: cannot write in '/proc' ("), line
+
+
 # ---------------------------------------------------------------------------------------
 # Class 6: outputs and values checked before simulating
 
