@@ -32,6 +32,7 @@ MAX_COORDINATE_MM = 1.0e5  # 100 m from the drive's origin
 MAX_LENGTH_MM = 1.0e4  # a pulley diameter, a slide's travel
 MAX_SECTION_MM = 100.0  # belt pitch, tooth and section sizes
 MAX_SPEED_RPM = 1.0e5
+MIN_SPEED_RPM = 1.0e-3  # slower, the revolution frequency underflows (5e-324 r/min gives 0 Hz)
 MAX_TORQUE_NM = 1.0e6
 MAX_TENSION_N = 1.0e6
 MAX_STIFFNESS = 1.0e12  # contact stiffnesses N/m, cord stiffness N
@@ -166,7 +167,9 @@ class DriveConfig(_Strict):
     """``drive = { speed_rpm = ... }``: the pulley is driven at a set speed."""
 
     speed_rpm: float = Field(
-        gt=0, le=MAX_SPEED_RPM, description="Mean drive speed, r/min (required in a drive)."
+        ge=MIN_SPEED_RPM,
+        le=MAX_SPEED_RPM,
+        description="Mean drive speed, r/min (required in a drive).",
     )
     harmonics: list[SpeedHarmonic] = Field(
         default_factory=list, max_length=5, description="Speed fluctuation, up to 5 harmonics."

@@ -132,7 +132,7 @@ def test_tension_without_adjust_is_only_compared():
         ),
         (
             ("speed_rpm = 2000.0", "speed_rpm = 0.0"),
-            "pulley[0].drive.speed_rpm: must be > 0 (got 0)",
+            "pulley[0].drive.speed_rpm: must be >= 0.001 (got 0)",
         ),
         (
             ("[preload]", "[simulation]\nmax_step_us = 100.0\n\n[preload]"),
