@@ -46,8 +46,22 @@ Vec2 = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
 _CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f]")
 
 
+# The least a quantity that must be > 0 may be, in its key's own unit: below it products
+# and quotients of the stages underflow (a 2e-313 kg/m belt gave the layout stage NaN).
+MIN_POSITIVE = 1.0e-9
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False, frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _not_vanishing(self) -> _Strict:
+        for name, field in type(self).model_fields.items():
+            value = getattr(self, name)
+            positive = any(getattr(m, "gt", None) == 0 for m in field.metadata)
+            if positive and isinstance(value, float) and value < MIN_POSITIVE:
+                raise _KeyError(name, f"must be >= {show_value(MIN_POSITIVE)}", value)
+        return self
 
 
 class BeltConfig(_Strict):

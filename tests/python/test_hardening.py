@@ -239,6 +239,10 @@ PLAIN_DRIVER = edited('name = "crank"\nteeth = 22', 'name = "crank"\ndiameter_mm
             ("speed_rpm = 200.0", "speed_rpm = 1e300"),
             "pulley[0].drive.speed_rpm: must be <= 100000 (got 1e+300)",
         ),
+        (  # found by the property test: the layout stage's wave speeds became NaN
+            ("[belt]\n", "[belt]\nmass_per_length_kg_per_m = 2.2250738585e-313\n"),
+            "belt.mass_per_length_kg_per_m: must be >= 1e-09 (got 2.22507e-313)",
+        ),
         (  # found by the property test: the revolution frequency underflowed to 0 Hz
             ("speed_rpm = 200.0", "speed_rpm = 5e-324"),
             "pulley[0].drive.speed_rpm: must be >= 0.001 (got 4.94066e-324)",
