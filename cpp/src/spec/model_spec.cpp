@@ -485,7 +485,11 @@ ModelSpec spec_from_json(const json& root) {
   if (belt.has("model")) {
     spec.belt.model = parse_enum("belt.model", belt.text("model"), kBeltModels);
   }
-  if (belt.has("land_segments")) spec.belt.land_segments = belt.integer("land_segments");
+  if (belt.has("land_segments")) {
+    spec.belt.land_segments =
+        belt.integer("land_segments", 1, kMaxLandSegments,
+                     "must be between 1 and " + std::to_string(kMaxLandSegments));
+  }
   belt.finish();
 
   const json& pulleys = top.at("pulley");
