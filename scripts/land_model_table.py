@@ -1,0 +1,205 @@
+"""Regenerates docs/land-model-measured.md: the five measured cases of the paper's test
+matrix with the paper's chain and with the land-resolved belt at several land resolutions,
+their differences between resolutions (the convergence), the residuals against the
+measurements and the speed trend.
+
+    .venv/bin/python scripts/land_model_table.py [--segments 2,4,8,16] [--work DIR] [--reuse]
+
+Each configuration is one `beltcore validate` run (2 + 2 revolutions, --jobs 2) into
+DIR/<label>; with --reuse a folder that already holds its table6.csv is read, not run
+again. About 15 minutes on 2 cores with 16 segments, 3 without.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import itertools
+import math
+import os
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests" / "python"))
+
+from drives import static_tensions, two_pulleys  # noqa: E402
+
+OUT = REPO / "docs" / "land-model-measured.md"
+CASES = [
+    "L2-150N-1500rpm",
+    "L2-350N-1500rpm",
+    "L3-150N-2000rpm",
+    "L3-350N-1000rpm",
+    "L3-350N-2000rpm",
+]
+# The measurement each case is judged against: Table 6 (+-3 dB), or for L2-350N-1500rpm,
+# which Table 6 lacks, Table 5's experimental column.
+SOURCES = ("Table 6", "Table 5, rows 3, 4, 9, 10")
+
+
+def run(label: str, settings: list[str], work: Path, reuse: bool) -> Path:
+    folder = work / label
+    if reuse and (folder / "table6.csv").exists():
+        return folder
+    command = [
+        sys.executable,
+        "-m",
+        "beltcore.cli",
+        "validate",
+        "--cases",
+        ",".join(CASES),
+        "--width-cases",
+        "none",
+        "--jobs",
+        "2",
+        "--quiet",
+        "-o",
+        str(folder),
+    ]
+    for setting in settings:
+        command += ["--set", setting]
+    subprocess.run(command, check=True)
+    return folder
+
+
+def levels(folder: Path) -> tuple[dict[str, float], dict[str, float], float]:
+    """Simulated dB per case, measured dB per case, and the L3-350N speed doubling."""
+    simulated, measured = {}, {}
+    with open(folder / "table6.csv", newline="", encoding="utf-8") as f:
+        for row in csv.DictReader(f):
+            simulated[row["case"]] = float(row["simulated_db"])
+            if row["measured_source"].startswith(SOURCES) and row["case"] not in measured:
+                measured[row["case"]] = float(row["measured_db"])
+    doubling = math.nan
+    with open(folder / "trends.csv", newline="", encoding="utf-8") as f:
+        for row in csv.DictReader(f):
+            if row["trend"] == "speed_doubling" and row["layout"] == "3":
+                doubling = float(row["value_db"])
+    return simulated, measured, doubling
+
+
+def static_rows() -> list[str]:
+    """Static tension at fixed centres against the layout stage's, 22/48 pulleys."""
+    variants = [("paper's chain", 'model = "paper"')] + [
+        (f"land, {m} segments", f'model = "land"\nland_segments = {m}') for m in (1, 2, 4, 8)
+    ]
+    variants += [
+        (
+            "land, 8 segments, tooth 1 mm wide",
+            'model = "land"\nland_segments = 8\ntooth_width_mm = 1.0',
+        ),
+        (
+            "land, 8 segments, tooth 0.3 mm wide",
+            'model = "land"\nland_segments = 8\ntooth_width_mm = 0.3',
+        ),
+        (
+            "land, 2 segments, no bending stiffness",
+            'model = "land"\nbending_stiffness_nmm_per_deg = 0.0',
+        ),
+    ]
+    rows = []
+    for label, belt in variants:
+        cells = []
+        for tension in (100.0, 300.0):
+            layout, engine = static_tensions(two_pulleys(22, 48, tension, belt=belt))
+            cells.append(f"{(engine / layout - 1) * 100:+.2f} %")
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    return rows
+
+
+def rms(values: list[float]) -> float:
+    return math.sqrt(sum(v * v for v in values) / len(values))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--segments", default="2,4,8,16", help="land segments, comma-separated")
+    parser.add_argument("--work", default="land-model-runs", help="folder for the runs")
+    parser.add_argument("--reuse", action="store_true", help="read runs already in --work")
+    args = parser.parse_args()
+    work = Path(args.work)
+    segments = [int(s) for s in args.segments.split(",")]
+
+    configurations = [("paper's chain", run("paper", [], work, args.reuse))]
+    for m in segments:
+        folder = run(f"land{m}", ['belt.model="land"', f"belt.land_segments={m}"], work, args.reuse)
+        configurations.append((f"land, {m} segments", folder))
+    results = [(label, *levels(folder)) for label, folder in configurations]
+    measured = results[0][2]
+
+    stamp = datetime.date.today().isoformat()
+    machine = (
+        f"{platform.machine()}, {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}, {os.cpu_count()} cores"
+    )
+    lines = [
+        "# The land-resolved belt: measured figures",
+        "",
+        f"Generated by `scripts/land_model_table.py` on {stamp} ({machine}); each column is one",
+        "`beltcore validate` run of the five measured cases (2 + 2 revolutions, the cases'",
+        "Table 6 parameter sets). Total sound power at the meshing frequency, dB re 1e-12 W.",
+        "",
+        "## Levels",
+        "",
+        "| case | measured | " + " | ".join(label for label, *_ in results) + " |",
+        "|---|---|" + "---|" * len(results),
+    ]
+    for case in CASES:
+        cells = " | ".join(f"{sim[case]:.1f}" for _, sim, _, _ in results)
+        lines.append(f"| {case} | {measured[case]:.1f} | {cells} |")
+    lines.append(
+        "| L3-350N speed doubling (measured +8.2) | | "
+        + " | ".join(f"{d:+.1f}" for *_, d in results)
+        + " |"
+    )
+    lines += [
+        "",
+        "## Residuals against the measurements (simulated - measured, dB)",
+        "",
+        "| configuration | " + " | ".join(CASES) + " | mean | RMS |",
+        "|---|" + "---|" * (len(CASES) + 2),
+    ]
+    for label, sim, _, _ in results:
+        residuals = [sim[c] - measured[c] for c in CASES]
+        cells = " | ".join(f"{r:+.1f}" for r in residuals)
+        lines.append(
+            f"| {label} | {cells} | {sum(residuals) / len(residuals):+.1f} | {rms(residuals):.1f} |"
+        )
+    lines += [
+        "",
+        "## Convergence: doubling the land's resolution (dB)",
+        "",
+        "| from | to | " + " | ".join(CASES) + " | RMS | largest |",
+        "|---|---|" + "---|" * (len(CASES) + 2),
+    ]
+    land = results[1:]
+    for (a, sim_a, _, _), (b, sim_b, _, _) in itertools.pairwise(land):
+        changes = [sim_b[c] - sim_a[c] for c in CASES]
+        cells = " | ".join(f"{d:+.1f}" for d in changes)
+        largest = max(changes, key=abs)
+        lines.append(f"| {a} | {b} | {cells} | {rms(changes):.2f} | {largest:+.1f} |")
+    lines += [
+        "",
+        "## Static tension at fixed centres against the layout stage",
+        "",
+        "Two pulleys, 22/48, 132 teeth, the centres placed by the layout stage for the tension",
+        "(its bending length that of a homogeneous beam of EI = k_h p); the engine's static",
+        "tension after its run-in, against it:",
+        "",
+        "| belt | 100 N | 300 N |",
+        "|---|---|---|",
+        *static_rows(),
+        "",
+    ]
+    tmp = OUT.with_suffix(".md.tmp")
+    tmp.write_text("\n".join(lines), encoding="utf-8")
+    tmp.replace(OUT)
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
