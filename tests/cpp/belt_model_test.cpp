@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <tuple>
 
 #include "beltcore/pipeline/simulate.hpp"
 #include "beltcore/sampling/span_probes.hpp"
@@ -325,11 +326,14 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
 // (30 ms) the drift stays below 0.1 %; it is integration error: at the velocity
 // tolerance of these tests (0.1 mm/s) 6.6e-5, at the configuration's default (1 mm/s)
 // 2.4e-4 (2 mm/s: 1.9e-3, over the limit; docs/solver-options.md).
-class EnergyAtTolerance : public ::testing::TestWithParam<double> {};
+// The same for the land-resolved belt (2 segments per land) at the configuration's default:
+// 5.3e-4 (271 events: its land segments, not its teeth, meet the plain pulleys' surfaces).
+class EnergyAtTolerance : public ::testing::TestWithParam<std::tuple<double, BeltModelKind>> {};
 
 TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   ModelSpec spec;
   spec.belt = testing::paper_belt(100);
+  spec.belt.model = std::get<1>(GetParam());
   spec.belt.bending_damping_n_m_s_per_rad = 0.0;
   spec.belt.cord_damping_n_s_per_m = 0.0;
   PulleySpec crank;
@@ -353,20 +357,22 @@ TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   spec.contact.back_damping_n_s_per_m = 0.0;
   spec.contact.flank_damping_n_s_per_m = 0.0;
   spec.simulation = testing::default_simulation();
-  spec.simulation.velocity_tolerance_m_per_s = GetParam();
+  spec.simulation.velocity_tolerance_m_per_s = std::get<0>(GetParam());
   auto m = assemble(spec);
   MultibodySystem& sys = *m->system;
-  const int n = sys.free_count(), N = m->teeth;
+  const int n = sys.free_count(), L = m->links_per_pitch, links = m->teeth * L;
   const double speed = 7.0;
   std::vector<double> y = m->y0;
-  for (int i = 0; i < N; ++i) {
-    // Along the path: the element's chord direction, turning as its fulcrums' tangents do.
-    const Eigen::Vector2d a = m->placement.tangents[i], b = m->placement.tangents[(i + 1) % N];
+  for (int k = 0; k < links; ++k) {
+    // Along the path: the link's chord direction, turning as its ends' tangents do.
+    const Eigen::Vector2d a = m->placement.tangents[k];
+    const Eigen::Vector2d b = m->placement.tangents[(k + 1) % links];
     const Eigen::Vector2d along = (a + b).normalized();
     const double turn = std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
-    y[n + sys.free_index(i, 0)] = speed * along.x();
-    y[n + sys.free_index(i, 1)] = speed * along.y();
-    y[n + sys.free_index(i, 2)] = speed * turn / kPitch;
+    const int body = m->link_body(k);
+    y[n + sys.free_index(body, 0)] = speed * along.x();
+    y[n + sys.free_index(body, 1)] = speed * along.y();
+    y[n + sys.free_index(body, 2)] = speed * turn / m->link_geometry[k % L].pitch_m;
   }
   std::vector<double> yp = sys.consistent_derivatives(0.0, y.data());
   m->y0 = y;
@@ -386,7 +392,10 @@ TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
 }
 
 // The tests' velocity tolerance and the configuration's default (config.py), m/s.
-INSTANTIATE_TEST_SUITE_P(BeltModel, EnergyAtTolerance, ::testing::Values(1e-4, 1e-3));
+INSTANTIATE_TEST_SUITE_P(BeltModel, EnergyAtTolerance,
+                         ::testing::Values(std::make_tuple(1e-4, BeltModelKind::kPaper),
+                                           std::make_tuple(1e-3, BeltModelKind::kPaper),
+                                           std::make_tuple(1e-3, BeltModelKind::kLand)));
 
 // Frequency of the largest Hann-windowed spectral peak of x (uniform samples at fs)
 // between f_lo and f_hi, by a fine scan of the windowed Fourier sum, Hz.
