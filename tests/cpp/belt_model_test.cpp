@@ -327,7 +327,7 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
 // tolerance of these tests (0.1 mm/s) 6.6e-5, at the configuration's default (1 mm/s)
 // 2.4e-4 (2 mm/s: 1.9e-3, over the limit; docs/solver-options.md).
 // The same for the land-resolved belt (2 segments per land) at the configuration's default:
-// 5.3e-4 (271 events: its land segments, not its teeth, meet the plain pulleys' surfaces).
+// 5.3e-4 (271 events against the paper chain's 894).
 class EnergyAtTolerance : public ::testing::TestWithParam<std::tuple<double, BeltModelKind>> {};
 
 TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
