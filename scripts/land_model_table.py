@@ -3,7 +3,8 @@ matrix with the paper's chain and with the land-resolved belt at several land re
 their differences between resolutions (the convergence), the residuals against the
 measurements and the speed trend.
 
-    .venv/bin/python scripts/land_model_table.py [--segments 2,4,8,16] [--work DIR] [--reuse]
+    .venv/bin/python scripts/land_model_table.py [--segments 2,4,8,16] [--spread-segments 8]
+        [--work DIR] [--reuse]
 
 Each configuration is one `beltcore validate` run (2 + 2 revolutions, --jobs 2) into
 DIR/<label>; with --reuse a folder that already holds its table6.csv is read, not run
@@ -120,6 +121,9 @@ def main() -> None:
     parser.add_argument("--segments", default="2,4,8,16", help="land segments, comma-separated")
     parser.add_argument("--work", default="land-model-runs", help="folder for the runs")
     parser.add_argument("--reuse", action="store_true", help="read runs already in --work")
+    parser.add_argument(
+        "--spread-segments", type=int, default=8, help="land segments of the spread's runs"
+    )
     args = parser.parse_args()
     work = Path(args.work)
     segments = [int(s) for s in args.segments.split(",")]
@@ -130,6 +134,32 @@ def main() -> None:
         configurations.append((f"land, {m} segments", folder))
     results = [(label, *levels(folder)) for label, folder in configurations]
     measured = results[0][2]
+    # The run-to-run spread: the paper's chain and the finest land, their integration
+    # tolerance 10 % tighter and looser (the trajectory's sensitivity, not the model's).
+    spread_rows = []
+    finest = args.spread_segments
+    for label, folder_label, settings in (
+        ("paper's chain", "paper", []),
+        (
+            f"land, {finest} segments",
+            f"land{finest}",
+            ['belt.model="land"', f"belt.land_segments={finest}"],
+        ),
+    ):
+        base = levels(work / folder_label)[0]
+        changes = {c: 0.0 for c in CASES}
+        for rtol in ("0.9e-5", "1.1e-5"):
+            folder = run(
+                f"{folder_label}_{rtol}",
+                [*settings, f"simulation.relative_tolerance={rtol}"],
+                work,
+                args.reuse,
+            )
+            other = levels(folder)[0]
+            for c in CASES:
+                changes[c] = max(changes[c], abs(other[c] - base[c]))
+        cells = " | ".join(f"{changes[c]:.2f}" for c in CASES)
+        spread_rows.append(f"| {label} | {cells} |")
 
     stamp = datetime.date.today().isoformat()
     machine = (
@@ -183,6 +213,16 @@ def main() -> None:
         largest = max(changes, key=abs)
         lines.append(f"| {a} | {b} | {cells} | {rms(changes):.2f} | {largest:+.1f} |")
     lines += [
+        "",
+        "## Run-to-run spread (dB)",
+        "",
+        "The largest change of each level with the integration's relative tolerance 10 %",
+        "tighter or looser (1e-5 by default): the trajectory's sensitivity, against which the",
+        "convergence above is judged.",
+        "",
+        "| configuration | " + " | ".join(CASES) + " |",
+        "|---|" + "---|" * len(CASES),
+        *spread_rows,
         "",
         "## Static tension at fixed centres against the layout stage",
         "",
