@@ -369,7 +369,7 @@ TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
     const Eigen::Vector2d b = m->placement.tangents[(k + 1) % links];
     const Eigen::Vector2d along = (a + b).normalized();
     const double turn = std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
-    const int body = m->link_body(k);
+    const int body = k;  // link k is body k
     y[n + sys.free_index(body, 0)] = speed * along.x();
     y[n + sys.free_index(body, 1)] = speed * along.y();
     y[n + sys.free_index(body, 2)] = speed * turn / m->link_geometry[k % L].pitch_m;

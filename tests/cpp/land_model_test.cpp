@@ -91,8 +91,7 @@ TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
   }
   const double span = x;  // ground to ground
   std::vector<std::unique_ptr<ForceElement>> elements;
-  add_cord_elements(
-      belt, geometry, count, false, [](int k) { return k; }, elements);
+  add_cord_elements(belt, geometry, count, false, elements);
   auto end_point = [&](int k, double side) {
     const ElementGeometry& g = geometry[k % L];
     return Eigen::Vector2d(side * 0.5 * g.pitch_m + g.fulcrum_offset_m, -g.centroid_offset_m);

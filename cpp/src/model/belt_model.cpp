@@ -467,7 +467,7 @@ std::vector<ElementGeometry> link_geometries(const BeltSpec& belt) {
 }
 
 void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>& link_geometry,
-                       int links, bool closed, const std::function<int(int)>& body,
+                       int links, bool closed,
                        std::vector<std::unique_ptr<ForceElement>>& elements) {
   const int L = static_cast<int>(link_geometry.size());
   const int hinges = closed ? links : links - 1;
@@ -478,7 +478,7 @@ void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>&
   };
   for (int k = 0; k < hinges; ++k) {
     elements.push_back(std::make_unique<PointSpringDamper>(
-        body(k), end_point(k % L, 1.0), body((k + 1) % links), end_point((k + 1) % L, -1.0),
+        k, end_point(k % L, 1.0), (k + 1) % links, end_point((k + 1) % L, -1.0),
         belt.cord_stiffness_n * L / belt.pitch_m, belt.cord_damping_n_s_per_m * L));
   }
   // Bending springs at the same hinges (the header gives the land's conversion).
@@ -490,7 +490,7 @@ void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>&
     // Angles are continuous around the loop; the last joint closes one full turn.
     const double rest = closed && k == links - 1 ? -2.0 * M_PI : 0.0;
     elements.push_back(std::make_unique<RotarySpringDamper>(
-        body(k), body((k + 1) % links), share * belt.bending_stiffness_n_m_per_rad,
+        k, (k + 1) % links, share * belt.bending_stiffness_n_m_per_rad,
         share * belt.bending_damping_n_m_s_per_rad, rest));
   }
 }
@@ -594,7 +594,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     std::vector<Body> bodies(N * L + P);
     for (int k = 0; k < NL; ++k) {
       const int i = k / L, s = k % L;
-      Body& body = bodies[m.link_body(k)];
+      Body& body = bodies[k];
       body.name = "tooth" + std::to_string(i) + (s == 0 ? "" : "." + std::to_string(s));
       body.mass_kg = m.links[s].mass_kg;
       body.inertia_kg_m2 = m.links[s].inertia_kg_m2;
@@ -616,8 +616,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     std::vector<std::unique_ptr<ForceElement>> elements;
     m.first_joint = 0;
     m.first_bending = NL;
-    add_cord_elements(
-        belt, m.link_geometry, NL, true, [&](int k) { return m.link_body(k); }, elements);
+    add_cord_elements(belt, m.link_geometry, NL, true, elements);
     // Contacts: every link with every pulley it can touch (a land segment meets a toothed
     // pulley's tip land and a back pulley; a plain pulley on the teeth side only the tips).
     m.first_contact = 2 * NL;
@@ -636,7 +635,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
         m.contact_link.push_back(k);
         m.contact_pulley.push_back(j);
         elements.push_back(std::make_unique<ToothPulleyContact>(
-            m.link_body(k), m.pulley_body(j), m.link_geometry[s], g, contact_law));
+            k, m.pulley_body(j), m.link_geometry[s], g, contact_law));
       }
     }
     m.first_load = static_cast<int>(elements.size());
@@ -678,7 +677,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
       const Eigen::Vector2d velocity = 0.5 * (va + vb) + omega * Eigen::Vector2d(-arm.y(), arm.x());
       const double q[3] = {centroid.x(), centroid.y(), theta};
       const double u[3] = {velocity.x(), velocity.y(), omega};
-      const int body = m.link_body(k);
+      const int body = k;  // the links are the first bodies, in the chain's order
       for (int d = 0; d < 3; ++d) {
         y[sys.free_index(body, d)] = q[d];
         y[n + sys.free_index(body, d)] = u[d];

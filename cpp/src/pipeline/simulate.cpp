@@ -150,7 +150,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
     }
     for (int k = 0; L > 1 && k < N * L; ++k) {
       double q[3], u[3];
-      sys.body_state(model.link_body(k), t, ys, q, u);
+      sys.body_state(k, t, ys, q, u);  // link k is body k
       r.link_state.insert(r.link_state.end(), {q[0], q[1], q[2], u[0], u[1], u[2]});
     }
     std::vector<double> torque(P, 0.0), hub(2 * P, 0.0);

@@ -25,7 +25,6 @@
 /// paper's hinge damping converted the same way. The cord's axial spring EA / p per pitch
 /// is shared by its L joints in series (each EA L / p), and its damping likewise.
 
-#include <functional>
 #include <memory>
 #include <vector>
 
@@ -90,8 +89,6 @@ struct BeltModel {
 
   /// Body index of pulley j.
   int pulley_body(int j) const { return teeth * links_per_pitch + j; }
-  /// Body index of chain link k (0..N L - 1).
-  int link_body(int k) const { return k; }
   /// Body index of tooth i (0..N - 1).
   int tooth_body(int i) const { return i * links_per_pitch; }
   /// The contact element of tooth i with pulley j.
@@ -136,10 +133,10 @@ std::vector<ElementGeometry> link_geometries(const BeltSpec& belt);
 
 /// Appends the belt's cord joints, then its bending springs (as many: `links`, or links - 1
 /// for an open chain), to `elements`, for a chain of `links` links, link k of the type k mod
-/// link_geometry.size() (one pitch of them, link_sections()) on body body(k); closed, the
-/// last link joins the first one full turn round.
+/// link_geometry.size() (one pitch of them, link_sections()) on body k; closed, the last link
+/// joins the first one full turn round.
 void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>& link_geometry,
-                       int links, bool closed, const std::function<int(int)>& body,
+                       int links, bool closed,
                        std::vector<std::unique_ptr<ForceElement>>& elements);
 
 /// Moves the free coordinates of y (positions; velocities are zeroed) to the static
