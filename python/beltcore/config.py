@@ -364,20 +364,31 @@ class ContactConfig(_Strict):
         gt=0,
         le=MAX_STIFFNESS,
         description="Belt land on pulley tooth tip and tooth tip on groove bottom, "
-        "N/m per contact point. Estimate.",
+        "N/m per contact point of the paper's element (two land points a pitch; the "
+        "land-resolved belt shares them out to its segments by length, so that a pitch "
+        "seats as deep at any resolution). Estimate.",
     )
     radial_damping_ns_per_mm: float = Field(
-        1.0, ge=0, le=MAX_DAMPING, description="Paper's radial damping, N s/mm. Paper Table 6: 1.0."
+        1.0,
+        ge=0,
+        le=MAX_DAMPING,
+        description="Paper's radial damping, N s/mm, per contact point as the radial "
+        "stiffness. Paper Table 6: 1.0.",
     )
     back_stiffness_n_per_m: float = Field(
         1.0e6,
         gt=0,
         le=MAX_STIFFNESS,
         description="Belt back on idlers (and teeth on plain pulleys), N/m per "
-        "contact point. Estimate.",
+        "contact point of the paper's element (two back points a pitch; the land-resolved "
+        "belt shares them out to its links by length). Estimate.",
     )
     back_damping_ns_per_mm: float = Field(
-        0.49, ge=0, le=MAX_DAMPING, description="Paper's back damping, N s/mm. Paper Table 6: 0.49."
+        0.49,
+        ge=0,
+        le=MAX_DAMPING,
+        description="Paper's back damping, N s/mm, per contact point as the back "
+        "stiffness. Paper Table 6: 0.49.",
     )
     friction_coefficient: float = Field(
         0.3,

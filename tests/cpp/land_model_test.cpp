@@ -67,6 +67,36 @@ TEST_P(BeltModels, LinksCarryOnePitchOfBelt) {
 // with rho the mass per length and EI = k_h p the chain's long-wave bending stiffness (the
 // paper's hinge k_h once per pitch; the land's EI = k_h (p - b) over the land alone). At 50
 // N the bending raises mode 5 by 15 %, so the check sees the bending stiffness.
+// A pitch's contact points add up to the paper's element's two land and two back points,
+// whatever the resolution, so a pitch seats as deep (link_contact_law); flanks and tips keep
+// the law as given.
+TEST_P(BeltModels, PitchCarriesTheElementsContactStiffness) {
+  const BeltSpec belt = belt_for(GetParam());
+  const std::vector<LinkSection> links = link_sections(belt);
+  ContactLaw law;
+  law.radial_stiffness_n_per_m = 1e6, law.radial_damping_n_s_per_m = 300.0;
+  law.back_stiffness_n_per_m = 2e6, law.back_damping_n_s_per_m = 500.0;
+  law.flank_stiffness_n_per_m = 5e5, law.stick_damping_n_s_per_m = 100.0;
+  const bool land = belt.model == BeltModelKind::kLand;
+  double land_k = 0.0, land_c = 0.0, back_k = 0.0, back_c = 0.0;
+  for (int s = 0; s < static_cast<int>(links.size()); ++s) {
+    const ContactKind seat = land && s > 0 ? ContactKind::kLand : ContactKind::kToothedTeeth;
+    const ContactLaw on_land = link_contact_law(law, links, s, seat);
+    const ContactLaw on_back = link_contact_law(law, links, s, ContactKind::kBack);
+    if (!land || s > 0) land_k += 2.0 * on_land.radial_stiffness_n_per_m;
+    if (!land || s > 0) land_c += 2.0 * on_land.radial_damping_n_s_per_m;
+    back_k += 2.0 * on_back.back_stiffness_n_per_m;
+    back_c += 2.0 * on_back.back_damping_n_s_per_m;
+    EXPECT_EQ(on_land.flank_stiffness_n_per_m, 5e5);
+    EXPECT_EQ(link_contact_law(law, links, s, ContactKind::kPlainTeeth).back_stiffness_n_per_m,
+              2e6);
+  }
+  EXPECT_NEAR(land_k, 2e6, 1e-6);
+  EXPECT_NEAR(land_c, 600.0, 1e-9);
+  EXPECT_NEAR(back_k, 4e6, 1e-6);
+  EXPECT_NEAR(back_c, 1000.0, 1e-9);
+}
+
 TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
   const BeltSpec belt = belt_for(GetParam());
   const std::vector<LinkSection> links = link_sections(belt);
@@ -198,46 +228,63 @@ double continuous_cord_harmonic_m(double R, int z, double b) {
   return 2.0 / theta * std::abs(sum * beta / (3.0 * steps));
 }
 
-// Quasi-static departure (the verification item, open): a string belt (no bending
-// stiffness, no bending damping) of 8 segments per land leaving the 22-tooth crank at 20
-// r/min (the meshing frequency, 7.3 Hz, a ninth of the span's first mode): 20 mm from the
-// crank's tangent point the span line should move at the tooth frequency as (1 - s/l) of
-// the crank's departure line plus s/l of the cam's, the continuous cord's closed form
-// (above) for both giving the bound: within 10 % of the crank's part, plus all of the
-// cam's. Measured on the span leaving the crank: 10.1 um against 6.3 +- 0.8 um (on the span
-// arriving on it 4.9 um); with the paper's bending damping, 21 um: a damper on the
-// curvature rate is singular where a string leaves a pulley (its moment m c_h v / R grows
-// with the land's resolution m), so the check is run without it. Disabled until the
-// difference is explained.
-TEST(LandModel, DISABLED_StringDepartsAsAContinuousCord) {
+// Quasi-static departure and arrival: a string belt (no bending stiffness, no bending
+// damping) of 8 segments per land on the 22-tooth crank at 20 r/min and the 48-tooth cam
+// (the meshing frequency, 7.3 Hz, a ninth of the spans' first mode). 5 mm from either end
+// of either span the line should move at the tooth frequency as (1 - s/l) of the near
+// pulley's departure (or arrival) line plus s/l of the far one's, the continuous cord's
+// closed form (above) for each, a string's arrival being its departure run backwards: the
+// bound is 10 % of the near part plus all of the far part. The closed form's pulley is
+// rigid and its cord inextensible, so the lands are made 1000 times stiffer (the seat sinks
+// 0.04 um at 300 N; the land's compliance length sqrt(T p / 2 k) is 0.04 mm) and the cord
+// 100 times (0.07 um of stretch a pitch). Measured (um, closed form in brackets): leaving
+// the crank 6.29 (6.64), arriving on the cam 2.84 (3.05), leaving the cam 3.05 (3.05),
+// arriving on the crank 6.33 (6.63).
+// Two further sources, physical ones, that the closed form leaves out:
+// - the lands' compliance: with the paper's lands (1e6 N/m a point, a 0.04 mm seat) the
+//   string's span moves 20 um 5 mm from the crank (m = 8; 16 um for m = 4, 21 um for m =
+//   16): the tension's kink at each groove's edge, T b / R, sinks the land over
+//   sqrt(T p / 2 k) = 1.2 mm, converged once the segments are shorter than that (the belt's
+//   bending stiffness spreads the kink over sqrt(EI / T) = 5.6 mm instead);
+// - the stretched belt's pitch against the grooves' (7 um a tooth at 300 N with the
+//   paper's cord): the line arriving on the cam moves 7.5 um instead of 3.1, its teeth
+//   meeting their grooves off centre, the flanks taking up the mismatch.
+TEST(LandModel, StringDepartsAndArrivesAsAContinuousCord) {
   BeltSpec belt = belt_for({BeltModelKind::kLand, 8});
   belt.bending_stiffness_n_m_per_rad = 0.0;
   belt.bending_damping_n_m_s_per_rad = 0.0;
+  belt.cord_stiffness_n *= 100.0;
   const double rpm = 20.0;
-  const ModelSpec spec = crank_cam(belt, rpm);
+  ModelSpec spec = crank_cam(belt, rpm);
+  spec.contact.radial_stiffness_n_per_m *= 1000.0;
+  spec.contact.back_stiffness_n_per_m *= 1000.0;
+  spec.contact.flank_stiffness_n_per_m *= 1000.0;
   auto m = assemble(spec);
   const double period = 60.0 / (22.0 * rpm);  // s, one groove
   const long samples = 200;
   const SimulationResult r = simulate_window(*m, 0.4, period / samples, samples);
-  std::vector<SpanProbes> lines = span_lines(*m);
-  SpanProbes* line = nullptr;
-  for (SpanProbes& l : lines) {
-    if (l.from == 0) line = &l;
-  }
-  ASSERT_NE(line, nullptr);
-  const double s0 = 0.02, l = line->length_m;
-  line->position_m = {s0};
-  std::vector<SpanProbes> one{*line};
-  sample_lines(one, m->link_geometry, m->teeth * m->links_per_pitch, r.time_s, r.link_state,
-               {1.0 / period});
-  const double measured = std::abs(one[0].displacement_amplitude_m[0]);
   const double b = spec.belt.tooth_width_m;
-  const double crank = continuous_cord_harmonic_m(m->placement.circles[0].radius, 22, b);
-  const double cam = continuous_cord_harmonic_m(m->placement.circles[1].radius, 48, b);
-  EXPECT_NEAR(measured, (1.0 - s0 / l) * crank, 0.1 * (1.0 - s0 / l) * crank + s0 / l * cam);
-  RecordProperty("measured_mm", std::to_string(measured * 1e3));
-  RecordProperty("crank_closed_form_mm", std::to_string(crank * 1e3));
-  RecordProperty("cam_closed_form_mm", std::to_string(cam * 1e3));
+  const double closed_form[2] = {continuous_cord_harmonic_m(m->placement.circles[0].radius, 22, b),
+                                 continuous_cord_harmonic_m(m->placement.circles[1].radius, 48, b)};
+  std::vector<SpanProbes> lines = span_lines(*m);
+  ASSERT_EQ(lines.size(), 2u);
+  sample_lines(lines, m->link_geometry, m->teeth * m->links_per_pitch, r.time_s, r.link_state,
+               {1.0 / period});
+  for (SpanProbes& line : lines) {
+    const double s0 = 0.005, l = line.length_m;
+    line.position_m = {s0, l - s0};
+    std::vector<SpanProbes> one{line};
+    sample_lines(one, m->link_geometry, m->teeth * m->links_per_pitch, r.time_s, r.link_state,
+                 {1.0 / period});
+    for (int end = 0; end < 2; ++end) {
+      const int near = end == 0 ? line.from : line.to, far = end == 0 ? line.to : line.from;
+      const double measured = std::abs(one[0].displacement_amplitude_m[end]);
+      const double expected = (1.0 - s0 / l) * closed_form[near] + s0 / l * closed_form[far];
+      EXPECT_NEAR(measured, expected,
+                  0.1 * (1.0 - s0 / l) * closed_form[near] + s0 / l * closed_form[far])
+          << "span " << line.from << " -> " << line.to << ", " << (end == 0 ? "start" : "end");
+    }
+  }
 }
 
 // The closed form itself: 0.00675 mm on the 22-groove crank (a quadrature of 20,000 steps

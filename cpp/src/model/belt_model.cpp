@@ -346,18 +346,40 @@ double land_seat_compression_m(const ModelSpec& spec, int pulley, double tension
   const PulleySpec& p = spec.pulleys[pulley];
   const ContactSpec& c = spec.contact;
   const BeltSpec& belt = spec.belt;
-  const int m = belt.land_segments;
-  // The radial load of one pitch, 2 T sin(angle / 2) for the angle a pitch wraps, shared
-  // by its land points (two per segment), its tooth tip, or its back points (two per link).
+  // The radial load of one pitch, 2 T sin(angle / 2) for the angle a pitch wraps, on its
+  // land points (two per segment), its tooth tip, or its back points (two per link), whose
+  // stiffnesses add up to two points' (link_contact_law).
   const double angle = p.side == PulleySide::kTeeth && p.toothed()
                            ? 2.0 * M_PI / p.teeth
                            : belt.pitch_m / wrap_radius_m(belt, p);
   const double load = 2.0 * tension_n * std::sin(0.5 * angle);
   if (p.side == PulleySide::kTeeth && p.toothed()) {
-    return load / (2.0 * m * c.radial_stiffness_n_per_m);
+    return load / (2.0 * c.radial_stiffness_n_per_m);
   }
-  return p.side == PulleySide::kBack ? load / (2.0 * (m + 1) * c.back_stiffness_n_per_m)
+  return p.side == PulleySide::kBack ? load / (2.0 * c.back_stiffness_n_per_m)
                                      : load / c.back_stiffness_n_per_m;
+}
+
+ContactLaw link_contact_law(const ContactLaw& law, const std::vector<LinkSection>& links, int s,
+                            ContactKind kind) {
+  ContactLaw out = law;
+  double pitch = 0.0, land = 0.0;
+  for (const LinkSection& l : links) {
+    pitch += l.length_m;
+    if (!l.tooth) land += l.length_m;
+  }
+  if (kind == ContactKind::kLand) {
+    const double share = links[s].length_m / land;
+    out.radial_stiffness_n_per_m *= share;
+    out.radial_damping_n_s_per_m *= share;
+    out.stick_damping_n_s_per_m *= share;
+  } else if (kind == ContactKind::kBack && links.size() > 1) {
+    const double share = links[s].length_m / pitch;
+    out.back_stiffness_n_per_m *= share;
+    out.back_damping_n_s_per_m *= share;
+    out.stick_damping_n_s_per_m *= share;
+  }
+  return out;
 }
 
 std::vector<PathCircle> land_chain_geometry(const ModelSpec& spec, const LayoutReport& layout,
@@ -590,7 +612,6 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   // The multibody system for pulley centres `at`: the static one (installation: no
   // loads, the driver held) or the dynamic one.
   auto build_system = [&](const std::vector<Eigen::Vector2d>& at, bool with_loads) {
-    const ContactLaw& contact_law = law;
     std::vector<Body> bodies(N * L + P);
     for (int k = 0; k < NL; ++k) {
       const int i = k / L, s = k % L;
@@ -635,7 +656,8 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
         m.contact_link.push_back(k);
         m.contact_pulley.push_back(j);
         elements.push_back(std::make_unique<ToothPulleyContact>(
-            k, m.pulley_body(j), m.link_geometry[s], g, contact_law));
+            k, m.pulley_body(j), m.link_geometry[s], g,
+            land ? link_contact_law(law, m.links, s, g.kind) : law));
       }
     }
     m.first_load = static_cast<int>(elements.size());

@@ -122,9 +122,22 @@ std::vector<PathCircle> land_chain_geometry(const ModelSpec& spec, const LayoutR
                                             std::vector<PulleyContactGeometry>* contact);
 
 /// Radial compression of the land-resolved belt's contacts on pulley j at a tension (m): the
-/// radial load of a pitch, 2 T sin(angle / 2), shared evenly by its land points (toothed),
-/// its tooth tip (plain pulley, teeth side) or its links' back points.
+/// radial load of a pitch, 2 T sin(angle / 2), on the pitch's land points (toothed), its
+/// tooth tip (plain pulley, teeth side) or its links' back points, whose stiffnesses add up
+/// to the paper's element's (link_contact_law).
 double land_seat_compression_m(const ModelSpec& spec, int pulley, double tension_n);
+
+/// The contact law of link `s` of a pitch (link_sections()) against a pulley of `kind`.
+/// The spec's radial and back stiffness and damping are per contact point of the paper's
+/// element, which has two land or two back points a pitch: a belt of so many N/m per
+/// pitch. The land-resolved belt keeps that belt: its land segments share the two land
+/// points' stiffness and damping by their length over the land (p - b), and all its links
+/// the two back points' by their length over the pitch, so a pitch seats as deep as the
+/// paper's element whatever the resolution (per point the stiffness would otherwise grow
+/// with the land's segments, and with it the seat and the land's contact frequencies).
+/// Flanks, tip and plain-pulley tips, and the paper's element itself, keep the law as given.
+ContactLaw link_contact_law(const ContactLaw& law, const std::vector<LinkSection>& links, int s,
+                            ContactKind kind);
 
 /// The contact geometry of each link of a pitch (link_sections()): the paper's element, or
 /// the land-resolved belt's tooth (over its root width, fulcrum offset 0) and segments
