@@ -328,6 +328,12 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.close()
     result.config_toml = read_config_text(config_name)[1]
     path = out_dir / "results.h5"
+    from beltcore.report import remove_report
+
+    # A report left from an earlier run would show other results than the new file's.
+    stale = out_dir / "report.html"
+    if remove_report(stale) and not report:
+        print(f"removed {stale}: it was the report of the previous results", file=sys.stderr)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         result.save(path)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import os
+import secrets
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -72,19 +73,32 @@ def check_output_folder(folder: str | Path, label: str, key: str) -> None:
     os.unlink(probe)
 
 
+def _new_temporary(path: Path) -> Path:
+    """A new empty file ``.NAME.XXXXXXXX.tmp`` beside `path`, created as any new file is
+    (mode 0666 less the umask: ``tempfile.mkstemp``'s 0600 would survive the rename)."""
+    folder = path.parent if str(path.parent) else Path(".")
+    for _ in range(100):
+        tmp = folder / f".{path.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return tmp
+    raise FileExistsError(f"no free temporary name beside {path}")
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yields a temporary path to write; on success it replaces `path`, on error it is
-    removed."""
+    """Yields a temporary path to write (an empty file, mode as the umask says); on
+    success it replaces `path`, on error or interruption it is removed."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    os.close(fd)
+    tmp = _new_temporary(path)
     try:
-        yield Path(tmp)
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 

@@ -34,6 +34,7 @@ and the sound power change is given in dB, else the page says it was not re-run.
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import io
 import json
@@ -59,6 +60,7 @@ __all__ = [
     "campbell_map",
     "design_advice",
     "field_plane_spl",
+    "remove_report",
     "transmission_error",
     "write_report",
 ]
@@ -889,6 +891,8 @@ FIGURES = (
     ("campbell", "Resonance (Campbell) map"),
 )
 
+# Near the top of every report page (remove_report tells a report by it).
+PAGE_TITLE = "<title>beltcore report</title>"
 STYLE = """
 body{font-family:sans-serif;max-width:1150px;margin:auto;padding:1em;color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.2em}td,th{border:1px solid #bbb;padding:2px 6px;
@@ -1010,6 +1014,28 @@ def write_report(
     return ReportFiles(html=path, figures=written, advice=advice, campbell=cmap)
 
 
+def remove_report(path: str | Path) -> bool:
+    """Removes the report ``path`` and its figures (``<stem>_figures/fig*.png`` of
+    :func:`write_report`, and the folder if that leaves it empty), as when the results it
+    shows are replaced: a page that is not a beltcore report is left alone. Returns
+    whether the page was removed."""
+    path = Path(path)
+    folder = path.parent / f"{path.stem}_figures"
+    for i, (key, _) in enumerate(FIGURES):
+        (folder / f"fig{i + 1}-{key}.png").unlink(missing_ok=True)
+    with contextlib.suppress(OSError):  # not there, or holding other files
+        folder.rmdir()
+    try:
+        with path.open("rb") as f:
+            head = f.read(200)
+    except OSError:  # no page
+        return False
+    if PAGE_TITLE.encode() not in head:
+        return False
+    path.unlink()
+    return True
+
+
 def _advice_html(advice: list[dict], rerun_note: str) -> str:
     if not advice:
         return (
@@ -1085,7 +1111,7 @@ def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs
     recorded_s = float(result.time_s[-1] - result.time_s[0])
     parts = [
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
-        f"<title>beltcore report</title><style>{STYLE}</style></head><body>",
+        f"{PAGE_TITLE}<style>{STYLE}</style></head><body>",
         "<h1>beltcore run report</h1>",
         f"<p>{layout['belt_teeth']}-tooth belt over "
         + html.escape(", ".join(p["name"] for p in layout["pulleys"]))
