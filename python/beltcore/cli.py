@@ -1,16 +1,24 @@
 """The ``beltcore`` command line.
 
 Exit status: 0 on success, 2 on bad input (one line ``error: FILE: key: rule (got VALUE)``,
-no traceback unless ``--debug``), 1 on an internal error.
+no traceback unless ``--debug``), 1 on an internal error, 128 + the signal's number when
+interrupted (130 for Ctrl-C, 129 for SIGHUP, 143 for SIGTERM; Ctrl-C during a run's
+simulation is the error "interrupted: no results written", 2). SIGTERM and SIGHUP are
+raised as Ctrl-C's KeyboardInterrupt is, so an interrupted command removes its partial
+files and ends a sweep's worker processes.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import signal
 import sys
 import textwrap
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +38,35 @@ from beltcore.errors import ConfigError, from_core, show_value
 from beltcore.files import check_output_folder, write_text_atomically
 
 DEFAULT_LAYOUT = "paper-layout-3"
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where the signal lands as Ctrl-C's KeyboardInterrupt
+    is, so that the same clean-up runs (``files.atomic_path``, ``sweep.run_cases``)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _signals_raised() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise Terminated while the command runs (in the main thread,
+    where they are still at their default: a SIGHUP that nohup ignores stays ignored)."""
+
+    def terminate(signum: int, frame: object) -> None:
+        raise Terminated(signum)
+
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(signum) == signal.SIG_DFL:
+                previous[signum] = signal.signal(signum, terminate)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _output_path(value: str, key: str = "-o", made: Path | None = None) -> Path:
@@ -319,6 +356,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     try:
         result = simulate(config, progress=progress)
+    except Terminated:
+        raise
     except KeyboardInterrupt:
         raise ConfigError(str(config_name), "", "interrupted: no results written") from None
     except RuntimeError as exc:
@@ -857,15 +896,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        with _signals_raised():
+            return args.func(args)
     except ConfigError as exc:
         if args.debug:
             raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except Terminated as exc:
+        print(f"error: terminated by {exc}", file=sys.stderr)
+        return 128 + exc.signum
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
-        return 130
+        return 128 + signal.SIGINT
     except BrokenPipeError:
         # The reader of the output went away (`beltcore check ... | head`): stop quietly,
         # as a command killed by SIGPIPE does, and keep Python's exit-time flush from

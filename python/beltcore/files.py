@@ -1,6 +1,9 @@
 """Reading input files with one-line errors, and writing output files safely: through a
 temporary name in the same folder, renamed at the end, so a failed or interrupted write
-never leaves a partial file behind."""
+never leaves a partial file behind. The command line turns SIGTERM and SIGHUP into an
+exception as Ctrl-C is (``beltcore.cli``), so an interrupted write is removed on those too.
+Output files get the mode the umask gives a new file (as ``beltcore-sim``'s do), not the
+0600 of a private temporary file."""
 
 from __future__ import annotations
 

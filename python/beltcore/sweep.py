@@ -59,6 +59,8 @@ import json
 import math
 import multiprocessing
 import os
+import signal
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -405,12 +407,41 @@ def _expected_cost(config: DriveFile) -> float:
     return revolutions * 60.0 / driver.drive.speed_rpm * config.belt.teeth
 
 
+def _start_worker(parent_pid: int) -> None:
+    """A pool worker's set-up: Ctrl-C is its parent's to handle (the parent ends its
+    workers on any interruption), and on Linux the worker is sent SIGTERM when its parent
+    dies, however it dies (SIGKILL too), so no worker outlives its sweep."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        pr_set_pdeathsig = 1  # <linux/prctl.h>
+        ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, signal.SIGTERM)
+        if os.getppid() != parent_pid:  # the parent died before the prctl
+            os._exit(1)
+
+
 def _pool_submitter(jobs: int | None):
     """A process pool (spawned workers, so no OpenMP state is forked)."""
     workers = jobs or os.cpu_count() or 1
     return cf.ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_start_worker,
+        initargs=(os.getpid(),),
     )
+
+
+def _end_pool(pool: cf.ProcessPoolExecutor) -> None:
+    """Ends a pool at once, its running cases too (the sweep was interrupted): the
+    queued cases are cancelled and the workers terminated (as Python 3.14's
+    ``terminate_workers`` does), not waited for."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=5.0)
 
 
 def run_cases(
@@ -499,19 +530,28 @@ def run_cases(
                 ): digests
                 for digests in tasks
             }
-            for future in as_completed(futures):
-                store_task(futures[future], future.result())
+            try:
+                for future in as_completed(futures):
+                    store_task(futures[future], future.result())
+            except BaseException:
+                client.cancel(list(futures))
+                raise
         elif jobs == 1:
             for digests in tasks:
                 store_task(digests, run_shared_task([todo[d] for d in digests], outputs))
         else:
-            with _pool_submitter(min(jobs or os.cpu_count() or 1, len(tasks))) as pool:
+            pool = _pool_submitter(min(jobs or os.cpu_count() or 1, len(tasks)))
+            try:
                 futures = {
                     pool.submit(run_shared_task, [todo[d] for d in digests], outputs): digests
                     for digests in tasks
                 }
                 for future in cf.as_completed(futures):
                     store_task(futures[future], future.result())
+            except BaseException:
+                _end_pool(pool)
+                raise
+            pool.shutdown()
 
     for record in records:
         if record.hash in done_results:

@@ -6,12 +6,16 @@ report beside new results."""
 from __future__ import annotations
 
 import os
+import signal
 import stat
+import subprocess
+import sys
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
-from drives import TINY
+from drives import SMALL, TINY
 
 OLD_RESULTS = b"the results of an earlier run\n"
 CACHE_SWEEP = '[[parameter]]\nkey = "preload.tension_n"\nvalues = [150.0, 200.0, 250.0]\n'
@@ -23,6 +27,161 @@ def _sweep_file(tmp_path: Path, body: str, outputs: str = "layout") -> Path:
     path = tmp_path / "sweep.toml"
     path.write_text(f'base = "tiny.toml"\noutputs = "{outputs}"\n' + textwrap.dedent(body))
     return path
+
+
+# ---------------------------------------------------------------------------------------
+# Class 5: signals
+
+# The console script's code path with the signal sent from inside the results write: the
+# first dataset the HDF5 file gets sends it to this very process, so it lands, every
+# time, while the temporary file is open and half written. Ctrl-C's handler is put back
+# (a test run started in the background inherits SIGINT ignored).
+SIGNAL_IN_WRITE = """
+import os, signal, sys
+import h5py
+from beltcore.cli import main
+
+signal.signal(signal.SIGINT, signal.default_int_handler)
+create_dataset = h5py.Group.create_dataset
+
+def create_and_signal(self, *args, **kwargs):
+    out = create_dataset(self, *args, **kwargs)
+    os.kill(os.getpid(), signal.{name})
+    return out
+
+h5py.Group.create_dataset = create_and_signal
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize(
+    ("name", "code", "message"),
+    [
+        ("SIGTERM", 143, "error: terminated by SIGTERM"),
+        ("SIGHUP", 129, "error: terminated by SIGHUP"),
+        ("SIGINT", 130, "error: interrupted"),
+    ],
+)
+def test_class5_a_signal_in_the_results_write_leaves_no_partial_file(
+    write_toml, tmp_path, name, code, message
+):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.h5").write_bytes(OLD_RESULTS)
+    script = SIGNAL_IN_WRITE.replace("{name}", name)
+    args = ["run", write_toml(TINY), "-o", str(out), "--quiet", "--no-report"]
+    proc = subprocess.run(
+        [sys.executable, "-c", script, *args], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == code, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == message
+    assert "Traceback" not in proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["results.h5"]
+    assert (out / "results.h5").read_bytes() == OLD_RESULTS
+
+
+def _start(args: list[str]) -> subprocess.Popen:
+    """The command line in a subprocess that says when its imports are done (with Ctrl-C's
+    handler: a test run started in the background inherits SIGINT ignored)."""
+    script = (
+        "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        "from beltcore.cli import main; print('imported', flush=True); "
+        "sys.exit(main(sys.argv[1:]))"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout.readline() == "imported\n"
+    return proc
+
+
+# SMALL settling for 20 crank revolutions: minutes of engine time per run.
+LONG = SMALL.replace("settle_revolutions = 0.25", "settle_revolutions = 20.0")
+
+
+def test_class5_sigterm_stops_a_run_promptly_and_keeps_the_old_results(write_toml, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.h5").write_bytes(OLD_RESULTS)
+    proc = _start(["run", write_toml(LONG), "-o", str(out), "--quiet", "--no-report"])
+    time.sleep(1.0)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - sent < 5.0
+    assert proc.returncode == 143, err
+    assert err == "error: terminated by SIGTERM\n"
+    assert sorted(p.name for p in out.iterdir()) == ["results.h5"]
+    assert (out / "results.h5").read_bytes() == OLD_RESULTS
+
+
+def _descendants(pid: int, count: int, timeout_s: float = 60.0) -> list:
+    """The process's descendants once `count` of them run beltcore's pool workers."""
+    import psutil
+
+    parent = psutil.Process(pid)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        found = parent.children(recursive=True)
+        workers = [p for p in found if "spawn_main" in " ".join(p.cmdline())]
+        if len(workers) >= count:
+            return found
+        time.sleep(0.1)
+    raise AssertionError(f"{count} workers did not start in {timeout_s} s")
+
+
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGINT"])  # SIGHUP is handled as SIGTERM
+def test_class5_a_signalled_sweep_ends_its_workers(tmp_path, name):
+    import psutil
+
+    path = _sweep_file(
+        tmp_path,
+        '[[parameter]]\nkey = "preload.tension_n"\nvalues = [250.0, 300.0, 350.0]\n',
+        "simulation",
+    )
+    (tmp_path / "tiny.toml").write_text(LONG)
+    proc = _start(["sweep", str(path), "-o", str(tmp_path / "out"), "--quiet", "--jobs", "2"])
+    children = _descendants(proc.pid, 2)
+    try:
+        time.sleep(0.5)  # the workers in their cases
+        proc.send_signal(getattr(signal, name))
+        _, err = proc.communicate(timeout=30)
+        _, alive = psutil.wait_procs(children, timeout=10)
+        assert [p.pid for p in alive] == []
+        code = {"SIGTERM": 143, "SIGINT": 130}[name]
+        assert proc.returncode == code, err
+        assert "Traceback" not in err
+        assert not list((tmp_path / "out").rglob("*.tmp"))
+    finally:
+        for p in children:
+            if p.is_running():
+                p.kill()
+
+
+def test_class5_workers_end_with_a_killed_sweep(tmp_path):
+    # SIGKILL cannot be caught: the workers are told of their parent's death by the kernel.
+    import psutil
+
+    path = _sweep_file(
+        tmp_path,
+        '[[parameter]]\nkey = "preload.tension_n"\nvalues = [250.0, 300.0]\n',
+        "simulation",
+    )
+    (tmp_path / "tiny.toml").write_text(LONG)
+    proc = _start(["sweep", str(path), "-o", str(tmp_path / "out"), "--quiet", "--jobs", "2"])
+    children = _descendants(proc.pid, 2)
+    try:
+        proc.kill()
+        proc.communicate(timeout=30)
+        _, alive = psutil.wait_procs(children, timeout=10)
+        assert [p.pid for p in alive] == []
+    finally:
+        for p in children:
+            if p.is_running():
+                p.kill()
 
 
 # ---------------------------------------------------------------------------------------
