@@ -569,8 +569,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 "sweep", "--scheduler", f"cannot connect: {exc}", args.scheduler
             ) from None
     bar, progress = _progress_bar(args.quiet, "sweep")
+
+    def warn(message: str) -> None:
+        line = f"warning: {message}"
+        if bar is None:
+            print(line, file=sys.stderr)
+        else:
+            bar.write(line, file=sys.stderr)
+
     try:
-        records = run_sweep(args.sweep, out, jobs=args.jobs, client=client, progress=progress)
+        records = run_sweep(
+            args.sweep,
+            out,
+            jobs=args.jobs,
+            client=client,
+            progress=progress,
+            warn=warn,
+        )
     finally:
         if bar is not None:
             bar.close()

@@ -24,12 +24,15 @@ dotted configuration key, on a grid or a Latin hypercube::
 
 Each case is the base configuration with ``set`` and the case's values applied, validated
 and resolved to the SI model spec; its outputs are cached as JSON under
-``CACHE/<hash>.json``, the hash taken over the resolved spec, the radiation options and
-the output kind, so an interrupted sweep resumes where it stopped and a repeated case is
-computed once. Cases that differ only in their radiation keys (``[acoustics]`` keys the
-model spec does not carry: rigid plane, gap, strip, element size, width phase) share one
-simulation, each with its own sound power. A case that fails (bad value, infeasible
-layout, integrator failure) is recorded with its error and the sweep goes on.
+``CACHE/<hash>.json``, the hash taken over the resolved spec, the radiation options, the
+output kind and the engine's versions (``beltcore._core.build_info``), so an interrupted
+sweep resumes where it stopped and a repeated case is computed once. An entry is checked
+when read (its own hash and a checksum of its content): one that is unreadable, empty,
+truncated, edited or another case's is reported in a warning line and computed again.
+Cases that differ only in their radiation keys (``[acoustics]`` keys the model spec does
+not carry: rigid plane, gap, strip, element size, width phase) share one simulation,
+each with its own sound power. A case that fails (bad value, infeasible layout,
+integrator failure) is recorded with its error and the sweep goes on.
 
 Outputs (units in the names): ``meshing_frequency_hz``, ``belt_speed_m_per_s``,
 ``static_tension_n``, ``min_abs_separation_pct`` (smallest |separation| of a span mode from
@@ -69,12 +72,13 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from beltcore.config import DriveFile, parse_toml, read_config_text, resolve_spec, validate_config
-from beltcore.errors import ConfigError
+from beltcore.errors import ConfigError, show_value
 from beltcore.files import atomic_path, read_toml_model, write_text_atomically
 
 # 2: the running-tension span modes; 3: the peak tooth load between samples; 4: the
-# pulleys' engagement impacts and the elastic peak tooth load
-CACHE_VERSION = 4
+# pulleys' engagement impacts and the elastic peak tooth load; 5: the engine's versions
+# in the hash, each entry's own hash and checksum in it
+CACHE_VERSION = 5
 OutputKind = Literal["layout", "simulation"]
 
 
@@ -209,25 +213,29 @@ def case_hash(config: DriveFile, outputs: OutputKind) -> str:
     return case_hashes(config, outputs)[0]
 
 
+def _digest(item: dict[str, Any]) -> str:
+    """SHA-256 of a mapping's canonical JSON text."""
+    text = json.dumps(item, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def case_hashes(config: DriveFile, outputs: OutputKind) -> tuple[str, str]:
     """``case_hash``, and the same without the radiation options: what determines the
-    case's simulation. Cases with the same second hash share one simulation."""
-    from beltcore import __version__
+    case's simulation. Cases with the same second hash share one simulation. Both cover
+    the engine that computes the case: the Python package's version and the C++ core's
+    ``build_info`` (its version, Eigen's, SUNDIALS' and the compiler)."""
+    from beltcore import __version__, _core
 
     payload: dict[str, Any] = {
         "cache_version": CACHE_VERSION,
         "beltcore": __version__,
+        "engine": _core.build_info(),
         "spec": resolve_spec(config),
         "outputs": outputs,
     }
-
-    def digest(item: dict[str, Any]) -> str:
-        text = json.dumps(item, sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()
-
-    simulation = digest(payload)
+    simulation = _digest(payload)
     payload["acoustics"] = config.acoustics.model_dump(mode="json")
-    return digest(payload), simulation
+    return _digest(payload), simulation
 
 
 def run_task(data: dict[str, Any], outputs: OutputKind, label: str) -> dict[str, Any]:
@@ -397,6 +405,50 @@ def _cache_file(cache_dir: Path, digest: str) -> Path:
     return cache_dir / f"{digest}.json"
 
 
+def _cache_entry(digest: str, result: dict[str, Any]) -> dict[str, Any]:
+    """A case's cache entry: its result (``outputs`` or ``error``), its own hash and a
+    checksum of both, so that a reader can tell it belongs to the case and is whole."""
+    entry = {"cache_version": CACHE_VERSION, "hash": digest, **result}
+    return {**entry, "checksum": _digest(entry)}
+
+
+def read_cache_entry(path: Path, digest: str) -> tuple[dict[str, Any] | None, str]:
+    """The result stored for the case of hash `digest` at `path`, checked: (result, "")
+    for a sound entry, (None, why) for one that cannot be read, is empty, is not whole
+    JSON, is of another cache version or another case, or whose checksum does not match
+    its content."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        return None, f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
+    if not text.strip():
+        return None, "is empty"
+    try:
+        entry = json.loads(text)
+    except json.JSONDecodeError as exc:
+        return None, f"is not valid JSON ({exc})"
+    if not isinstance(entry, dict) or "checksum" not in entry:
+        return None, "is not a cache entry"
+    if entry.get("cache_version") != CACHE_VERSION:
+        return (
+            None,
+            f"is of cache version {show_value(entry.get('cache_version'))}, not {CACHE_VERSION}",
+        )
+    if entry.get("hash") != digest:
+        return None, f"is the entry of another case (hash {show_value(entry.get('hash'))})"
+    checksum = entry.pop("checksum")
+    if checksum != _digest(entry):
+        return None, "does not match its checksum (edited or damaged)"
+    outputs, error = entry.get("outputs"), entry.get("error")
+    if not (isinstance(outputs, dict) or isinstance(error, str)):
+        return None, "holds neither outputs nor an error"
+    return ({"outputs": outputs} if isinstance(outputs, dict) else {"error": error}), ""
+
+
+def _warn_on_stderr(message: str) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def _expected_cost(config: DriveFile) -> float:
     """A case's relative cost for scheduling: simulated time times belt teeth."""
     driver = next((p for p in config.pulley if p.drive is not None), None)
@@ -455,6 +507,7 @@ def run_cases(
     client: Any = None,
     progress: Callable[[int, int], None] | None = None,
     labels: Sequence[str] | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> list[CaseRecord]:
     """Evaluates cases (dotted-key values over the base mapping ``data``) in parallel.
 
@@ -464,7 +517,13 @@ def run_cases(
     are computed once, and cases differing only in their radiation keys are one task
     (``run_shared_task``: one simulation). ``progress(done, total)`` is called as cases
     finish. ``labels`` name the cases in error messages (default ``LABEL case I``).
+    A cache entry that is not sound (``read_cache_entry``) or cannot be written is
+    reported by ``warn(message)`` (default: a ``warning:`` line on stderr), and its case
+    computed. On an interruption (KeyboardInterrupt, SIGTERM raised as one by the command
+    line) the pool's workers are terminated and the dask futures cancelled before it is
+    raised again.
     """
+    warn = warn or _warn_on_stderr
     records: list[CaseRecord] = []
     todo: dict[str, tuple[dict[str, Any], str]] = {}
     cost: dict[str, float] = {}
@@ -482,12 +541,14 @@ def run_cases(
             continue
         if cache_dir is not None:
             path = _cache_file(cache_dir, record.hash)
-            if path.is_file():
-                stored = json.loads(path.read_text(encoding="utf-8"))
-                record.outputs = stored.get("outputs", {})
-                record.error = stored.get("error")
-                record.cached = True
-                continue
+            if path.exists():
+                stored, why = read_cache_entry(path, record.hash)
+                if stored is not None:
+                    record.outputs = stored.get("outputs", {})
+                    record.error = stored.get("error")
+                    record.cached = True
+                    continue
+                warn(f"{path}: the cache entry of {case_label} {why}: computed again")
         if record.hash not in todo:
             todo[record.hash] = (case_data, case_label)
             cost[record.hash] = _expected_cost(config)
@@ -501,8 +562,13 @@ def run_cases(
         nonlocal finished
         done_results[digest] = result
         if cache_dir is not None:
-            cache_dir.mkdir(parents=True, exist_ok=True)
-            write_text_atomically(_cache_file(cache_dir, digest), json.dumps(result) + "\n")
+            path = _cache_file(cache_dir, digest)
+            text = json.dumps(_cache_entry(digest, result)) + "\n"
+            try:
+                cache_dir.mkdir(parents=True, exist_ok=True)
+                write_text_atomically(path, text)
+            except OSError as exc:
+                warn(f"{path}: the cache entry cannot be written ({exc.strerror or exc})")
         finished += 1
         if progress is not None:
             progress(finished, total)
@@ -624,9 +690,10 @@ def run_sweep(
     jobs: int | None = None,
     client: Any = None,
     progress: Callable[[int, int], None] | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> list[CaseRecord]:
     """Runs a sweep file: writes ``OUT/sweep.csv`` and ``OUT/sweep.parquet``, caching each
-    case under ``OUT/cache/``. Returns the records."""
+    case under ``OUT/cache/``. Returns the records. ``warn`` as in ``run_cases``."""
     sweep, folder = load_sweep(sweep_path)
     label, data = base_data(sweep.base, folder)
     data = apply_values(data, sweep.set)
@@ -641,6 +708,7 @@ def run_sweep(
         jobs=jobs,
         client=client,
         progress=progress,
+        warn=warn,
     )
     columns, rows = records_table(records)
     write_csv(out / "sweep.csv", columns, rows)

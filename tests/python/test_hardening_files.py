@@ -5,6 +5,8 @@ report beside new results."""
 
 from __future__ import annotations
 
+import csv
+import json
 import os
 import signal
 import stat
@@ -16,6 +18,9 @@ from pathlib import Path
 
 import pytest
 from drives import SMALL, TINY
+
+from beltcore.config import parse_config
+from beltcore.sweep import case_hash
 
 OLD_RESULTS = b"the results of an earlier run\n"
 CACHE_SWEEP = '[[parameter]]\nkey = "preload.tension_n"\nvalues = [150.0, 200.0, 250.0]\n'
@@ -182,6 +187,85 @@ def test_class5_workers_end_with_a_killed_sweep(tmp_path):
         for p in children:
             if p.is_running():
                 p.kill()
+
+
+# ---------------------------------------------------------------------------------------
+# Class 7: the sweep cache
+
+
+def _table(out: Path) -> list[dict[str, str]]:
+    """sweep.csv's rows without the column that says where each came from."""
+    with (out / "sweep.csv").open() as f:
+        return [{k: v for k, v in row.items() if k != "cached"} for row in csv.DictReader(f)]
+
+
+def _swap(entry: Path, other: Path) -> None:
+    entry.write_bytes(other.read_bytes())
+
+
+def _edit_outputs(entry: Path, other: Path) -> None:
+    stored = json.loads(entry.read_text())
+    stored["outputs"]["static_tension_n"] = 999.0
+    entry.write_text(json.dumps(stored))
+
+
+def _old_format(entry: Path, other: Path) -> None:
+    stored = json.loads(entry.read_text())
+    entry.write_text(json.dumps({"outputs": stored["outputs"]}))
+
+
+# (how the first case's entry is damaged, what the warning says of it)
+DAMAGE = [
+    (
+        "truncated",
+        lambda e, o: e.write_bytes(e.read_bytes()[: len(e.read_bytes()) // 2]),
+        "is not valid JSON (",
+    ),
+    ("empty", lambda e, o: e.write_bytes(b""), "is empty"),
+    ("junk", lambda e, o: e.write_bytes(b"\x00\xff junk"), "cannot be read ("),
+    ("not json", lambda e, o: e.write_text("[results]\nx = 1\n"), "is not valid JSON ("),
+    ("another case's", _swap, "is the entry of another case (hash '"),
+    ("edited", _edit_outputs, "does not match its checksum (edited or damaged)"),
+    ("of an older format", _old_format, "is not a cache entry"),
+    ("a folder", lambda e, o: (e.unlink(), e.mkdir()), "cannot be read ("),
+]
+
+
+@pytest.mark.parametrize(("damage", "why"), [d[1:] for d in DAMAGE], ids=[d[0] for d in DAMAGE])
+def test_class7_a_bad_cache_entry_is_computed_again_with_a_warning(cli, tmp_path, damage, why):
+    path = _sweep_file(tmp_path, CACHE_SWEEP)
+    out = tmp_path / "out"
+    args = ("sweep", str(path), "-o", str(out), "--quiet", "--jobs", "1")
+    assert cli(*args).code == 0
+    fresh = _table(out)
+    entries = [out / "cache" / f"{row['hash']}.json" for row in fresh]
+    damage(entries[0], entries[1])
+    result = cli(*args)
+    assert result.code == 0, result.err
+    warning, *rest, summary = result.err.strip().splitlines()
+    label = tmp_path / "tiny.toml"
+    assert warning.startswith(f"warning: {entries[0]}: the cache entry of {label} case 0 {why}")
+    assert warning.endswith(": computed again"), warning
+    if entries[0].is_dir():  # and it cannot be written
+        assert rest == [
+            f"warning: {entries[0]}: the cache entry cannot be written (Is a directory)"
+        ]
+    else:
+        assert rest == []
+    assert summary.startswith("3 cases (2 from the cache, 0 failed); wrote ")
+    assert _table(out) == fresh
+    if entries[0].is_file():  # written anew: the next run takes it
+        assert cli(*args).err.startswith("3 cases (3 from the cache, 0 failed)")
+
+
+def test_class7_the_cache_key_covers_the_engine(monkeypatch):
+    from beltcore import _core
+
+    config = parse_config(TINY)
+    before = case_hash(config, "layout")
+    info = dict(_core.build_info())
+    monkeypatch.setattr(_core, "build_info", lambda: {**info, "sundials_version": "0.0.0"})
+    assert case_hash(config, "layout") != before
 
 
 # ---------------------------------------------------------------------------------------
