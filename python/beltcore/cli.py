@@ -36,6 +36,7 @@ from beltcore.config import (
 )
 from beltcore.errors import ConfigError, from_core, show_value
 from beltcore.files import check_output_folder, write_text_atomically
+from beltcore.sweep import DEFAULT_MAX_CASES
 
 DEFAULT_LAYOUT = "paper-layout-3"
 
@@ -555,6 +556,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise ConfigError("sweep", "--jobs", "must be >= 1", args.jobs)
+    if args.max_cases < 1:
+        raise ConfigError("sweep", "--max-cases", "must be >= 1", args.max_cases)
     out = _out_dir(args.output)
     client = None
     if args.scheduler:
@@ -584,6 +587,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             client=client,
             progress=progress,
+            max_cases=args.max_cases,
             warn=warn,
         )
     finally:
@@ -877,6 +881,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="sweep-out", help="output folder")
     p.add_argument("--jobs", type=int, help="local processes (default: all cores)")
     p.add_argument("--scheduler", help="address of a dask.distributed scheduler")
+    p.add_argument(
+        "--max-cases",
+        type=int,
+        default=DEFAULT_MAX_CASES,
+        help="refuse a sweep of more cases than this, before any work (default "
+        f"{DEFAULT_MAX_CASES})",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 

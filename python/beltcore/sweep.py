@@ -32,7 +32,9 @@ truncated, edited or another case's is reported in a warning line and computed a
 Cases that differ only in their radiation keys (``[acoustics]`` keys the model spec does
 not carry: rigid plane, gap, strip, element size, width phase) share one simulation,
 each with its own sound power. A case that fails (bad value, infeasible layout,
-integrator failure) is recorded with its error and the sweep goes on.
+integrator failure) is recorded with its error and the sweep goes on. A sweep of more
+than ``DEFAULT_MAX_CASES`` cases is refused before any work (``run_sweep``'s
+``max_cases``, ``beltcore sweep --max-cases``).
 
 Outputs (units in the names): ``meshing_frequency_hz``, ``belt_speed_m_per_s``,
 ``static_tension_n``, ``min_abs_separation_pct`` (smallest |separation| of a span mode from
@@ -79,6 +81,8 @@ from beltcore.files import atomic_path, read_toml_model, write_text_atomically
 # pulleys' engagement impacts and the elastic peak tooth load; 5: the engine's versions
 # in the hash, each entry's own hash and checksum in it
 CACHE_VERSION = 5
+# More cases than this are refused before any work (a grid of 1e9 values would never end).
+DEFAULT_MAX_CASES = 10_000
 OutputKind = Literal["layout", "simulation"]
 
 
@@ -338,7 +342,38 @@ class SweepFile(_Strict):
             for p in self.parameter:
                 if p.low is None or p.high is None:
                     raise ValueError(f"parameter {p.key!r}: latin-hypercube needs low and high")
+        else:
+            for p in self.parameter:
+                if p.values is None and p.count is None:
+                    raise ValueError(f"parameter {p.key!r}: a grid over low..high needs count")
         return self
+
+    def case_count(self) -> int:
+        """The number of cases, known without making them: the grid's product of value
+        counts, or the Latin hypercube's samples."""
+        if self.method == "latin-hypercube":
+            return self.samples or 0
+        return math.prod(
+            len(p.values) if p.values is not None else p.count or 0 for p in self.parameter
+        )
+
+    def check_case_count(self, source: str, max_cases: int) -> None:
+        """Raises ConfigError if the sweep has more than `max_cases` cases, before any is
+        made: the message gives the count and how to lower it or raise the limit."""
+        count = self.case_count()
+        if count <= max_cases:
+            return
+        if self.method == "latin-hypercube":
+            key, what, lower = "samples", "the Latin hypercube", "lower samples"
+        else:
+            key, what, lower = "parameter", "the grid", "give fewer values or a lower count"
+        raise ConfigError(
+            source,
+            key,
+            f"{what} must have at most {max_cases} cases: {lower}, or raise the limit with "
+            "--max-cases",
+            count,
+        )
 
 
 def load_sweep(path: str | Path) -> tuple[SweepFile, Path]:
@@ -690,11 +725,14 @@ def run_sweep(
     jobs: int | None = None,
     client: Any = None,
     progress: Callable[[int, int], None] | None = None,
+    max_cases: int = DEFAULT_MAX_CASES,
     warn: Callable[[str], None] | None = None,
 ) -> list[CaseRecord]:
     """Runs a sweep file: writes ``OUT/sweep.csv`` and ``OUT/sweep.parquet``, caching each
-    case under ``OUT/cache/``. Returns the records. ``warn`` as in ``run_cases``."""
+    case under ``OUT/cache/``. Returns the records. Raises ConfigError, before any work,
+    for a sweep of more than ``max_cases`` cases; ``warn`` as in ``run_cases``."""
     sweep, folder = load_sweep(sweep_path)
+    sweep.check_case_count(str(sweep_path), max_cases)
     label, data = base_data(sweep.base, folder)
     data = apply_values(data, sweep.set)
     out = Path(out_dir)

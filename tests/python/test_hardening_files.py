@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 from drives import SMALL, TINY
+from test_cli import one_error_line
 
 from beltcore.config import parse_config
 from beltcore.sweep import case_hash
@@ -32,6 +33,93 @@ def _sweep_file(tmp_path: Path, body: str, outputs: str = "layout") -> Path:
     path = tmp_path / "sweep.toml"
     path.write_text(f'base = "tiny.toml"\noutputs = "{outputs}"\n' + textwrap.dedent(body))
     return path
+
+
+# ---------------------------------------------------------------------------------------
+# Class 4: a sweep too large to run
+
+
+GRID_1E9 = """
+[[parameter]]
+key = "preload.tension_n"
+low = 100.0
+high = 400.0
+count = 1000000000
+"""
+
+TOO_LARGE = [
+    (
+        "grid of 1e9 values",
+        GRID_1E9,
+        "parameter: the grid must have at most 10000 cases: give fewer values or a lower "
+        "count, or raise the limit with --max-cases (got 1000000000)",
+    ),
+    (
+        "grid of 1e4 x 1e4 x 1e4",
+        "".join(
+            f'[[parameter]]\nkey = "{key}"\nlow = 1.0\nhigh = 2.0\ncount = 10000\n'
+            for key in ("preload.tension_n", "belt.width_mm", "pulley[1].load.torque_nm")
+        ),
+        "parameter: the grid must have at most 10000 cases: give fewer values or a lower "
+        "count, or raise the limit with --max-cases (got 1000000000000)",
+    ),
+    (
+        "latin hypercube of 1e9 samples",
+        'method = "latin-hypercube"\nsamples = 1000000000\n'
+        '[[parameter]]\nkey = "preload.tension_n"\nlow = 100.0\nhigh = 400.0\n',
+        "samples: the Latin hypercube must have at most 10000 cases: lower samples, or raise "
+        "the limit with --max-cases (got 1000000000)",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("body", "message"), [c[1:] for c in TOO_LARGE], ids=[c[0] for c in TOO_LARGE]
+)
+def test_class4_a_sweep_of_too_many_cases_is_refused_before_any_work(tmp_path, body, message):
+    # A subprocess with a deadline: a sweep that starts making 1e9 cases never ends.
+    path = _sweep_file(tmp_path, body)
+    out = tmp_path / "out"
+    start = time.monotonic()
+    proc = subprocess.run(
+        [sys.executable, "-m", "beltcore.cli", "sweep", str(path), "-o", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert time.monotonic() - start < 30.0
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr == f"error: {path}: {message}\n"
+    assert not out.exists()
+
+
+def test_class4_the_limit_is_an_option(cli, tmp_path):
+    path = _sweep_file(
+        tmp_path, '[[parameter]]\nkey = "preload.tension_n"\nvalues = [2e2, 3e2, 4e2]\n'
+    )
+    out = tmp_path / "out"
+    line = one_error_line(cli("sweep", str(path), "-o", str(out), "--quiet", "--max-cases", "2"))
+    assert line == (
+        f"error: {path}: parameter: the grid must have at most 2 cases: give fewer values or "
+        "a lower count, or raise the limit with --max-cases (got 3)"
+    )
+    assert not out.exists()
+    line = one_error_line(cli("sweep", str(path), "-o", str(out), "--max-cases", "0"))
+    assert line == "error: sweep: --max-cases: must be >= 1 (got 0)"
+    result = cli("sweep", str(path), "-o", str(out), "--quiet", "--jobs", "1", "--max-cases", "3")
+    assert result.code == 0, result.err
+    assert result.err.startswith("3 cases (0 from the cache, 0 failed); wrote ")
+
+
+def test_class4_a_grid_over_low_high_without_count_names_it(cli, tmp_path):
+    path = _sweep_file(
+        tmp_path, '[[parameter]]\nkey = "preload.tension_n"\nlow = 1.0\nhigh = 2.0\n'
+    )
+    line = one_error_line(cli("sweep", str(path), "-o", str(tmp_path / "out"), "--quiet"))
+    assert (
+        line
+        == f"error: {path}: sweep: parameter 'preload.tension_n': a grid over low..high needs count"
+    )
 
 
 # ---------------------------------------------------------------------------------------
