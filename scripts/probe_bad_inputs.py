@@ -5,8 +5,10 @@ written where the run should have stopped at the door.
     .venv/bin/python scripts/probe_bad_inputs.py [--verbose] [--json OUT.json]
 
 Classes follow issue 25: 1 integers past 32 bits, 2 inf and nan, 3 internal errors on bad
-input, 6 outputs checked too late. beltcore-sim is looked up on PATH, then in
-build/cpp/bin.
+input, 4 sweeps too large to run (each in a subprocess with a deadline: one that starts
+making its cases never ends), 6 outputs checked too late. beltcore-sim is looked up on
+PATH, then in build/cpp/bin. (Classes 5, 7 and 8, signals, the sweep cache and file
+modes, are measured by tests/python/test_hardening_files.py.)
 """
 
 from __future__ import annotations
@@ -67,6 +69,17 @@ def _cli(*args: str) -> Outcome:
         except BaseException as exc:  # an escape is a failure to report
             code, err = -1, io.StringIO(f"escaped: {type(exc).__name__}: {exc}\n")
     return Outcome(code, err.getvalue(), time.perf_counter() - start)
+
+
+def _cli_process(*args: str, timeout_s: float = 20.0) -> Outcome:
+    """The command line in a subprocess, stopped after `timeout_s` (exit -9)."""
+    start = time.perf_counter()
+    command = [sys.executable, "-m", "beltcore.cli", *args]
+    try:
+        proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return Outcome(-9, f"still running after {timeout_s:g} s\n", time.perf_counter() - start)
+    return Outcome(proc.returncode, proc.stderr, time.perf_counter() - start)
 
 
 def _sim_executable() -> str:
@@ -360,6 +373,55 @@ def class3() -> list[Case]:
     return cases
 
 
+def _large_sweep(body: str, *options: str) -> Callable[[Path], Outcome]:
+    """`beltcore sweep` of a layout sweep over BASE with the tables `body`."""
+
+    def run(folder: Path) -> Outcome:
+        (folder / "base.toml").write_text(BASE, encoding="utf-8")
+        path = folder / "sweep.toml"
+        path.write_text('base = "base.toml"\noutputs = "layout"\n' + body, encoding="utf-8")
+        out = str(folder / "sweep-out")
+        return _cli_process("sweep", str(path), "-o", out, "--quiet", "--jobs", "1", *options)
+
+    return run
+
+
+def _grid(*counts: int) -> str:
+    keys = ("preload.tension_n", "belt.width_mm", "pulley[1].load.torque_nm")
+    return "".join(
+        f'[[parameter]]\nkey = "{key}"\nlow = 200.0\nhigh = 400.0\ncount = {count}\n'
+        for key, count in zip(keys[: len(counts)], counts, strict=True)
+    )
+
+
+def class4() -> list[Case]:
+    latin = 'method = "latin-hypercube"\nsamples = {n}\n' + _grid(1).replace("count = 1\n", "")
+    values = ", ".join(f"{200 + i * 0.01:.2f}" for i in range(20001))
+    cases = [
+        ("a grid of 1e9 values", _large_sweep(_grid(10**9)), "parameter"),
+        ("a grid of 1e4 x 1e4 x 1e4", _large_sweep(_grid(10**4, 10**4, 10**4)), "parameter"),
+        ("a grid of 2e5 x 2e5", _large_sweep(_grid(2 * 10**5, 2 * 10**5)), "parameter"),
+        ("a grid of 1e30 values", _large_sweep(_grid(10**30)), "parameter"),
+        (
+            "a grid of 20001 listed values",
+            _large_sweep(f'[[parameter]]\nkey = "preload.tension_n"\nvalues = [{values}]\n'),
+            "parameter",
+        ),
+        ("a Latin hypercube of 1e9 samples", _large_sweep(latin.format(n=10**9)), "samples"),
+        ("a Latin hypercube of 1e6 samples", _large_sweep(latin.format(n=10**6)), "samples"),
+        ("3 cases with --max-cases 2", _large_sweep(_grid(3), "--max-cases", "2"), "parameter"),
+        ("--max-cases 0", _large_sweep(_grid(3), "--max-cases", "0"), "--max-cases: must be >= 1"),
+        (
+            "a grid over low..high without count",
+            _large_sweep(_grid(1).replace("count = 1\n", "")),
+            "a grid over low..high needs count",
+        ),
+    ]
+    return [
+        Case(4, name, run, key, absent=("sweep-out",), max_seconds=10) for name, run, key in cases
+    ]
+
+
 def _long_spec(folder: Path) -> Path:
     spec = _base_spec()
     spec["simulation"]["record_revolutions"] = 2.0
@@ -451,10 +513,11 @@ def main_probe() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--verbose", action="store_true", help="print every case")
     parser.add_argument("--json", help="write each case's outcome to this file")
-    parser.add_argument("--classes", default="1,2,3,6", help="comma-separated classes")
+    parser.add_argument("--classes", default="1,2,3,4,6", help="comma-separated classes")
     args = parser.parse_args()
     wanted = {int(c) for c in args.classes.split(",")}
-    cases = [c for make in (class1, class2, class3, class6) for c in make() if c.cls in wanted]
+    makers = (class1, class2, class3, class4, class6)
+    cases = [c for make in makers for c in make() if c.cls in wanted]
     rows = []
     totals: dict[int, list[int]] = {}
     for case in cases:
