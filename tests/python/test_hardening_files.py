@@ -226,8 +226,9 @@ def _descendants(pid: int, count: int, timeout_s: float = 60.0) -> list:
     raise AssertionError(f"{count} workers did not start in {timeout_s} s")
 
 
-@pytest.mark.parametrize("name", ["SIGTERM", "SIGINT"])  # SIGHUP is handled as SIGTERM
-def test_class5_a_signalled_sweep_ends_its_workers(tmp_path, name):
+# SIGHUP is handled as SIGTERM; SIGKILL cannot be caught: the kernel tells the workers.
+@pytest.mark.parametrize(("name", "code"), [("SIGTERM", 143), ("SIGINT", 130), ("SIGKILL", -9)])
+def test_class5_a_signalled_sweep_ends_its_workers(tmp_path, name, code):
     import psutil
 
     path = _sweep_file(
@@ -244,33 +245,9 @@ def test_class5_a_signalled_sweep_ends_its_workers(tmp_path, name):
         _, err = proc.communicate(timeout=30)
         _, alive = psutil.wait_procs(children, timeout=10)
         assert [p.pid for p in alive] == []
-        code = {"SIGTERM": 143, "SIGINT": 130}[name]
         assert proc.returncode == code, err
         assert "Traceback" not in err
         assert not list((tmp_path / "out").rglob("*.tmp"))
-    finally:
-        for p in children:
-            if p.is_running():
-                p.kill()
-
-
-def test_class5_workers_end_with_a_killed_sweep(tmp_path):
-    # SIGKILL cannot be caught: the workers are told of their parent's death by the kernel.
-    import psutil
-
-    path = _sweep_file(
-        tmp_path,
-        '[[parameter]]\nkey = "preload.tension_n"\nvalues = [250.0, 300.0]\n',
-        "simulation",
-    )
-    (tmp_path / "tiny.toml").write_text(LONG)
-    proc = _start(["sweep", str(path), "-o", str(tmp_path / "out"), "--quiet", "--jobs", "2"])
-    children = _descendants(proc.pid, 2)
-    try:
-        proc.kill()
-        proc.communicate(timeout=30)
-        _, alive = psutil.wait_procs(children, timeout=10)
-        assert [p.pid for p in alive] == []
     finally:
         for p in children:
             if p.is_running():
