@@ -248,10 +248,13 @@ def test_class5_a_signalled_sweep_ends_its_workers(tmp_path, name, code):
         assert proc.returncode == code, err
         assert "Traceback" not in err
         assert not list((tmp_path / "out").rglob("*.tmp"))
-    finally:
+    finally:  # nothing left running when the test fails
         for p in children:
             if p.is_running():
                 p.kill()
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate()
 
 
 # ---------------------------------------------------------------------------------------
