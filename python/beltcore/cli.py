@@ -1,16 +1,24 @@
 """The ``beltcore`` command line.
 
 Exit status: 0 on success, 2 on bad input (one line ``error: FILE: key: rule (got VALUE)``,
-no traceback unless ``--debug``), 1 on an internal error.
+no traceback unless ``--debug``), 1 on an internal error, 128 + the signal's number when
+interrupted (130 for Ctrl-C, 129 for SIGHUP, 143 for SIGTERM; Ctrl-C during a run's
+simulation is the error "interrupted: no results written", 2). SIGTERM and SIGHUP are
+raised as Ctrl-C's KeyboardInterrupt is, so an interrupted command removes its partial
+files and ends a sweep's worker processes.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import signal
 import sys
 import textwrap
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -28,8 +36,38 @@ from beltcore.config import (
 )
 from beltcore.errors import ConfigError, from_core, show_value
 from beltcore.files import check_output_folder, write_text_atomically
+from beltcore.sweep import DEFAULT_MAX_CASES
 
 DEFAULT_LAYOUT = "paper-layout-3"
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where the signal lands as Ctrl-C's KeyboardInterrupt
+    is, so that the same clean-up runs (``files.atomic_path``, ``sweep.run_cases``)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _signals_raised() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise Terminated while the command runs (in the main thread,
+    where they are still at their default: a SIGHUP that nohup ignores stays ignored)."""
+
+    def terminate(signum: int, frame: object) -> None:
+        raise Terminated(signum)
+
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(signum) == signal.SIG_DFL:
+                previous[signum] = signal.signal(signum, terminate)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _output_path(value: str, key: str = "-o", made: Path | None = None) -> Path:
@@ -319,6 +357,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     try:
         result = simulate(config, progress=progress)
+    except Terminated:
+        raise
     except KeyboardInterrupt:
         raise ConfigError(str(config_name), "", "interrupted: no results written") from None
     except RuntimeError as exc:
@@ -328,6 +368,12 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.close()
     result.config_toml = read_config_text(config_name)[1]
     path = out_dir / "results.h5"
+    from beltcore.report import remove_report
+
+    # A report left from an earlier run would show other results than the new file's.
+    stale = out_dir / "report.html"
+    if remove_report(stale) and not report:
+        print(f"removed {stale}: it was the report of the previous results", file=sys.stderr)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         result.save(path)
@@ -510,6 +556,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise ConfigError("sweep", "--jobs", "must be >= 1", args.jobs)
+    if args.max_cases < 1:
+        raise ConfigError("sweep", "--max-cases", "must be >= 1", args.max_cases)
     out = _out_dir(args.output)
     client = None
     if args.scheduler:
@@ -524,8 +572,24 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 "sweep", "--scheduler", f"cannot connect: {exc}", args.scheduler
             ) from None
     bar, progress = _progress_bar(args.quiet, "sweep")
+
+    def warn(message: str) -> None:
+        line = f"warning: {message}"
+        if bar is None:
+            print(line, file=sys.stderr)
+        else:
+            bar.write(line, file=sys.stderr)
+
     try:
-        records = run_sweep(args.sweep, out, jobs=args.jobs, client=client, progress=progress)
+        records = run_sweep(
+            args.sweep,
+            out,
+            jobs=args.jobs,
+            client=client,
+            progress=progress,
+            max_cases=args.max_cases,
+            warn=warn,
+        )
     finally:
         if bar is not None:
             bar.close()
@@ -817,6 +881,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="sweep-out", help="output folder")
     p.add_argument("--jobs", type=int, help="local processes (default: all cores)")
     p.add_argument("--scheduler", help="address of a dask.distributed scheduler")
+    p.add_argument(
+        "--max-cases",
+        type=int,
+        default=DEFAULT_MAX_CASES,
+        help="refuse a sweep of more cases than this, before any work (default "
+        f"{DEFAULT_MAX_CASES})",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
@@ -851,15 +922,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        with _signals_raised():
+            return args.func(args)
     except ConfigError as exc:
         if args.debug:
             raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except Terminated as exc:
+        print(f"error: terminated by {exc}", file=sys.stderr)
+        return 128 + exc.signum
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
-        return 130
+        return 128 + signal.SIGINT
     except BrokenPipeError:
         # The reader of the output went away (`beltcore check ... | head`): stop quietly,
         # as a command killed by SIGPIPE does, and keep Python's exit-time flush from
