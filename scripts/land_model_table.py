@@ -84,7 +84,8 @@ def levels(folder: Path) -> tuple[dict[str, float], dict[str, float], float]:
 def static_rows() -> list[list[str]]:
     """Static tension at fixed centres against the layout stage's, 22/48 pulleys."""
     variants = [("paper's chain", 'model = "paper"')] + [
-        (f"land, {m} segments", f'model = "land"\nland_segments = {m}') for m in (1, 2, 4, 8)
+        (f"land, {m} segment{'s' if m > 1 else ''}", f'model = "land"\nland_segments = {m}')
+        for m in (1, 2, 4, 8)
     ]
     variants += [
         (
@@ -97,7 +98,7 @@ def static_rows() -> list[list[str]]:
         ),
         (
             "land, 2 segments, no bending stiffness",
-            'model = "land"\nbending_stiffness_nmm_per_deg = 0.0',
+            'model = "land"\nland_segments = 2\nbending_stiffness_nmm_per_deg = 0.0',
         ),
     ]
     rows = []

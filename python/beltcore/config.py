@@ -150,10 +150,12 @@ class BeltConfig(_Strict):
         "docs/land-model.md.",
     )
     land_segments: int = Field(
-        2,
+        8,
         ge=1,
         le=16,
-        description="model = 'land': rigid segments per land (cord between two teeth).",
+        description="model = 'land': rigid segments per land (cord between two teeth). "
+        "Default 8, chosen by convergence: doubling it moves the five measured cases by "
+        "0.35 dB RMS (2 to 4: 3.5 dB; docs/land-model-measured.md).",
     )
 
     @model_validator(mode="after")

@@ -334,6 +334,7 @@ TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   ModelSpec spec;
   spec.belt = testing::paper_belt(100);
   spec.belt.model = std::get<1>(GetParam());
+  spec.belt.land_segments = 2;
   spec.belt.bending_damping_n_m_s_per_rad = 0.0;
   spec.belt.cord_damping_n_s_per_m = 0.0;
   PulleySpec crank;

@@ -67,7 +67,7 @@ TEST(ModelSpec, BeltModelKeys) {
   j["belt"].erase("model");
   j["belt"].erase("land_segments");
   EXPECT_EQ(spec_from_json(j).belt.model, BeltModelKind::kPaper);
-  EXPECT_EQ(spec_from_json(j).belt.land_segments, 2);
+  EXPECT_EQ(spec_from_json(j).belt.land_segments, 8);
 }
 
 TEST(ModelSpec, InvariantMessages) {

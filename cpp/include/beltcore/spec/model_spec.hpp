@@ -58,8 +58,9 @@ struct BeltSpec {
   double fulcrum_offset_m = 0.0;
   /// The belt model (JSON "model": "paper" or "land", default "paper").
   BeltModelKind model = BeltModelKind::kPaper;
-  /// kLand: rigid segments per land (JSON "land_segments", default 2, 1..16).
-  int land_segments = 2;
+  /// kLand: rigid segments per land (JSON "land_segments", default 8, 1..16: doubling it
+  /// moves the five measured cases by 0.35 dB RMS, docs/land-model-measured.md).
+  int land_segments = 8;
 };
 
 /// One harmonic of a drive or load, in the pulley's own rotation angle theta:
