@@ -493,6 +493,10 @@ TEST(BeltModel, SpanRingsAtTheBeadedStringFrequencies) {
   ModelSpec spec = crank_cam(1.0, 300.0, 0.0);
   spec.belt.bending_stiffness_n_m_per_rad = 0.0;
   spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  // ring_span sets its own window; the spec's 2 + 2 revolutions at 1 r/min (4 minutes,
+  // 2.4e6 samples) would exceed simulation.step_limit and simulation.memory_limit_mb.
+  spec.simulation.settle_revolutions = 0.0;
+  spec.simulation.record_revolutions = 0.01;
   expect_string_modes(ring_span(spec, 0.0, 6001), spec.belt.mass_per_length_kg_per_m, "still");
 }
 

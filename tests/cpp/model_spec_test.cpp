@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <nlohmann/json.hpp>
 
 #include "beltcore/common/error.hpp"
@@ -151,6 +152,111 @@ TEST(ModelSpec, NamesWithoutControlCharacters) {
   j["pulley"][0]["name"] = std::string("cr\0ank", 6);
   EXPECT_EQ(message_of(j),
             "pulley[0].name: must not contain control characters (got 'cr\\x00ank')");
+}
+
+// Every decimal of the spec has a range: 1e300 and -1e300 at any number of the JSON form
+// (harmonics and an analysis frequency included) are refused naming that number's key.
+TEST(ModelSpec, EveryDecimalIsRangeChecked) {
+  ModelSpec spec = two_pulley();
+  spec.pulleys[0].drive_harmonics = {{2, 1.0, 0.5}};
+  spec.pulleys[1].load_harmonics = {{2, 1.0, 0.5}};
+  spec.acoustics.analysis_frequencies_hz = {100.0};
+  const nlohmann::json j = spec_to_json(spec);
+  ASSERT_EQ(message_of(j), "no error");
+  int decimals = 0;
+  const nlohmann::json flat = j.flatten();
+  for (const auto& [pointer, value] : flat.items()) {
+    if (!value.is_number_float()) continue;
+    // The key as messages name it: /pulley/1/center_m/0 -> pulley[1].center_m.
+    const nlohmann::json::json_pointer p(pointer);
+    std::vector<std::string> parts;
+    for (auto q = p; !q.empty(); q = q.parent_pointer()) parts.insert(parts.begin(), q.back());
+    std::string key;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      if (!std::isdigit(static_cast<unsigned char>(parts[i][0]))) {
+        key += (key.empty() ? "" : ".") + parts[i];
+      } else if (parts[i - 1] != "center_m" && parts[i - 1] != "slide_direction" &&
+                 parts[i - 1] != "eccentric_pivot_m") {
+        key += "[" + parts[i] + "]";
+      }
+    }
+    for (const double huge : {1e300, -1e300}) {
+      nlohmann::json edited = j;
+      edited[p] = huge;
+      const std::string message = message_of(edited);
+      EXPECT_EQ(message.rfind(key + ": ", 0), 0u) << pointer << " = " << huge << ": " << message;
+    }
+    ++decimals;
+  }
+  EXPECT_EQ(decimals, 69);
+  using P = nlohmann::json::json_pointer;
+  nlohmann::json edited = j;
+  edited[P("/pulley/1/load_torque_n_m")] = 1e300;
+  EXPECT_EQ(message_of(edited),
+            "pulley[1].load_torque_n_m: must be in [-1e+06, 1e+06] (got 1e+300)");
+  edited = j;
+  edited[P("/belt/pitch_m")] = 0.2;
+  EXPECT_EQ(message_of(edited), "belt.pitch_m: must be <= 0.1 (got 0.2)");
+  edited = j;
+  edited[P("/pulley/0/center_m/1")] = -1e3;
+  EXPECT_EQ(message_of(edited),
+            "pulley[0].center_m: coordinates must be in [-100, 100] (got [0, -1000])");
+}
+
+// The run's size before it starts: samples x (teeth x 101 + probes x 16 + ...) bytes, and
+// the fewest integration steps; refused above the spec's limits with the estimate.
+TEST(ModelSpec, RunSizeIsEstimatedAndLimited) {
+  ModelSpec spec = two_pulley();  // 100 teeth at 200 rad/s: a revolution is pi/100 s
+  RunSize size = estimate_run_size(spec);
+  EXPECT_EQ(size.samples, 1257.0);  // floor(2 pi / 100 x 20000) + 1
+  EXPECT_EQ(size.probes, 239.0);    // ceil(100 x 9.525 mm / 4 mm)
+  const double per_sample = 16.0 + 100.0 * 101.0 + 2.0 * 48.0 + 239.0 * 16.0;
+  EXPECT_NEAR(size.memory_mb, 1257.0 * per_sample * 1e-6, 1e-12);
+  EXPECT_NEAR(size.simulated_s, 4.0 * M_PI / 100.0, 1e-15);
+  EXPECT_NEAR(size.expected_steps, 4.0 * M_PI / 100.0 / 50e-6, 1e-9);
+  spec.belt.model = BeltModelKind::kLand;  // 3 links per pitch, 6 state each
+  EXPECT_NEAR(estimate_run_size(spec).memory_mb, 1257.0 * (per_sample + 100.0 * 3.0 * 48.0) * 1e-6,
+              1e-12);
+
+  nlohmann::json j = spec_to_json(two_pulley());
+  j["simulation"]["sample_rate_hz"] = 1e7;
+  j["simulation"]["record_revolutions"] = 10.0;
+  EXPECT_EQ(message_of(j),
+            "simulation.memory_limit_mb: the recorded results would take about 44095.4 MB "
+            "(3.14159e+06 samples x 100 teeth, 239 probes); lower "
+            "simulation.record_revolutions or simulation.sample_rate_hz, or raise this limit "
+            "(got 4096)");
+  j["simulation"]["memory_limit_mb"] = 5e4;
+  EXPECT_EQ(message_of(j), "no error");
+  j = spec_to_json(two_pulley());
+  j["simulation"]["settle_revolutions"] = 2000.0;
+  EXPECT_EQ(message_of(j),
+            "simulation.step_limit: the run would take at least 1.25789e+06 integration steps "
+            "(62.8947 s simulated at steps of at most 5e-05 s); lower "
+            "simulation.settle_revolutions or simulation.record_revolutions, or raise this "
+            "limit (got 1e+06)");
+  j["simulation"]["step_limit"] = 2e6;
+  EXPECT_EQ(message_of(j), "no error");
+  // A spec without the optional limits takes the defaults.
+  j = spec_to_json(two_pulley());
+  j["simulation"].erase("memory_limit_mb");
+  j["simulation"].erase("step_limit");
+  EXPECT_EQ(spec_from_json(j).simulation.memory_limit_mb, kDefaultMemoryLimitMb);
+  EXPECT_EQ(spec_from_json(j).simulation.step_limit, kDefaultStepLimit);
+}
+
+// Arrays nested 100,000 deep overflowed the stack; deeper than 64 is refused unparsed.
+TEST(ModelSpec, DeepNestingIsRefused) {
+  const auto nested = [](int depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+  EXPECT_EQ(message_of_text(nested(100000)),
+            "model spec nests arrays and objects deeper than 64 levels (a spec has 4)");
+  EXPECT_EQ(message_of_text(nested(65)),
+            "model spec nests arrays and objects deeper than 64 levels (a spec has 4)");
+  EXPECT_EQ(message_of_text(nested(2)), "must be a JSON object (got [[]])");
+  // Brackets inside strings do not count.
+  nlohmann::json j = spec_to_json(two_pulley());
+  j["pulley"][1]["name"] = std::string(100, '[');
+  EXPECT_EQ(message_of(j), "no error");
 }
 
 }  // namespace

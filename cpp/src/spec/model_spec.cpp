@@ -38,10 +38,14 @@ std::string show(const json& value) {
 }
 
 // JSON text with each non-finite number outside strings replaced by a kNonFinite string.
+// Refuses text whose arrays and objects nest deeper than kMaxJsonDepth: the parsed value
+// would be walked by recursive code (the reader, dump(), the destructor), whose stack a
+// 100,000-deep array overflows.
 std::string mark_non_finite(const std::string& text) {
   std::string out;
   out.reserve(text.size());
   bool in_string = false;
+  int depth = 0;
   for (std::size_t i = 0; i < text.size();) {
     const char c = text[i];
     if (in_string) {
@@ -59,6 +63,14 @@ std::string mark_non_finite(const std::string& text) {
       out += c;
       ++i;
       continue;
+    }
+    if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth) {
+        throw InputError("", "model spec nests arrays and objects deeper than " +
+                                 std::to_string(kMaxJsonDepth) + " levels (a spec has 4)");
+      }
+    } else if (c == ']' || c == '}') {
+      --depth;
     }
     // A token: NaN, Infinity, -Infinity, or a number that overflows a double.
     std::size_t end = i;
@@ -236,6 +248,34 @@ void require_positive(const std::string& key, double value) {
 void require_non_negative(const std::string& key, double value) {
   if (!(value >= 0.0)) throw InputError(key, "must be >= 0", format_number(value));
 }
+void require_at_most(const std::string& key, double value, double max) {
+  if (!(value <= max))
+    throw InputError(key, "must be <= " + format_number(max), format_number(value));
+}
+// value in (0, max]
+void require_positive_at_most(const std::string& key, double value, double max) {
+  require_positive(key, value);
+  require_at_most(key, value, max);
+}
+// value in [0, max]
+void require_non_negative_at_most(const std::string& key, double value, double max) {
+  require_non_negative(key, value);
+  require_at_most(key, value, max);
+}
+// |value| <= max
+void require_magnitude_at_most(const std::string& key, double value, double max) {
+  if (!(std::abs(value) <= max)) {
+    throw InputError(key, "must be in [-" + format_number(max) + ", " + format_number(max) + "]",
+                     format_number(value));
+  }
+}
+void require_point(const std::string& key, const Eigen::Vector2d& point, double max) {
+  if (!(point.cwiseAbs().maxCoeff() <= max)) {
+    throw InputError(
+        key, "coordinates must be in [-" + format_number(max) + ", " + format_number(max) + "]",
+        "[" + format_number(point.x()) + ", " + format_number(point.y()) + "]");
+  }
+}
 
 // A name is shown in reports and stored in HDF5 attributes: printable text only. The
 // message shows a control character as \xNN.
@@ -256,7 +296,59 @@ void require_printable(const std::string& key, const std::string& name) {
   if (!printable) throw InputError(key, "must not contain control characters", "'" + shown + "'");
 }
 
+// Refuses a run larger than the spec's resource limits, saying how large and how to lower
+// it. Precondition: the spec's values are in range (validate's other checks passed).
+void check_run_size(const ModelSpec& spec) {
+  const SimulationSpec& sim = spec.simulation;
+  const RunSize size = estimate_run_size(spec);
+  if (size.memory_mb > sim.memory_limit_mb) {
+    throw InputError("simulation.memory_limit_mb",
+                     "the recorded results would take about " + format_number(size.memory_mb) +
+                         " MB (" + format_number(size.samples) + " samples x " +
+                         std::to_string(spec.belt.teeth) + " teeth, " + format_number(size.probes) +
+                         " probes); lower simulation.record_revolutions or "
+                         "simulation.sample_rate_hz, or raise this limit",
+                     format_number(sim.memory_limit_mb));
+  }
+  if (size.expected_steps > sim.step_limit) {
+    throw InputError("simulation.step_limit",
+                     "the run would take at least " + format_number(size.expected_steps) +
+                         " integration steps (" + format_number(size.simulated_s) +
+                         " s simulated at steps of at most " + format_number(sim.max_step_s) +
+                         " s); lower simulation.settle_revolutions or "
+                         "simulation.record_revolutions, or raise this limit",
+                     format_number(sim.step_limit));
+  }
+}
+
 }  // namespace
+
+RunSize estimate_run_size(const ModelSpec& spec) {
+  RunSize size;
+  const SimulationSpec& sim = spec.simulation;
+  double speed = 0.0;
+  for (const PulleySpec& p : spec.pulleys) {
+    if (p.drive_speed_rad_per_s) speed = *p.drive_speed_rad_per_s;
+  }
+  if (!(speed > 0.0)) return size;
+  const double revolution_s = 2.0 * M_PI / speed;
+  // As simulate() counts them: floor(record time x rate) + 1.
+  size.samples = std::floor(sim.record_revolutions * revolution_s * sim.sample_rate_hz) + 1.0;
+  const double teeth = spec.belt.teeth, pulleys = static_cast<double>(spec.pulleys.size());
+  size.probes = std::ceil(teeth * spec.belt.pitch_m / spec.acoustics.probe_spacing_m);
+  // Bytes per sample: time and energy; per tooth 6 state, 4 contact forces, the peak force
+  // and the cord force (doubles) with 4 + 1 pulley indices (bytes); per link of the land
+  // model 6 state; per pulley angle, speed, torque, hub force x and y and (for the
+  // probes' sampling) one spare; per probe displacement and velocity.
+  const double links =
+      spec.belt.model == BeltModelKind::kLand ? 1.0 + spec.belt.land_segments : 0.0;
+  const double per_sample = 8.0 * 2.0 + teeth * (8.0 * 12.0 + 5.0) + teeth * links * 8.0 * 6.0 +
+                            pulleys * 8.0 * 6.0 + size.probes * 8.0 * 2.0;
+  size.memory_mb = size.samples * per_sample * 1e-6;
+  size.simulated_s = (sim.settle_revolutions + sim.record_revolutions) * revolution_s;
+  size.expected_steps = size.simulated_s / sim.max_step_s;
+  return size;
+}
 
 void validate(const ModelSpec& spec) {
   const BeltSpec& belt = spec.belt;
@@ -265,23 +357,28 @@ void validate(const ModelSpec& spec) {
     throw InputError("belt.teeth", "must be <= " + std::to_string(kMaxTeeth),
                      std::to_string(belt.teeth));
   }
-  require_positive("belt.pitch_m", belt.pitch_m);
-  require_positive("belt.width_m", belt.width_m);
-  require_positive("belt.tooth_height_m", belt.tooth_height_m);
+  require_positive_at_most("belt.pitch_m", belt.pitch_m, kMaxSectionM);
+  require_positive_at_most("belt.width_m", belt.width_m, kMaxBeltWidthM);
+  require_positive_at_most("belt.tooth_height_m", belt.tooth_height_m, kMaxSectionM);
   require_positive("belt.tooth_width_m", belt.tooth_width_m);
   if (belt.tooth_width_m >= belt.pitch_m) {
     throw InputError("belt.tooth_width_m",
                      "must be smaller than belt.pitch_m (" + format_number(belt.pitch_m) + ")",
                      format_number(belt.tooth_width_m));
   }
-  require_positive("belt.mass_per_length_kg_per_m", belt.mass_per_length_kg_per_m);
-  require_positive("belt.cord_stiffness_n", belt.cord_stiffness_n);
-  require_positive("belt.pitch_line_to_back_m", belt.pitch_line_to_back_m);
-  require_positive("belt.pitch_line_differential_m", belt.pitch_line_differential_m);
+  require_positive_at_most("belt.mass_per_length_kg_per_m", belt.mass_per_length_kg_per_m,
+                           kMaxMassPerLengthKgPerM);
+  require_positive_at_most("belt.cord_stiffness_n", belt.cord_stiffness_n, kMaxStiffness);
+  require_positive_at_most("belt.pitch_line_to_back_m", belt.pitch_line_to_back_m, kMaxSectionM);
+  require_positive_at_most("belt.pitch_line_differential_m", belt.pitch_line_differential_m,
+                           kMaxSectionM);
 
-  require_non_negative("belt.bending_stiffness_n_m_per_rad", belt.bending_stiffness_n_m_per_rad);
-  require_non_negative("belt.bending_damping_n_m_s_per_rad", belt.bending_damping_n_m_s_per_rad);
-  require_non_negative("belt.cord_damping_n_s_per_m", belt.cord_damping_n_s_per_m);
+  require_non_negative_at_most("belt.bending_stiffness_n_m_per_rad",
+                               belt.bending_stiffness_n_m_per_rad, kMaxRotationalCoefficient);
+  require_non_negative_at_most("belt.bending_damping_n_m_s_per_rad",
+                               belt.bending_damping_n_m_s_per_rad, kMaxRotationalCoefficient);
+  require_non_negative_at_most("belt.cord_damping_n_s_per_m", belt.cord_damping_n_s_per_m,
+                               kMaxDampingNSPerM);
   if (!(std::abs(belt.fulcrum_offset_m) < 0.5 * belt.pitch_m)) {
     throw InputError("belt.fulcrum_offset_m", "must lie within half a pitch of the tooth centre",
                      format_number(belt.fulcrum_offset_m));
@@ -327,16 +424,19 @@ void validate(const ModelSpec& spec) {
                          format_number(p.tip_land_m));
       }
     } else {
-      require_positive(at + ".diameter_m", p.diameter_m);
+      require_positive_at_most(at + ".diameter_m", p.diameter_m, kMaxLengthM);
     }
+    require_point(at + ".center_m", p.center_m, kMaxCoordinateM);
     if (p.drive_speed_rad_per_s) {
       ++drivers;
       // Zero is a static run (verification); the configuration asks for a speed > 0.
-      require_non_negative(at + ".drive_speed_rad_per_s", *p.drive_speed_rad_per_s);
+      require_non_negative_at_most(at + ".drive_speed_rad_per_s", *p.drive_speed_rad_per_s,
+                                   kMaxSpeedRadPerS);
     }
     if (!std::isfinite(p.load_torque_n_m)) {
       throw InputError(at + ".load_torque_n_m", "must be finite", format_number(p.load_torque_n_m));
     }
+    require_magnitude_at_most(at + ".load_torque_n_m", p.load_torque_n_m, kMaxTorqueNM);
     if (p.drive_speed_rad_per_s && p.load_torque_n_m != 0.0) {
       throw InputError(at + ".load_torque_n_m", "a speed-driven pulley takes no load torque",
                        format_number(p.load_torque_n_m));
@@ -344,7 +444,11 @@ void validate(const ModelSpec& spec) {
     if (p.mount == MountKind::kSlide) {
       require_positive(at + ".slide_travel_m", p.slide_travel_m);
     }
-    require_positive(at + ".inertia_kg_m2", p.inertia_kg_m2);
+    require_non_negative_at_most(at + ".slide_travel_m", p.slide_travel_m, kMaxLengthM);
+    require_point(at + ".slide_direction", p.slide_direction, kMaxDirection);
+    require_point(at + ".eccentric_pivot_m", p.eccentric_pivot_m, kMaxCoordinateM);
+    require_non_negative_at_most(at + ".eccentric_radius_m", p.eccentric_radius_m, kMaxLengthM);
+    require_positive_at_most(at + ".inertia_kg_m2", p.inertia_kg_m2, kMaxInertiaKgM2);
     for (const char* which : {"drive_harmonics", "load_harmonics"}) {
       const auto& list =
           std::string(which) == "drive_harmonics" ? p.drive_harmonics : p.load_harmonics;
@@ -364,6 +468,10 @@ void validate(const ModelSpec& spec) {
         if (!std::isfinite(list[h].amplitude) || !std::isfinite(list[h].phase_rad)) {
           throw InputError(hk, "amplitude and phase must be finite");
         }
+        const bool speed = std::string(which) == "drive_harmonics";
+        require_magnitude_at_most(hk + (speed ? ".amplitude_rad_per_s" : ".amplitude_n_m"),
+                                  list[h].amplitude, speed ? kMaxSpeedRadPerS : kMaxTorqueNM);
+        require_magnitude_at_most(hk + ".phase_rad", list[h].phase_rad, kMaxPhaseRad);
       }
     }
     if (!p.drive_harmonics.empty() && !p.drive_speed_rad_per_s) {
@@ -378,15 +486,23 @@ void validate(const ModelSpec& spec) {
   }
 
   const ContactSpec& c = spec.contact;
-  require_positive("contact.flank_stiffness_n_per_m", c.flank_stiffness_n_per_m);
-  require_non_negative("contact.flank_damping_n_s_per_m", c.flank_damping_n_s_per_m);
-  require_positive("contact.radial_stiffness_n_per_m", c.radial_stiffness_n_per_m);
-  require_non_negative("contact.radial_damping_n_s_per_m", c.radial_damping_n_s_per_m);
-  require_positive("contact.back_stiffness_n_per_m", c.back_stiffness_n_per_m);
-  require_non_negative("contact.back_damping_n_s_per_m", c.back_damping_n_s_per_m);
-  require_non_negative("contact.friction_coefficient", c.friction_coefficient);
-  require_non_negative("contact.stick_damping_n_s_per_m", c.stick_damping_n_s_per_m);
-  require_non_negative("contact.damping_ramp_m", c.damping_ramp_m);
+  require_positive_at_most("contact.flank_stiffness_n_per_m", c.flank_stiffness_n_per_m,
+                           kMaxStiffness);
+  require_non_negative_at_most("contact.flank_damping_n_s_per_m", c.flank_damping_n_s_per_m,
+                               kMaxDampingNSPerM);
+  require_positive_at_most("contact.radial_stiffness_n_per_m", c.radial_stiffness_n_per_m,
+                           kMaxStiffness);
+  require_non_negative_at_most("contact.radial_damping_n_s_per_m", c.radial_damping_n_s_per_m,
+                               kMaxDampingNSPerM);
+  require_positive_at_most("contact.back_stiffness_n_per_m", c.back_stiffness_n_per_m,
+                           kMaxStiffness);
+  require_non_negative_at_most("contact.back_damping_n_s_per_m", c.back_damping_n_s_per_m,
+                               kMaxDampingNSPerM);
+  require_non_negative_at_most("contact.friction_coefficient", c.friction_coefficient,
+                               kMaxFrictionCoefficient);
+  require_non_negative_at_most("contact.stick_damping_n_s_per_m", c.stick_damping_n_s_per_m,
+                               kMaxDampingNSPerM);
+  require_non_negative_at_most("contact.damping_ramp_m", c.damping_ramp_m, kMaxSectionM);
   if (!(c.force_height_m >= 0.0 && c.force_height_m <= belt.tooth_height_m)) {
     throw InputError("contact.force_height_m", "must lie on the tooth (0 to belt.tooth_height_m)",
                      format_number(c.force_height_m));
@@ -399,24 +515,31 @@ void validate(const ModelSpec& spec) {
     throw InputError("contact.flank_angle_rad", "must be in (0, pi/2)",
                      format_number(c.flank_angle_rad));
   }
-  require_non_negative("contact.backlash_m", c.backlash_m);
-  require_non_negative("contact.tip_clearance_m", c.tip_clearance_m);
+  require_non_negative_at_most("contact.backlash_m", c.backlash_m, kMaxSectionM);
+  require_non_negative_at_most("contact.tip_clearance_m", c.tip_clearance_m, kMaxSectionM);
   const SimulationSpec& sim = spec.simulation;
-  require_positive("acoustics.probe_spacing_m", spec.acoustics.probe_spacing_m);
+  require_positive_at_most("acoustics.probe_spacing_m", spec.acoustics.probe_spacing_m,
+                           kMaxLengthM);
   const auto& frequencies = spec.acoustics.analysis_frequencies_hz;
   for (std::size_t i = 0; i < frequencies.size(); ++i) {
-    require_positive("acoustics.analysis_frequencies_hz[" + std::to_string(i) + "]",
-                     frequencies[i]);
+    require_positive_at_most("acoustics.analysis_frequencies_hz[" + std::to_string(i) + "]",
+                             frequencies[i], kMaxFrequencyHz);
   }
-  require_non_negative("simulation.settle_revolutions", sim.settle_revolutions);
-  require_positive("simulation.record_revolutions", sim.record_revolutions);
-  require_positive("simulation.sample_rate_hz", sim.sample_rate_hz);
+  require_non_negative_at_most("simulation.settle_revolutions", sim.settle_revolutions,
+                               kMaxRevolutions);
+  require_positive_at_most("simulation.record_revolutions", sim.record_revolutions,
+                           kMaxRevolutions);
+  require_positive_at_most("simulation.sample_rate_hz", sim.sample_rate_hz, kMaxSampleRateHz);
   if (!(sim.relative_tolerance > 0.0 && sim.relative_tolerance < 0.1)) {
     throw InputError("simulation.relative_tolerance", "must be in (0, 0.1)",
                      format_number(sim.relative_tolerance));
   }
-  require_positive("simulation.absolute_tolerance_m", sim.absolute_tolerance_m);
-  require_positive("simulation.velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s);
+  require_positive_at_most("simulation.absolute_tolerance_m", sim.absolute_tolerance_m,
+                           kMaxAbsoluteToleranceM);
+  require_positive_at_most("simulation.velocity_tolerance_m_per_s", sim.velocity_tolerance_m_per_s,
+                           kMaxVelocityToleranceMPerS);
+  require_positive_at_most("simulation.memory_limit_mb", sim.memory_limit_mb, kMaxMemoryLimitMb);
+  require_positive_at_most("simulation.step_limit", sim.step_limit, kMaxStepLimitCount);
   if (!(sim.max_step_s > 0.0 && sim.max_step_s <= kMaxStepLimit)) {
     throw InputError("simulation.max_step_s",
                      "must be in (0, " + format_number(kMaxStepLimit) + "]",
@@ -434,7 +557,7 @@ void validate(const ModelSpec& spec) {
                      format_number(sim.min_step_growth));
   }
 
-  require_non_negative("preload.tension_n", spec.preload.tension_n);
+  require_non_negative_at_most("preload.tension_n", spec.preload.tension_n, kMaxTensionN);
   if (!spec.preload.adjust.empty()) {
     int k = find_pulley(spec, spec.preload.adjust);
     if (k < 0) {
@@ -447,6 +570,7 @@ void validate(const ModelSpec& spec) {
     }
     require_positive("preload.tension_n", spec.preload.tension_n);
   }
+  check_run_size(spec);
 }
 
 int find_pulley(const ModelSpec& spec, const std::string& name) {
@@ -549,6 +673,8 @@ ModelSpec spec_from_json(const json& root) {
   sim.max_step_s = simulation.number("max_step_s");
   sim.jacobian_cj_change = simulation.number("jacobian_cj_change");
   sim.min_step_growth = simulation.number("min_step_growth");
+  if (simulation.has("memory_limit_mb")) sim.memory_limit_mb = simulation.number("memory_limit_mb");
+  if (simulation.has("step_limit")) sim.step_limit = simulation.number("step_limit");
   simulation.finish();
 
   ObjectReader acoustics(top.at("acoustics"), "acoustics");
@@ -566,14 +692,16 @@ ModelSpec spec_from_json(const json& root) {
   return spec;
 }
 
-ModelSpec spec_from_json_text(const std::string& text) {
-  json root;
+json parse_spec_json(const std::string& text) {
   try {
-    root = json::parse(mark_non_finite(text));
+    return json::parse(mark_non_finite(text));
   } catch (const json::exception& e) {  // a syntax error, or an integer past a double's range
     throw InputError("", std::string("model spec is not valid JSON: ") + e.what());
   }
-  return spec_from_json(root);
+}
+
+ModelSpec spec_from_json_text(const std::string& text) {
+  return spec_from_json(parse_spec_json(text));
 }
 
 json spec_to_json(const ModelSpec& spec) {
@@ -639,7 +767,9 @@ json spec_to_json(const ModelSpec& spec) {
                      {"max_order", sim.max_order},
                      {"max_step_s", sim.max_step_s},
                      {"jacobian_cj_change", sim.jacobian_cj_change},
-                     {"min_step_growth", sim.min_step_growth}};
+                     {"min_step_growth", sim.min_step_growth},
+                     {"memory_limit_mb", sim.memory_limit_mb},
+                     {"step_limit", sim.step_limit}};
   return {{"belt", belt},
           {"pulley", pulleys},
           {"contact", contact},

@@ -8,6 +8,7 @@
 /// Units are SI throughout and named in each field.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,6 +22,40 @@ namespace beltcore {
 inline constexpr int kMaxTeeth = 10000;
 /// Highest order of a drive or load harmonic (the configuration's MAX_HARMONIC_ORDER).
 inline constexpr int kMaxHarmonicOrder = 1000;
+
+/// Upper bounds of the spec's decimals, SI, checked by validate(): far beyond any timing belt
+/// drive, low enough that no product of them overflows. The configuration's bounds
+/// (python/beltcore/config.py, MAX_*) are these in the user's units, read through the
+/// bindings (beltcore._core.SPEC_LIMITS).
+inline constexpr double kMaxSectionM = 0.1;       ///< pitch, tooth and section sizes, m
+inline constexpr double kMaxLengthM = 10.0;       ///< a diameter, a slide's travel, a spacing, m
+inline constexpr double kMaxCoordinateM = 100.0;  ///< a point's distance from the origin, m
+inline constexpr double kMaxBeltWidthM = 1.0;     ///< belt width, m
+inline constexpr double kMaxMassPerLengthKgPerM = 100.0;         ///< belt mass per metre, kg/m
+inline constexpr double kMaxSpeedRadPerS = 1.0e5 * M_PI / 30.0;  ///< 1e5 r/min, rad/s
+inline constexpr double kMaxTorqueNM = 1.0e6;                    ///< load torque, N m
+inline constexpr double kMaxTensionN = 1.0e6;                    ///< preload, N
+inline constexpr double kMaxStiffness = 1.0e12;  ///< contact stiffnesses N/m, cord stiffness N
+/// Translational dampings (the configuration's 1e6 N s/mm), N s/m.
+inline constexpr double kMaxDampingNSPerM = 1.0e9;
+/// Bending stiffness N m/rad and bending damping N m s/rad (the configuration's 1e6
+/// N mm/deg and N mm s/deg are 5.7e4).
+inline constexpr double kMaxRotationalCoefficient = 1.0e5;
+inline constexpr double kMaxInertiaKgM2 = 1.0e6;  ///< pulley inertia, kg m^2
+inline constexpr double kMaxFrictionCoefficient = 10.0;
+inline constexpr double kMaxFrequencyHz = 1.0e6;             ///< analysis frequencies, Hz
+inline constexpr double kMaxSampleRateHz = 1.0e7;            ///< output sample rate, Hz
+inline constexpr double kMaxRevolutions = 1.0e6;             ///< settle and record revolutions
+inline constexpr double kMaxPhaseRad = 1.0e6;                ///< a harmonic's phase, rad
+inline constexpr double kMaxDirection = 1.0e6;               ///< a slide direction's components
+inline constexpr double kMaxAbsoluteToleranceM = 1.0;        ///< IDA atol on positions, m
+inline constexpr double kMaxVelocityToleranceMPerS = 1.0e3;  ///< IDA atol on velocities, m/s
+/// The resource limits' own upper bounds (SimulationSpec::memory_limit_mb, step_limit).
+inline constexpr double kMaxMemoryLimitMb = 1.0e9;
+inline constexpr double kMaxStepLimitCount = 1.0e15;
+/// Default resource limits (the configuration's defaults of the same keys).
+inline constexpr double kDefaultMemoryLimitMb = 4096.0;
+inline constexpr double kDefaultStepLimit = 1.0e6;
 
 /// Tooth profile families. Only the parabolic one (paper Table 1) has mass properties.
 enum class ToothProfile { kParabolic };
@@ -147,6 +182,12 @@ struct SimulationSpec {
   /// IDA keeps its step unless the error estimate allows one at least this many times
   /// longer (IDASetEtaFixedStepBounds' upper bound; IDA's own 2), >= 1
   double min_step_growth = 1.5;
+  /// Most memory the run's recorded results may take, MB (1e6 bytes): validate() refuses a
+  /// spec whose estimate (estimate_run_size) is larger. JSON "memory_limit_mb", optional.
+  double memory_limit_mb = kDefaultMemoryLimitMb;
+  /// Most integration steps a run may expect (its simulated time over max_step_s, the
+  /// fewest IDA can take): validate() refuses more. JSON "step_limit", optional.
+  double step_limit = kDefaultStepLimit;
   /// Engine option, not read from a spec file: refresh the iteration matrix for a new cj
   /// from the last element derivatives (IntegratorOptions::reuse_jacobian).
   bool reuse_jacobian = true;
@@ -170,8 +211,25 @@ struct ModelSpec {
   SimulationSpec simulation;
 };
 
+/// What a run of the spec will take, estimated before it starts.
+struct RunSize {
+  double samples = 0.0;         ///< recorded output samples
+  double probes = 0.0;          ///< span probes, at most (the belt's length over the probe spacing)
+  double memory_mb = 0.0;       ///< the recorded results in memory, MB (1e6 bytes)
+  double simulated_s = 0.0;     ///< settle and record time, s
+  double expected_steps = 0.0;  ///< the fewest integration steps: simulated_s / max_step_s
+};
+
+/// The size of a run of `spec` (a driving speed of 0 records nothing: all zeros). The
+/// memory counts every dataset recorded per sample: the teeth's state, contact forces and
+/// pulleys, cord forces (samples x teeth x 101 bytes), the links' state of the land model,
+/// the pulleys' (samples x pulleys x 48 bytes) and the span probes' displacement and
+/// velocity (samples x probes x 16 bytes).
+RunSize estimate_run_size(const ModelSpec& spec);
+
 /// Checks every invariant of the spec (ranges, names, references, exactly one
-/// driven pulley). Throws InputError naming the spec key ("pulley[2].diameter_m").
+/// driven pulley) and that the run fits simulation.memory_limit_mb and
+/// simulation.step_limit. Throws InputError naming the spec key ("pulley[2].diameter_m").
 void validate(const ModelSpec& spec);
 
 /// Index of the pulley named `name`, or -1.
@@ -183,9 +241,16 @@ int driver_index(const ModelSpec& spec);
 /// Parses a spec from JSON and validates it. Unknown and missing keys are errors
 /// (InputError with the key path); integers are read as 64-bit and range-checked.
 ModelSpec spec_from_json(const nlohmann::json& json);
+/// Deepest nesting of arrays and objects spec_from_json_text reads (a spec nests 4 deep).
+inline constexpr int kMaxJsonDepth = 64;
 /// spec_from_json on JSON text. The non-JSON numbers NaN, Infinity and -Infinity, and
-/// numbers too large for a double (1e400), are refused naming their key ("must be finite").
+/// numbers too large for a double (1e400), are refused naming their key ("must be finite");
+/// text nested deeper than kMaxJsonDepth is refused before it is parsed.
 ModelSpec spec_from_json_text(const std::string& text);
+/// The JSON value of spec text, as spec_from_json_text reads it (non-finite numbers marked
+/// for the reader, the depth checked), for a caller that edits it before spec_from_json.
+/// Throws InputError for text that is not JSON.
+nlohmann::json parse_spec_json(const std::string& text);
 
 /// Serialises a spec to JSON (the inverse of spec_from_json).
 nlohmann::json spec_to_json(const ModelSpec& spec);
