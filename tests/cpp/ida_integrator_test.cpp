@@ -383,5 +383,27 @@ TEST(IdaIntegrator, InterruptionStopsTheRun) {
   EXPECT_LT(polled_at, 50.0);
 }
 
+// The steps allowed between two output times follow the interval's length: a 20 s settle
+// at steps of at most 0.1 ms (200,000 steps) before the first sample, which the fixed
+// 100,000 steps per sample stopped. Without the per-step part the fixed limit still holds.
+TEST(IdaIntegrator, StepLimitFollowsTheSimulatedTime) {
+  Oscillator sys(2 * M_PI);
+  std::vector<double> y{1.0, 0.0}, yp{0.0, -4 * M_PI * M_PI};
+  IntegratorOptions options;
+  options.max_step_s = 1e-4;
+  const IntegratorStats stats =
+      integrate(sys, 0.0, y, yp, 20.0, 0.01, 3, options, [](long, double, auto, auto) {});
+  EXPECT_GE(stats.steps, 200000);
+  EXPECT_NEAR(y[0], std::cos(2 * M_PI * 20.02), 1e-3);
+  options.max_steps_per_max_step = 0;
+  try {
+    integrate(sys, 0.0, y, yp, 20.0, 0.01, 3, options, [](long, double, auto, auto) {});
+    FAIL() << "no exception";
+  } catch (const IntegrationError& e) {
+    EXPECT_EQ(std::string(e.what()).substr(0, 50),
+              "more than 100000 steps before the output time 20 s");
+  }
+}
+
 }  // namespace
 }  // namespace beltcore

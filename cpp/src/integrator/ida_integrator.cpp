@@ -614,8 +614,13 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
   // March over the exact output grid, handling events on the way.
   double t_cur = t0;  // events located and handled up to here; the state y_cur, yp_cur
   double t_ida = t0;  // the end of IDA's last step
+  // The steps allowed per output interval follow its length (max_steps_per_sample).
+  const double step_unit = max_step > 0.0 ? max_step : dt;
   for (long k = 0; k < samples; ++k) {
     const double tk = t_first + static_cast<double>(k) * dt;
+    const double step_limit =
+        static_cast<double>(options.max_steps_per_sample) +
+        static_cast<double>(options.max_steps_per_max_step) * std::ceil((tk - t_cur) / step_unit);
     long steps = 0;
     int same_time_events = 0;
     double t_last_event = t_cur;
@@ -630,8 +635,8 @@ IntegratorStats integrate(DaeSystem& system, double t0, std::vector<double>& y0,
         rethrow_callback_error();
         check(flag, "IDASolve", tret);
         t_ida = tret;
-        if (++steps > options.max_steps_per_sample) {
-          throw IntegrationError("more than " + std::to_string(options.max_steps_per_sample) +
+        if (static_cast<double>(++steps) > step_limit) {
+          throw IntegrationError("more than " + format_number(step_limit) +
                                      " steps before the output time " + format_number(tk) +
                                      " s (at t = " + format_number(t_ida) + " s)",
                                  t_ida, IDA_TOO_MUCH_WORK);

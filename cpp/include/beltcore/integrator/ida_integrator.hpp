@@ -21,10 +21,18 @@ struct IntegratorOptions {
   double absolute_tolerance = 1e-9;  ///< IDA atol, applied to every component
   /// Per-component absolute tolerances (length n); overrides absolute_tolerance if set.
   std::vector<double> absolute_tolerances;
-  double max_step_s = 0.0;             ///< 0: no limit
-  double initial_step_s = 0.0;         ///< 0: IDA chooses
-  long max_steps_per_sample = 100000;  ///< IDA steps between two output times, at most
-  int max_order = 5;                   ///< BDF order limit, 1..5
+  double max_step_s = 0.0;      ///< 0: no limit
+  double initial_step_s = 0.0;  ///< 0: IDA chooses
+  /// IDA steps between two output times, at most: this many, plus max_steps_per_max_step
+  /// for each longest step (max_step_s, else the root refresh interval, else dt) the
+  /// interval spans, so that the limit follows the simulated time (a settle of many
+  /// revolutions before the first sample is one interval).
+  long max_steps_per_sample = 100000;
+  /// See max_steps_per_sample. The paper's layout 3 at 2000 r/min takes about 9 steps per
+  /// 50 us longest step; 1000 leaves a margin of 100 for harder drives and still stops an
+  /// integration whose steps stay 1000 times shorter than the longest.
+  long max_steps_per_max_step = 1000;
+  int max_order = 5;  ///< BDF order limit, 1..5
   /// Relative change of cj up to which IDA keeps the iteration matrix (0.25: IDA's own)
   double jacobian_cj_change = 0.25;
   /// The step is kept unless the error estimate allows one at least this many times
