@@ -195,7 +195,12 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     std::remove(tmp.c_str());
     throw std::runtime_error("HDF5: closing " + tmp + " failed");
   }
-  std::filesystem::rename(tmp, path);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {  // e.g. a folder made at `path` during the run
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+  }
 }
 
 }  // namespace beltcore
