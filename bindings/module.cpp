@@ -1,7 +1,8 @@
 // beltcore._core: pybind11 adapters only. Argument names match the C++ API; the
 // lambdas only reshape input and output (JSON text in, JSON text, numbers or numpy
-// arrays out). InputError becomes beltcore._core.InputError (a ValueError),
-// IntegrationError beltcore._core.IntegrationError (a RuntimeError).
+// arrays out). InputError becomes beltcore._core.InputError (a ValueError) with its
+// fields key, rule and value, IntegrationError beltcore._core.IntegrationError (a
+// RuntimeError).
 
 #include <pybind11/eigen.h>
 #include <pybind11/functional.h>
@@ -71,12 +72,51 @@ py::dict stats_dict(const beltcore::IntegratorStats& s) {
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "beltcore C++ core (private; use the beltcore package)";
-  py::register_exception<beltcore::InputError>(m, "InputError", PyExc_ValueError);
+  // InputError carries its key, rule and value as attributes, so Python need not parse
+  // the text. (The type object lives as long as the module: a leaked reference.)
+  static PyObject* input_error =
+      py::exception<beltcore::InputError>(m, "InputError", PyExc_ValueError).release().ptr();
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const beltcore::InputError& e) {
+      py::object error = py::reinterpret_borrow<py::object>(input_error)(e.what());
+      error.attr("key") = e.key();
+      error.attr("rule") = e.rule();
+      error.attr("value") = e.value();
+      PyErr_SetObject(input_error, error.ptr());
+    }
+  });
   py::register_exception<beltcore::IntegrationError>(m, "IntegrationError", PyExc_RuntimeError);
 
   py::tuple points(beltcore::kContactPointNames.size());
   for (std::size_t i = 0; i < points.size(); ++i) points[i] = beltcore::kContactPointNames[i];
   m.attr("CONTACT_POINTS") = points;  // the onset record's point names, in the engine's order
+
+  // The spec's bounds (model_spec.hpp), SI, for the configuration's own in the user's units.
+  py::dict limits;
+  limits["max_teeth"] = beltcore::kMaxTeeth;
+  limits["max_harmonic_order"] = beltcore::kMaxHarmonicOrder;
+  limits["max_section_m"] = beltcore::kMaxSectionM;
+  limits["max_length_m"] = beltcore::kMaxLengthM;
+  limits["max_coordinate_m"] = beltcore::kMaxCoordinateM;
+  limits["max_belt_width_m"] = beltcore::kMaxBeltWidthM;
+  limits["max_mass_per_length_kg_per_m"] = beltcore::kMaxMassPerLengthKgPerM;
+  limits["max_speed_rad_per_s"] = beltcore::kMaxSpeedRadPerS;
+  limits["max_torque_n_m"] = beltcore::kMaxTorqueNM;
+  limits["max_tension_n"] = beltcore::kMaxTensionN;
+  limits["max_stiffness"] = beltcore::kMaxStiffness;
+  limits["max_inertia_kg_m2"] = beltcore::kMaxInertiaKgM2;
+  limits["max_friction_coefficient"] = beltcore::kMaxFrictionCoefficient;
+  limits["max_frequency_hz"] = beltcore::kMaxFrequencyHz;
+  limits["max_sample_rate_hz"] = beltcore::kMaxSampleRateHz;
+  limits["max_revolutions"] = beltcore::kMaxRevolutions;
+  limits["max_memory_limit_mb"] = beltcore::kMaxMemoryLimitMb;
+  limits["max_step_limit"] = beltcore::kMaxStepLimitCount;
+  limits["default_memory_limit_mb"] = beltcore::kDefaultMemoryLimitMb;
+  limits["default_step_limit"] = beltcore::kDefaultStepLimit;
+  limits["span_modes"] = beltcore::kSpanModes;
+  m.attr("SPEC_LIMITS") = limits;
 
   m.def(
       "build_info",

@@ -5,10 +5,15 @@ from typing import Any
 
 import numpy as np
 
-class InputError(ValueError): ...
+class InputError(ValueError):
+    key: str
+    rule: str
+    value: str
+
 class IntegrationError(RuntimeError): ...
 
 CONTACT_POINTS: tuple[str, ...]
+SPEC_LIMITS: dict[str, float]
 
 def build_info() -> dict[str, str]: ...
 def normalize_spec(spec_json: str) -> str: ...

@@ -5,8 +5,15 @@ from __future__ import annotations
 from typing import Any
 
 
+class Shown(str):
+    """A value already formatted for a message (the C++ core's InputError.value): shown as
+    it is."""
+
+
 def show_value(value: Any) -> str:
     """The value as an error message shows it: strings quoted, numbers plain."""
+    if isinstance(value, Shown):
+        return str(value)
     if isinstance(value, str):
         return repr(value)
     if isinstance(value, bool):
@@ -43,8 +50,6 @@ class ConfigError(ValueError):
 
 
 def from_core(exc: Exception, source: str) -> ConfigError:
-    """A ConfigError from the C++ core's InputError, whose text is "key: rule (got value)"."""
-    key, sep, rule = str(exc).partition(": ")
-    if not sep:
-        key, rule = "", key
-    return ConfigError(source, key, rule)
+    """A ConfigError from the C++ core's InputError (beltcore._core.InputError), from its
+    fields key, rule and value (the value as the core formats it; empty: none)."""
+    return ConfigError(source, exc.key, exc.rule, Shown(exc.value), has_value=bool(exc.value))
