@@ -271,6 +271,64 @@ def _check_apart(spans, geometry: StripGeometry) -> None:
                 )
 
 
+def _section_divisions(g: StripGeometry) -> tuple[int, int]:
+    """Faces across a strip's thickness and along its width (belt_mesh)."""
+    n_thickness = max(1, math.ceil(g.thickness_m / g.element_size_m - 1e-9))
+    return n_thickness, max(1, round(g.width_m / (g.thickness_m / n_thickness)))
+
+
+def _length_divisions(g: StripGeometry, length_m: float) -> int:
+    """Faces along a strip of length_m (belt_mesh)."""
+    return max(1, math.ceil(length_m / g.element_size_m - 1e-9))
+
+
+# Bytes per entry of the boundary element matrix (complex double): a mesh of n faces
+# holds an n x n matrix for each frequency.
+BEM_ENTRY_BYTES = 16
+
+
+def estimate_face_count(spec: dict, acoustics_config: AcousticsConfig, layout: dict) -> int:
+    """Faces of the belt mesh a run of `spec` (SI) will radiate from, before any run: the
+    strips of belt_mesh on the layout report's free spans (`layout`), the element size at
+    the highest analysis frequency and the layout's preload tension (the run's static
+    tension, within its settling). 0 without analysis frequencies."""
+    frequencies = spec["acoustics"]["analysis_frequencies_hz"]
+    if not frequencies:
+        return 0
+    g = strip_geometry(
+        spec,
+        acoustics_config,
+        frequency_hz=max(frequencies),
+        static_tension_n=layout["preload_tension_n"],
+    )
+    if not g.element_size_m > 0:  # no belt wave to size the elements: belt_mesh refuses it
+        return 0
+    n_thickness, n_width = _section_divisions(g)
+    faces = 0
+    for span in layout["spans"]:
+        n_length = _length_divisions(g, span["length_mm"] * 1e-3)
+        faces += 2 * (n_length * n_width + n_length * n_thickness + n_thickness * n_width)
+    return faces
+
+
+def check_radiation_size(spec: dict, config, layout: dict, source: str) -> None:
+    """Refuses (ConfigError) a drive whose boundary element matrix, estimated before any
+    run (estimate_face_count), would take more than simulation.memory_limit_mb."""
+    faces = estimate_face_count(spec, config.acoustics, layout)
+    memory_mb = faces * faces * BEM_ENTRY_BYTES * 1e-6
+    limit = config.simulation.memory_limit_mb
+    if memory_mb > limit:
+        raise ConfigError(
+            source,
+            "simulation.memory_limit_mb",
+            f"the sound radiation's boundary element matrix would take about "
+            f"{memory_mb:.6g} MB ({faces} faces squared x {BEM_ENTRY_BYTES} bytes); raise "
+            "acoustics.element_size_mm or lower the highest analysis frequency, or raise "
+            "this limit",
+            limit,
+        )
+
+
 def belt_mesh(spans: Sequence, geometry: StripGeometry) -> BeltMesh:
     """The strips of the spans (objects with start_m, end_m, normal, name: SpanProbes).
 
@@ -283,13 +341,12 @@ def belt_mesh(spans: Sequence, geometry: StripGeometry) -> BeltMesh:
     if not (g.element_size_m > 0 and g.thickness_m > 0 and g.width_m > 0):
         raise ValueError(f"strip geometry: sizes must be > 0 (got {g})")
     _check_apart(spans, g)
-    n_thickness = max(1, math.ceil(g.thickness_m / g.element_size_m - 1e-9))
-    n_width = max(1, round(g.width_m / (g.thickness_m / n_thickness)))
+    n_thickness, n_width = _section_divisions(g)
     vertices, faces, span_of, side, along, across = [], [], [], [], [], []
     offset = 0
     for index, span in enumerate(spans):
         start, t, n, length = _span_frame(span)
-        n_length = max(1, math.ceil(length / g.element_size_m - 1e-9))
+        n_length = _length_divisions(g, length)
         box = acoustics.box_mesh(length, g.thickness_m, g.width_m, n_length, n_thickness, n_width)
         # box x -> t, box y -> rot90(t), box z -> z: a proper rotation keeps the faces'
         # outward orientation; then move the box's centre onto the strip's centre.

@@ -47,10 +47,23 @@ def _output_path(value: str, key: str = "-o", made: Path | None = None) -> Path:
     return path
 
 
+def _add_limits(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--memory-limit-mb", type=float, help="override simulation.memory_limit_mb")
+    p.add_argument("--step-limit", type=float, help="override simulation.step_limit")
+
+
+def _with_limits(config, args: argparse.Namespace, source: str):
+    from beltcore.config import with_resource_limits
+
+    return with_resource_limits(
+        config, source, memory_limit_mb=args.memory_limit_mb, step_limit=args.step_limit
+    )
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     from beltcore.layout import check_layout, format_report
 
-    config = load_config(args.config)
+    config = _with_limits(load_config(args.config), args, str(args.config))
     report = check_layout(config, str(args.config))
     if args.json:
         print(json.dumps(report, indent=2))
@@ -296,7 +309,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError(
             str(config_name), "--running-tension-n", "must be a finite number > 0", target
         )
-    config = load_config(config_name)
+    config = _with_limits(load_config(config_name), args, str(config_name))
     layout = check_layout(config, str(config_name))
     bar = None
     if not args.quiet:
@@ -707,6 +720,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"TOML file or built-in layout name (default: {DEFAULT_LAYOUT})",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    _add_limits(p)
     p.set_defaults(func=cmd_check)
 
     p = add("spec", "Write the resolved SI model spec (JSON) that beltcore-sim reads.")
@@ -753,6 +767,7 @@ def build_parser() -> argparse.ArgumentParser:
         "static tension itself)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bars and no summary table")
+    _add_limits(p)
     p.set_defaults(func=cmd_run)
 
     p = add("report", "Write the HTML report (figures, tables, design advice) of a results file.")

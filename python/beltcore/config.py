@@ -20,25 +20,35 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from beltcore import layouts
+from beltcore import _core, layouts
 from beltcore.errors import ConfigError, show_value
 
 # Upper bounds for values that have no physical one of their own: far beyond any timing
 # belt drive, low enough that no product of them overflows. Every number is also finite
-# (allow_inf_nan=False below).
-MAX_TEETH = 10_000  # a belt or a pulley; the C++ spec reader's kMaxTeeth
-MAX_HARMONIC_ORDER = 1_000  # the C++ spec reader's kMaxHarmonicOrder
-MAX_COORDINATE_MM = 1.0e5  # 100 m from the drive's origin
-MAX_LENGTH_MM = 1.0e4  # a pulley diameter, a slide's travel
-MAX_SECTION_MM = 100.0  # belt pitch, tooth and section sizes
-MAX_SPEED_RPM = 1.0e5
+# (allow_inf_nan=False below). They are the C++ spec's bounds (SI, model_spec.hpp), in the
+# keys' units, so that a configuration in range resolves to a spec in range.
+_LIMITS = _core.SPEC_LIMITS
+
+
+def _in_unit(name: str, scale: float = 1.0) -> float:
+    return float(f"{_LIMITS[name] * scale:.12g}")  # 0.1 m x 1e3 is 100 mm, not 100.00000000000001
+
+
+MAX_TEETH = int(_LIMITS["max_teeth"])  # a belt or a pulley
+MAX_HARMONIC_ORDER = int(_LIMITS["max_harmonic_order"])
+MAX_COORDINATE_MM = _in_unit("max_coordinate_m", 1e3)  # 100 m from the drive's origin
+MAX_LENGTH_MM = _in_unit("max_length_m", 1e3)  # a pulley diameter, a slide's travel
+MAX_SECTION_MM = _in_unit("max_section_m", 1e3)  # belt pitch, tooth and section sizes
+MAX_SPEED_RPM = _in_unit("max_speed_rad_per_s", 30.0 / math.pi)
 MIN_SPEED_RPM = 1.0e-3  # slower, the revolution frequency underflows (5e-324 r/min gives 0 Hz)
-MAX_TORQUE_NM = 1.0e6
-MAX_TENSION_N = 1.0e6
-MAX_STIFFNESS = 1.0e12  # contact stiffnesses N/m, cord stiffness N
-MAX_DAMPING = 1.0e6  # dampings and the bending stiffness, in each key's own unit
-MAX_FREQUENCY_HZ = 1.0e6
-MAX_REVOLUTIONS = 1.0e6
+MAX_TORQUE_NM = _in_unit("max_torque_n_m")
+MAX_TENSION_N = _in_unit("max_tension_n")
+MAX_STIFFNESS = _in_unit("max_stiffness")  # contact stiffnesses N/m, cord stiffness N
+# Dampings and the bending stiffness, in each key's own unit (N s/mm, N mm/deg, ...): the
+# spec's bounds in SI are wider (1e9 N s/m, 1e5 N m/rad), so any of them fits.
+MAX_DAMPING = 1.0e6
+MAX_FREQUENCY_HZ = _in_unit("max_frequency_hz")
+MAX_REVOLUTIONS = _in_unit("max_revolutions")
 
 Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE_MM, le=MAX_COORDINATE_MM)]
 Vec2 = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
@@ -72,7 +82,10 @@ class BeltConfig(_Strict):
         gt=0, le=MAX_SECTION_MM, description="Tooth pitch on the pitch (cord) line, mm (required)."
     )
     width_mm: float = Field(
-        25.0, gt=0, le=1000.0, description="Belt width, mm. Paper Table 1: 25 mm."
+        25.0,
+        gt=0,
+        le=_in_unit("max_belt_width_m", 1e3),
+        description="Belt width, mm. Paper Table 1: 25 mm.",
     )
     tooth_height_mm: float = Field(
         3.5,
@@ -90,7 +103,10 @@ class BeltConfig(_Strict):
         "parabolic", description="Tooth profile. Paper Table 1: parabolic."
     )
     mass_per_length_kg_per_m: float = Field(
-        0.12, gt=0, le=100.0, description="Belt mass per metre, kg/m. Estimate (range 0.10-0.14)."
+        0.12,
+        gt=0,
+        le=_in_unit("max_mass_per_length_kg_per_m"),
+        description="Belt mass per metre, kg/m. Estimate (range 0.10-0.14).",
     )
     cord_stiffness_n: float = Field(
         4.0e5,
@@ -278,7 +294,7 @@ class PulleyConfig(_Strict):
     inertia_kg_m2: float | None = Field(
         None,
         gt=0,
-        le=1.0e6,
+        le=_in_unit("max_inertia_kg_m2"),
         description="Rotary inertia with its shaft, kg m^2 (for pulleys not speed-driven). "
         "Default: a solid steel disc of the outer diameter, belt width + 5 mm wide (estimate).",
     )
@@ -382,7 +398,7 @@ class ContactConfig(_Strict):
     friction_coefficient: float = Field(
         0.3,
         ge=0,
-        le=10.0,
+        le=_in_unit("max_friction_coefficient"),
         description="Coulomb friction, nylon facing on steel (catalogue 0.2-0.4); sticking "
         "contacts hold elastically with the contact's own stiffness, without creep.",
     )
@@ -452,7 +468,7 @@ class SimulationConfig(_Strict):
         2.0, gt=0, le=MAX_REVOLUTIONS, description="Revolutions of the driving pulley recorded."
     )
     sample_rate_hz: float = Field(
-        20000.0, gt=0, le=10 * MAX_FREQUENCY_HZ, description="Output sample rate, Hz."
+        20000.0, gt=0, le=_in_unit("max_sample_rate_hz"), description="Output sample rate, Hz."
     )
     relative_tolerance: float = Field(1.0e-5, gt=0, lt=0.1, description="IDA relative tolerance.")
     absolute_tolerance_mm: float = Field(
@@ -509,6 +525,25 @@ class SimulationConfig(_Strict):
         "steps, sound powers within 0.73 dB (RMS 0.22), and on L3-350N-2000rpm 8 % less "
         "engine time (median of 9 paired runs).",
     )
+    memory_limit_mb: float = Field(
+        _LIMITS["default_memory_limit_mb"],
+        gt=0,
+        le=_LIMITS["max_memory_limit_mb"],
+        description="Most memory the run's recorded results, and the sound radiation's "
+        "boundary element matrix (faces squared x 16 bytes), may each take, MB (1e6 "
+        "bytes). `beltcore check` and `beltcore run` estimate both before any work (and "
+        "beltcore-sim the results) and refuse a larger run, giving the estimate and the "
+        "keys that lower it; raise the limit here or with --memory-limit-mb.",
+    )
+    step_limit: float = Field(
+        _LIMITS["default_step_limit"],
+        gt=0,
+        le=_LIMITS["max_step_limit"],
+        description="Most integration steps a run may expect: its simulated time (settle and "
+        "record) over max_step_us, the fewest the integrator can take (1e6: 50 s of "
+        "simulated time, hours of computing). A run expecting more is refused before it "
+        "starts; raise the limit here or with --step-limit.",
+    )
 
 
 class AcousticsConfig(_Strict):
@@ -539,9 +574,10 @@ class AcousticsConfig(_Strict):
     span_modes: int = Field(
         0,
         ge=0,
-        le=MAX_HARMONIC_ORDER,
+        le=int(_LIMITS["span_modes"]),
         description="Also analyse each span's first this many natural frequencies (axially "
-        "moving string at its quasi-static tension).",
+        "moving string at its quasi-static tension; the layout stage computes "
+        f"{int(_LIMITS['span_modes'])}).",
     )
     frequencies_hz: list[Annotated[float, Field(gt=0, le=MAX_FREQUENCY_HZ)]] = Field(
         default_factory=list, description="Also analyse these frequencies, Hz."
@@ -661,6 +697,33 @@ class _KeyError(ValueError):
         self.has_value = value is not None if has_value is None else has_value
         self.raw = raw
         super().__init__(rule)
+
+
+def with_resource_limits(
+    config: DriveFile,
+    source: str,
+    *,
+    memory_limit_mb: float | None = None,
+    step_limit: float | None = None,
+) -> DriveFile:
+    """A copy of the configuration with [simulation] memory_limit_mb and step_limit set
+    where given (the command line's --memory-limit-mb and --step-limit). Raises ConfigError
+    naming the flag for a value out of the key's range."""
+    update = {}
+    for flag, key, value in (
+        ("--memory-limit-mb", "memory_limit_mb", memory_limit_mb),
+        ("--step-limit", "step_limit", step_limit),
+    ):
+        if value is None:
+            continue
+        top = SimulationConfig.model_fields[key].metadata
+        upper = next(m.le for m in top if getattr(m, "le", None) is not None)
+        if not (0 < value <= upper):
+            raise ConfigError(source, flag, f"must be > 0 and <= {show_value(upper)}", value)
+        update[key] = float(value)
+    if not update:
+        return config
+    return config.model_copy(update={"simulation": config.simulation.model_copy(update=update)})
 
 
 # ---------------------------------------------------------------------------------------
@@ -896,6 +959,8 @@ def resolve_spec(config: DriveFile, source: str = "") -> dict[str, Any]:
         "max_step_s": sim.max_step_us * 1e-6,
         "jacobian_cj_change": sim.jacobian_cj_change,
         "min_step_growth": sim.min_step_growth,
+        "memory_limit_mb": sim.memory_limit_mb,
+        "step_limit": sim.step_limit,
     }
     spec = {
         "belt": spec_belt,

@@ -14,12 +14,19 @@ def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
     """Runs the layout stage; returns the report (keys carry their units: mm, deg, Hz, N).
 
     Raises ConfigError (naming `source`) for an infeasible layout.
+    Also refuses (ConfigError) a drive whose run would not fit its resource limits: the
+    C++ spec checks the recorded results and the integration steps, and here the sound
+    radiation's boundary element matrix is sized (its faces need the layout's spans).
     """
+    from beltcore.belt_radiation import check_radiation_size
+
     spec = resolve_spec(config, source)
     try:
-        return json.loads(_core.analyze_layout(json.dumps(spec)))
+        report = json.loads(_core.analyze_layout(json.dumps(spec)))
     except _core.InputError as exc:
         raise from_core(exc, source) from None
+    check_radiation_size(spec, config, report, source)
+    return report
 
 
 def format_table(headers: list[str], rows: list[list[str]]) -> list[str]:
