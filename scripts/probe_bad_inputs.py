@@ -5,8 +5,10 @@ written where the run should have stopped at the door.
     .venv/bin/python scripts/probe_bad_inputs.py [--verbose] [--json OUT.json]
 
 Classes follow issue 25: 1 integers past 32 bits, 2 inf and nan, 3 internal errors on bad
-input, 6 outputs checked too late. beltcore-sim is looked up on PATH, then in
-build/cpp/bin.
+input, 4 runs too large for the machine, 5 beltcore-sim's deep JSON and its output on
+failure and on signals, 6 outputs checked too late; "decimals": every decimal of the C++
+spec out of range (beltcore-sim), "error": the core's error as key, rule and value across
+the binding. beltcore-sim is looked up on PATH, then in build/cpp/bin.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ class Outcome:
 
 @dataclass
 class Case:
-    cls: int
+    cls: int | str
     name: str
     run: Callable[[Path], Outcome]
     key: str
@@ -54,6 +56,8 @@ class Case:
     absent: tuple[str, ...] = ()
     # A clean refusal comes before the simulation: within this many seconds.
     max_seconds: float | None = None
+    # A run that must succeed (exit 0) instead of being refused.
+    succeeds: bool = False
 
 
 def _cli(*args: str) -> Outcome:
@@ -112,7 +116,13 @@ def _base_spec() -> dict:
     return resolve_spec(parse_config(BASE))
 
 
-def sim_spec(edit: Callable[[dict], None], raw: Callable[[str], str] | None = None, *, layout=True):
+def sim_spec(
+    edit: Callable[[dict], None],
+    raw: Callable[[str], str] | None = None,
+    *,
+    layout=True,
+    output="out/results.h5",
+):
     """beltcore-sim on the base spec changed by `edit` (and its JSON text by `raw`)."""
 
     def run(folder: Path) -> Outcome:
@@ -125,7 +135,7 @@ def sim_spec(edit: Callable[[dict], None], raw: Callable[[str], str] | None = No
         path.write_text(text, encoding="utf-8")
         if layout:
             return _sim("--layout", str(path))
-        return _sim(str(path), "-o", str(folder / "out" / "results.h5"))
+        return _sim(str(path), "-o", str(folder / output))
 
     return run
 
@@ -430,8 +440,163 @@ def class6() -> list[Case]:
     return cases
 
 
+def class4() -> list[Case]:
+    fast = _edit("sample_rate_hz = 20000.0", "sample_rate_hz = 1e7")
+    big = _edit("record_revolutions = 0.05", "record_revolutions = 10.0", fast)
+    settle = _edit("settle_revolutions = 0.0", "settle_revolutions = 1000.0")
+    fine = BASE + "[acoustics]\nelement_size_mm = 0.02\n"
+    modes = BASE + "[acoustics]\nspan_modes = 50\n"
+    memory = "simulation.memory_limit_mb"
+
+    def big_spec(spec: dict) -> None:
+        spec["simulation"].update(sample_rate_hz=1e7, record_revolutions=10.0)
+
+    def long_settle(folder: Path) -> Outcome:
+        # Paper layout 3 (2000 r/min) settled 20 crank revolutions, 0.25 recorded.
+        spec = json.loads(_core_spec("paper-layout-3"))
+        spec["simulation"].update(settle_revolutions=20.0, record_revolutions=0.25)
+        path = folder / "spec.json"
+        path.write_text(json.dumps(spec))
+        return _sim(str(path), "-o", str(folder / "results.h5"))
+
+    return [
+        Case(4, "check: 3e7 samples recorded", check_toml(big), memory),
+        Case(4, "run: 3e7 samples recorded", check_toml(big, "run"), memory, ("out",), 10.0),
+        Case(4, "check: 1000 settle revolutions", check_toml(settle), "simulation.step_limit"),
+        Case(4, "check: element_size_mm = 0.02", check_toml(fine), memory),
+        Case(4, "check: span_modes = 50", check_toml(modes), "acoustics.span_modes"),
+        Case(
+            4,
+            "sim: sample_rate_hz = 1e12",
+            sim_spec(_set("simulation.sample_rate_hz", 1e12), layout=False, output="r.h5"),
+            "simulation.sample_rate_hz",
+            ("r.h5",),
+        ),
+        Case(
+            4,
+            "sim: record_revolutions = 1e9",
+            sim_spec(_set("simulation.record_revolutions", 1e9), layout=False, output="r.h5"),
+            "simulation.record_revolutions",
+            ("r.h5",),
+        ),
+        Case(
+            4,
+            "sim: 3e7 samples recorded",
+            sim_spec(big_spec, layout=False, output="r.h5"),
+            memory,
+            ("r.h5",),
+        ),
+        Case(4, "sim: paper-layout-3 settled 20 revolutions", long_settle, "", succeeds=True),
+    ]
+
+
+def _core_spec(layout: str) -> str:
+    from beltcore import layouts
+    from beltcore.config import parse_config, resolve_spec
+
+    return json.dumps(resolve_spec(parse_config(layouts.text(layout))))
+
+
+def class5() -> list[Case]:
+    def deep(folder: Path) -> Outcome:
+        path = folder / "spec.json"
+        path.write_text("[" * 100000 + "]" * 100000)
+        return _sim(str(path), "-o", str(folder / "results.h5"))
+
+    def into_folder(folder: Path) -> Outcome:
+        (folder / "out").mkdir()
+        return _sim(str(_long_spec(folder)), "-o", str(folder / "out"))
+
+    def signalled(sig: int) -> Callable[[Path], Outcome]:
+        def run(folder: Path) -> Outcome:
+            start = time.perf_counter()
+            command = [_sim_executable(), str(_long_spec(folder)), "-o", str(folder / "r.h5")]
+            proc = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+            time.sleep(1.0)
+            proc.send_signal(sig)
+            _, err = proc.communicate(timeout=60)
+            return Outcome(proc.returncode, err, time.perf_counter() - start)
+
+        return run
+
+    import signal
+
+    leftovers = ("r.h5", "r.h5.tmp")
+    cases = [
+        Case(5, "sim: JSON nested 100,000 deep", deep, "nests"),
+        Case(5, "sim -o FOLDER", into_folder, "-o", ("out.tmp",), 5.0),
+    ]
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        name = signal.Signals(sig).name
+        cases.append(Case(5, f"sim: {name} while simulating", signalled(sig), name, leftovers))
+    return cases
+
+
+def _float_keys(node, pointer=()):
+    """(path, key as messages name it) of every decimal in a spec mapping."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _float_keys(v, (*pointer, k))
+    elif isinstance(node, list):
+        vector = pointer[-1] in ("center_m", "slide_direction", "eccentric_pivot_m")
+        for i, v in enumerate(node):
+            yield from _float_keys(v, (*pointer, i) if not vector else (*pointer, -1 - i))
+    elif isinstance(node, float):
+        key = ""
+        for part in pointer:
+            if isinstance(part, str):
+                key += ("." if key else "") + part
+            elif part >= 0:
+                key += f"[{part}]"
+        yield pointer, key
+
+
+def class_decimals() -> list[Case]:
+    def at(path, value) -> Callable[[dict], None]:
+        def edit(spec: dict) -> None:
+            node = spec
+            for part in path[:-1]:
+                node = node[part if not isinstance(part, int) or part >= 0 else -1 - part]
+            last = path[-1]
+            node[last if not isinstance(last, int) or last >= 0 else -1 - last] = value
+
+        return edit
+
+    spec = _base_spec()
+    return [
+        Case("decimals", f"{key} = {value:g}", sim_spec(at(path, value)), key + ":")
+        for path, key in _float_keys(spec)
+        for value in (1e300, -1e300)
+    ]
+
+
+def class_error() -> list[Case]:
+    def structured(text: str) -> Callable[[Path], Outcome]:
+        def run(folder: Path) -> Outcome:
+            from beltcore import _core
+
+            try:
+                _core.normalize_spec(text)
+            except _core.InputError as exc:
+                if not all(hasattr(exc, f) for f in ("key", "rule", "value")):
+                    return Outcome(1, f"no key, rule and value: {exc}\n", 0.0)
+                return Outcome(2, f"key={exc.key!r} rule={exc.rule!r} value={exc.value!r}\n", 0.0)
+            return Outcome(0, "", 0.0)
+
+        return run
+
+    spec = _base_spec()
+    spec["pulley"][1]["load_torque_n_m"] = -5e6
+    return [
+        Case("error", "a key, a rule, a value", structured(json.dumps(spec)), "key="),
+        Case("error", "no key, a rule with ': '", structured("{"), "key=''"),
+    ]
+
+
 def judge(case: Case, outcome: Outcome, folder: Path) -> str:
-    """'' for a clean refusal, else what was wrong."""
+    """'' for a clean refusal (or a clean success), else what was wrong."""
+    if case.succeeds:
+        return "" if outcome.code == 0 else f"exit {outcome.code}: {outcome.err.strip()[-120:]}"
     lines = outcome.err.strip().splitlines()
     if outcome.code != 2:
         return f"exit {outcome.code}"
@@ -451,12 +616,15 @@ def main_probe() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--verbose", action="store_true", help="print every case")
     parser.add_argument("--json", help="write each case's outcome to this file")
-    parser.add_argument("--classes", default="1,2,3,6", help="comma-separated classes")
+    parser.add_argument(
+        "--classes", default="1,2,3,4,5,6,decimals,error", help="comma-separated classes"
+    )
     args = parser.parse_args()
-    wanted = {int(c) for c in args.classes.split(",")}
-    cases = [c for make in (class1, class2, class3, class6) for c in make() if c.cls in wanted]
+    wanted = set(args.classes.split(","))
+    makers = (class1, class2, class3, class4, class5, class6, class_decimals, class_error)
+    cases = [c for make in makers for c in make() if str(c.cls) in wanted]
     rows = []
-    totals: dict[int, list[int]] = {}
+    totals: dict[int | str, list[int]] = {}
     for case in cases:
         with tempfile.TemporaryDirectory() as tmp:
             folder = Path(tmp)
@@ -477,9 +645,9 @@ def main_probe() -> int:
         if args.verbose or verdict:
             mark = "ok  " if not verdict else "FAIL"
             print(f"{mark} [{case.cls}] {case.name}: {verdict or 'clean'} | {first}")
-    print("\nclass  tried  clean")
-    for cls in sorted(totals):
-        print(f"{cls:>5}  {totals[cls][0]:>5}  {totals[cls][1]:>5}")
+    print("\n   class  tried  clean")
+    for cls in sorted(totals, key=str):
+        print(f"{cls!s:>8}  {totals[cls][0]:>5}  {totals[cls][1]:>5}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
     return 0
