@@ -8,6 +8,11 @@ project(beltcore VERSION 0.1.0 LANGUAGES CXX)
 option(BELTCORE_BUILD_TESTS "Build the ctest suite" ON)
 option(BELTCORE_BUILD_APP "Build the beltcore-sim executable" ON)
 option(BELTCORE_BUILD_PYTHON "Build the pybind11 extension beltcore._core" OFF)
+# Checking builds, each in a build folder of its own (scripts/test.sh: build/sanitize):
+# AddressSanitizer and UndefinedBehaviorSanitizer on every target, any finding fatal; and
+# the spec reader's libFuzzer target tests/fuzz (clang only), with coverage on every target.
+option(BELTCORE_SANITIZE "Build with ASan and UBSan (developer checks)" OFF)
+option(BELTCORE_FUZZ "Build the spec reader's fuzz target (clang's libFuzzer)" OFF)
 if(DEFINED SKBUILD)
   # scikit-build-core sets SKBUILD=2: test for definition, not for a value.
   set(BELTCORE_BUILD_PYTHON ON)
@@ -33,6 +38,18 @@ if(SUNDIALS_VERSION VERSION_LESS 6.0)
 endif()
 message(STATUS "beltcore: SUNDIALS ${SUNDIALS_VERSION}, Eigen ${Eigen3_VERSION}")
 
+if(BELTCORE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(BELTCORE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BELTCORE_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 # Executables (beltcore-sim, the test programs) in one folder: build/cpp/bin.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -48,4 +65,7 @@ endif()
 if(BELTCORE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
+endif()
+if(BELTCORE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

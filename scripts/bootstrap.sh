@@ -12,6 +12,7 @@ DEBIAN_PACKAGES=(
   libeigen3-dev libsundials-dev libsuitesparse-dev nlohmann-json3-dev libgtest-dev libhdf5-dev
   libopenblas-dev
   clang-format python3-venv python3-dev
+  clang libclang-rt-14-dev libomp-14-dev  # the sanitizer build and the spec fuzzer (libFuzzer)
   chromium  # the report test renders report.html headless
 )
 
