@@ -111,6 +111,7 @@ PYBIND11_MODULE(_core, m) {
   limits["max_frequency_hz"] = beltcore::kMaxFrequencyHz;
   limits["max_sample_rate_hz"] = beltcore::kMaxSampleRateHz;
   limits["max_revolutions"] = beltcore::kMaxRevolutions;
+  limits["max_phase_rad"] = beltcore::kMaxPhaseRad;
   limits["max_memory_limit_mb"] = beltcore::kMaxMemoryLimitMb;
   limits["max_step_limit"] = beltcore::kMaxStepLimitCount;
   limits["default_memory_limit_mb"] = beltcore::kDefaultMemoryLimitMb;

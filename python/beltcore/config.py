@@ -49,6 +49,7 @@ MAX_STIFFNESS = _in_unit("max_stiffness")  # contact stiffnesses N/m, cord stiff
 MAX_DAMPING = 1.0e6
 MAX_FREQUENCY_HZ = _in_unit("max_frequency_hz")
 MAX_REVOLUTIONS = _in_unit("max_revolutions")
+MAX_PHASE_DEG = _in_unit("max_phase_rad", 180.0 / math.pi)  # a harmonic's phase
 
 Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE_MM, le=MAX_COORDINATE_MM)]
 Vec2 = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
@@ -194,7 +195,7 @@ class SpeedHarmonic(_Strict):
     amplitude_rpm: float = Field(
         ge=-MAX_SPEED_RPM, le=MAX_SPEED_RPM, description="Speed amplitude, r/min (required)."
     )
-    phase_deg: float = Field(0.0, description="Phase, deg.")
+    phase_deg: float = Field(0.0, ge=-MAX_PHASE_DEG, le=MAX_PHASE_DEG, description="Phase, deg.")
 
 
 class TorqueHarmonic(_Strict):
@@ -206,7 +207,7 @@ class TorqueHarmonic(_Strict):
     amplitude_nm: float = Field(
         ge=-MAX_TORQUE_NM, le=MAX_TORQUE_NM, description="Torque amplitude, N m (required)."
     )
-    phase_deg: float = Field(0.0, description="Phase, deg.")
+    phase_deg: float = Field(0.0, ge=-MAX_PHASE_DEG, le=MAX_PHASE_DEG, description="Phase, deg.")
 
 
 class DriveConfig(_Strict):

@@ -101,6 +101,13 @@ def test_the_face_estimate_is_the_mesh_the_run_radiates_from(tmp_path):
     assert estimate_face_count(spec, config.acoustics, layout) == mesh.face_count == 164
 
 
+def test_a_harmonic_phase_out_of_the_specs_range(cli, write_toml):
+    text = edited("amplitude_rpm = 5.0", "amplitude_rpm = 5.0, phase_deg = 1e300")
+    assert check_line(cli, write_toml, text) == (
+        "pulley[0].drive.harmonics[0].phase_deg: must be <= 5.72958e+07 (got 1e+300)"
+    )
+
+
 def test_span_modes_beyond_those_the_layout_computes(cli, write_toml):
     text = DRIVE + "[acoustics]\nspan_modes = 50\n"
     assert check_line(cli, write_toml, text) == "acoustics.span_modes: must be <= 10 (got 50)"
@@ -143,7 +150,9 @@ def test_beltcore_sim_refuses_a_folder_as_its_output(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "spec.json"]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"]
+)
 def test_beltcore_sim_stops_on_a_signal_and_leaves_no_file(tmp_path, sig):
     # 2 crank revolutions at 200 r/min: 0.6 simulated seconds, many seconds of engine time.
     spec = spec_file(tmp_path, lambda s: s["simulation"].__setitem__("record_revolutions", 2.0))
@@ -157,6 +166,26 @@ def test_beltcore_sim_stops_on_a_signal_and_leaves_no_file(tmp_path, sig):
     assert proc.returncode == 2, err
     name = signal.Signals(sig).name
     assert err.splitlines() == [f"error: {spec}: interrupted ({name}): no results written"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.json"]
+
+
+def test_beltcore_sim_removes_its_temporary_file_on_a_signal_while_writing(tmp_path):
+    # 0.05 crank revolutions at 500 kHz: 7,501 samples, a results file that takes seconds
+    # to write; the signal comes as soon as its temporary file exists.
+    spec = spec_file(tmp_path, lambda s: s["simulation"].__setitem__("sample_rate_hz", 5e5))
+    out = tmp_path / "results.h5"
+    tmp = tmp_path / "results.h5.tmp"
+    proc = subprocess.Popen(
+        [sim_executable(), str(spec), "-o", str(out)], stderr=subprocess.PIPE, text=True
+    )
+    while not tmp.exists() and proc.poll() is None:
+        time.sleep(0.001)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert (proc.returncode, err) == (
+        2,
+        f"error: {spec}: interrupted by a signal: no results written\n",
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.json"]
 
 
