@@ -217,6 +217,7 @@ int main(int argc, char** argv) {
     if (layout_only) {
       const beltcore::LayoutReport report = beltcore::analyze_layout(spec);
       const std::string out = beltcore::layout_report_to_json(spec, report).dump(2) + "\n";
+      if (g_signal) throw std::runtime_error("interrupted");  // reported as such below
       if (output_path.empty()) {
         std::cout << out;
       } else {

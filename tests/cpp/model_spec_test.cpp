@@ -210,7 +210,7 @@ TEST(ModelSpec, RunSizeIsEstimatedAndLimited) {
   RunSize size = estimate_run_size(spec);
   EXPECT_EQ(size.samples, 1257.0);  // floor(2 pi / 100 x 20000) + 1
   EXPECT_EQ(size.probes, 239.0);    // ceil(100 x 9.525 mm / 4 mm)
-  const double per_sample = 16.0 + 100.0 * 101.0 + 2.0 * 48.0 + 239.0 * 16.0;
+  const double per_sample = 16.0 + 100.0 * 101.0 + 2.0 * 40.0 + 239.0 * 16.0;
   EXPECT_NEAR(size.memory_mb, 1257.0 * per_sample * 1e-6, 1e-12);
   EXPECT_NEAR(size.simulated_s, 4.0 * M_PI / 100.0, 1e-15);
   EXPECT_NEAR(size.expected_steps, 4.0 * M_PI / 100.0 / 50e-6, 1e-9);
@@ -222,7 +222,7 @@ TEST(ModelSpec, RunSizeIsEstimatedAndLimited) {
   j["simulation"]["sample_rate_hz"] = 1e7;
   j["simulation"]["record_revolutions"] = 10.0;
   EXPECT_EQ(message_of(j),
-            "simulation.memory_limit_mb: the recorded results would take about 44095.4 MB "
+            "simulation.memory_limit_mb: the recorded results would take about 44045.1 MB "
             "(3.14159e+06 samples x 100 teeth, 239 probes); lower "
             "simulation.record_revolutions or simulation.sample_rate_hz, or raise this limit "
             "(got 4096)");

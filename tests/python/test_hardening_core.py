@@ -24,7 +24,7 @@ from beltcore.errors import from_core
 FAST_RECORD = edited("sample_rate_hz = 20000.0", "sample_rate_hz = 1e7")
 BIG_RECORD = edited("record_revolutions = 0.05", "record_revolutions = 10.0", FAST_RECORD)
 MEMORY = (
-    "simulation.memory_limit_mb: the recorded results would take about 421080 MB "
+    "simulation.memory_limit_mb: the recorded results would take about 420600 MB "
     "(3e+07 samples x 100 teeth, 239 probes); lower simulation.record_revolutions or "
     "simulation.sample_rate_hz, or raise this limit (got 4096)"
 )

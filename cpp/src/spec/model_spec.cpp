@@ -338,12 +338,12 @@ RunSize estimate_run_size(const ModelSpec& spec) {
   size.probes = std::ceil(teeth * spec.belt.pitch_m / spec.acoustics.probe_spacing_m);
   // Bytes per sample: time and energy; per tooth 6 state, 4 contact forces, the peak force
   // and the cord force (doubles) with 4 + 1 pulley indices (bytes); per link of the land
-  // model 6 state; per pulley angle, speed, torque, hub force x and y and (for the
-  // probes' sampling) one spare; per probe displacement and velocity.
+  // model 6 state; per pulley angle, speed, torque, hub force x and y; per probe
+  // displacement and velocity.
   const double links =
       spec.belt.model == BeltModelKind::kLand ? 1.0 + spec.belt.land_segments : 0.0;
   const double per_sample = 8.0 * 2.0 + teeth * (8.0 * 12.0 + 5.0) + teeth * links * 8.0 * 6.0 +
-                            pulleys * 8.0 * 6.0 + size.probes * 8.0 * 2.0;
+                            pulleys * 8.0 * 5.0 + size.probes * 8.0 * 2.0;
   size.memory_mb = size.samples * per_sample * 1e-6;
   size.simulated_s = (sim.settle_revolutions + sim.record_revolutions) * revolution_s;
   size.expected_steps = size.simulated_s / sim.max_step_s;

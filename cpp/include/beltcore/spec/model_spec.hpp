@@ -223,7 +223,7 @@ struct RunSize {
 /// The size of a run of `spec` (a driving speed of 0 records nothing: all zeros). The
 /// memory counts every dataset recorded per sample: the teeth's state, contact forces and
 /// pulleys, cord forces (samples x teeth x 101 bytes), the links' state of the land model,
-/// the pulleys' (samples x pulleys x 48 bytes) and the span probes' displacement and
+/// the pulleys' (samples x pulleys x 40 bytes) and the span probes' displacement and
 /// velocity (samples x probes x 16 bytes).
 RunSize estimate_run_size(const ModelSpec& spec);
 
