@@ -8,7 +8,7 @@ measurements and the speed trend.
 
 Each configuration is one `beltcore validate` run (2 + 2 revolutions, --jobs 2) into
 DIR/<label>; with --reuse a folder that already holds its table6.csv is read, not run
-again. About 15 minutes on 2 cores with 16 segments, 3 without.
+again. About 40 minutes on 2 cores with 16 segments.
 """
 
 from __future__ import annotations
@@ -133,9 +133,22 @@ def main() -> None:
         configurations.append((f"land, {m} segments", folder))
     results = [(label, *levels(folder)) for label, folder in configurations]
     measured = results[0][2]
-    # The run-to-run spread: the paper's chain and the finest land, their integration
-    # tolerance 10 % tighter and looser (the trajectory's sensitivity, not the model's).
+    # The run-to-run spread of the paper's chain and of one land resolution, two ways: the
+    # integration tolerance 10 % tighter and looser (the trajectory's sensitivity), and the
+    # record started a quarter, a half and three quarters of a revolution later (the level's
+    # dependence on the drive's phase at the record's start: an ensemble of records).
+    variations = {
+        "integration tolerance +-10 %": [
+            ("0.9e-5", "simulation.relative_tolerance=0.9e-5"),
+            ("1.1e-5", "simulation.relative_tolerance=1.1e-5"),
+        ],
+        "record started 0.25-0.75 rev later": [
+            (f"settle{settle}", f"simulation.settle_revolutions={settle}")
+            for settle in ("2.25", "2.5", "2.75")
+        ],
+    }
     spread_rows = []
+    spreads: dict[str, dict[str, float]] = {}
     finest = args.spread_segments
     for label, folder_label, settings in (
         ("paper's chain", "paper", []),
@@ -146,18 +159,17 @@ def main() -> None:
         ),
     ):
         base = levels(work / folder_label)[0]
-        changes = {c: 0.0 for c in CASES}
-        for rtol in ("0.9e-5", "1.1e-5"):
-            folder = run(
-                f"{folder_label}_{rtol}",
-                [*settings, f"simulation.relative_tolerance={rtol}"],
-                work,
-                args.reuse,
-            )
-            other = levels(folder)[0]
-            for c in CASES:
-                changes[c] = max(changes[c], abs(other[c] - base[c]))
-        spread_rows.append([label, *(f"{changes[c]:.2f}" for c in CASES)])
+        overall = {c: 0.0 for c in CASES}
+        for variation, runs in variations.items():
+            changes = {c: 0.0 for c in CASES}
+            for suffix, setting in runs:
+                folder = run(f"{folder_label}_{suffix}", [*settings, setting], work, args.reuse)
+                other = levels(folder)[0]
+                for c in CASES:
+                    changes[c] = max(changes[c], abs(other[c] - base[c]))
+                    overall[c] = max(overall[c], changes[c])
+            spread_rows.append([label, variation, *(f"{changes[c]:.2f}" for c in CASES)])
+        spreads[label] = overall
 
     lines = [
         "# The land-resolved belt: measured figures",
@@ -187,8 +199,22 @@ def main() -> None:
     for (a, sim_a, _, _), (b, sim_b, _, _) in itertools.pairwise(results[1:]):
         changes = [sim_b[c] - sim_a[c] for c in CASES]
         largest = max(changes, key=abs)
+        # Cases moved by more than the spread of the resolution doubled from (where known).
+        spread = spreads.get(a)
+        beyond = (
+            str(sum(abs(d) > spread[c] for d, c in zip(changes, CASES, strict=True)))
+            if spread
+            else ""
+        )
         convergence_rows.append(
-            [a, b, *(f"{d:+.1f}" for d in changes), f"{rms(changes):.2f}", f"{largest:+.1f}"]
+            [
+                a,
+                b,
+                *(f"{d:+.1f}" for d in changes),
+                f"{rms(changes):.2f}",
+                f"{largest:+.1f}",
+                beyond,
+            ]
         )
     lines += [
         "",
@@ -198,17 +224,23 @@ def main() -> None:
         "",
         "## Convergence: doubling the land's resolution (dB)",
         "",
-        *table(["from", "to", *CASES, "RMS", "largest"], convergence_rows),
+        *table(
+            ["from", "to", *CASES, "RMS", "largest", "cases beyond their spread"],
+            convergence_rows,
+        ),
     ]
     lines += [
         "",
         "## Run-to-run spread (dB)",
         "",
         "The largest change of each level with the integration's relative tolerance 10 %",
-        "tighter or looser (1e-5 by default): the trajectory's sensitivity, against which the",
-        "convergence above is judged.",
+        "tighter or looser (1e-5 by default: the trajectory's sensitivity), and with the",
+        "record started a quarter, a half or three quarters of a crank revolution later",
+        "(settling 2.25, 2.5, 2.75 revolutions instead of 2: an ensemble of records over",
+        "the drive's phase). The larger of the two is the spread the convergence above is",
+        "judged against.",
         "",
-        *table(["configuration", *CASES], spread_rows),
+        *table(["configuration", "varied", *CASES], spread_rows),
         "",
         "## Static tension at fixed centres against the layout stage",
         "",
