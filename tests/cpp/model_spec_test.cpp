@@ -215,6 +215,7 @@ TEST(ModelSpec, RunSizeIsEstimatedAndLimited) {
   EXPECT_NEAR(size.simulated_s, 4.0 * M_PI / 100.0, 1e-15);
   EXPECT_NEAR(size.expected_steps, 4.0 * M_PI / 100.0 / 50e-6, 1e-9);
   spec.belt.model = BeltModelKind::kLand;  // 3 links per pitch, 6 state each
+  spec.belt.land_segments = 2;
   EXPECT_NEAR(estimate_run_size(spec).memory_mb, 1257.0 * (per_sample + 100.0 * 3.0 * 48.0) * 1e-6,
               1e-12);
 
