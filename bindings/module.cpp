@@ -19,8 +19,7 @@
 #include "beltcore/common/error.hpp"
 #include "beltcore/geometry/layout_json.hpp"
 #include "beltcore/geometry/string_modes.hpp"
-#include "beltcore/pipeline/simulate.hpp"
-#include "beltcore/sampling/span_probes.hpp"
+#include "beltcore/pipeline/run.hpp"
 #include "beltcore/spec/model_spec.hpp"
 
 namespace py = pybind11;
@@ -160,14 +159,10 @@ PYBIND11_MODULE(_core, m) {
       [](const std::string& spec_json, const std::function<void(double, double)>& progress) {
         // Runs with the GIL released; every sample briefly takes it back to report
         // progress and to let Ctrl-C (a pending KeyboardInterrupt) stop the run.
-        beltcore::SimulationResult r;
-        std::vector<beltcore::SpanProbes> spans;
-        std::unique_ptr<beltcore::BeltModel> model;
+        beltcore::RunResult run;
         bool stop = false;
         try {
           py::gil_scoped_release release;
-          model = beltcore::assemble(beltcore::spec_from_json_text(spec_json));
-          beltcore::check_sampling(*model);
           // Called now and then from the integrator: report, and stop on Ctrl-C.
           // Python is called at most every 50 ms of wall time: taking the GIL at every
           // poll (every sample, 20,000 per simulated second) cost several per cent.
@@ -180,12 +175,15 @@ PYBIND11_MODULE(_core, m) {
             if (progress) progress(t, t_end);
             if (PyErr_CheckSignals() != 0) stop = true;
           };
-          r = beltcore::simulate(*model, report, [&](double) { return stop; });
-          spans = beltcore::sample_spans(*model, r);
+          run = beltcore::run(beltcore::spec_from_json_text(spec_json),
+                              {report, [&](double) { return stop; }});
         } catch (const beltcore::IntegrationError&) {
           if (stop) throw py::error_already_set();  // the pending KeyboardInterrupt
           throw;
         }
+        beltcore::SimulationResult& r = run.result;
+        const beltcore::BeltModel* model = run.model.get();
+        std::vector<beltcore::SpanProbes>& spans = run.spans;
         const py::ssize_t S = static_cast<py::ssize_t>(r.time_s.size());
         const py::ssize_t N = r.teeth, P = r.pulleys;
         py::dict d;

@@ -2,7 +2,8 @@
 # dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
 #   common <- spec <- geometry <- (bindings, app)
 #   common <- integrator <- dynamics
-#   (geometry, dynamics) <- model <- pipeline <- sampling <- io (HDF5, executable only)
+#   (geometry, dynamics) <- model <- march (the time march) <- sampling <- pipeline (run())
+#   sampling <- io (HDF5, executable only)
 #   common <- acoustics (BEM; OpenMP, and OpenBLAS for the dense LU when found)
 
 # A module's library is beltcore_<name> here and beltcore::<name> to an installed
@@ -47,13 +48,18 @@ beltcore_module(model
   SOURCES src/model/chain_placement.cpp src/model/belt_model.cpp
   DEPS beltcore_geometry beltcore_dynamics)
 
-beltcore_module(pipeline
-  SOURCES src/pipeline/simulate.cpp
+beltcore_module(march
+  SOURCES src/march/simulate.cpp
   DEPS beltcore_model)
 
 beltcore_module(sampling
   SOURCES src/sampling/harmonics.cpp src/sampling/span_probes.cpp
-  DEPS beltcore_pipeline)
+  DEPS beltcore_march)
+
+# The stages of a simulation in order, one call (run()): the bindings and the executable.
+beltcore_module(pipeline
+  SOURCES src/pipeline/run.cpp
+  DEPS beltcore_sampling)
 
 # Boundary element acoustics: math only (no belt model). OpenMP for the assembly; the
 # dense LU goes through BLAS when OpenBLAS is found (src/acoustics/dense_lu.hpp says why).
@@ -83,7 +89,7 @@ if(BELTCORE_BUILD_APP)
     DEPS beltcore_sampling)
   target_link_libraries(beltcore_io PRIVATE hdf5::hdf5)
   add_executable(beltcore-sim app/beltcore_sim.cpp)
-  target_link_libraries(beltcore-sim PRIVATE beltcore_io)
+  target_link_libraries(beltcore-sim PRIVATE beltcore_io beltcore_pipeline)
 endif()
 
 # Install. The wheel takes only beltcore-sim, into its scripts folder (the environment's

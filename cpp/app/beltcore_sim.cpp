@@ -25,8 +25,7 @@
 #include "beltcore/common/error.hpp"
 #include "beltcore/geometry/layout_json.hpp"
 #include "beltcore/io/results_h5.hpp"
-#include "beltcore/pipeline/simulate.hpp"
-#include "beltcore/sampling/span_probes.hpp"
+#include "beltcore/pipeline/run.hpp"
 #include "beltcore/spec/model_spec.hpp"
 
 namespace {
@@ -228,17 +227,15 @@ int main(int argc, char** argv) {
     }
     // The same spec text the Python path stores: the resolved spec, re-serialised.
     const std::string spec_json = beltcore::spec_to_json(spec).dump();
-    auto model = beltcore::assemble(spec);
-    beltcore::check_sampling(*model);
-    const beltcore::SimulationResult result =
-        beltcore::simulate(*model, {}, [](double) { return g_signal != 0; });
-    const std::vector<beltcore::SpanProbes> spans = beltcore::sample_spans(*model, result);
+    const beltcore::RunResult run = beltcore::run(spec, {{}, [](double) { return g_signal != 0; }});
+    const beltcore::SimulationResult& result = run.result;
     std::vector<std::string> names;
     for (const auto& p : spec.pulleys) names.push_back(p.name);
     {
       const WritingScope writing(output_path);
-      beltcore::write_results_h5(output_path, result, spans, spec.acoustics.analysis_frequencies_hz,
-                                 names, spec_json, "", model->static_tension_n);
+      beltcore::write_results_h5(output_path, result, run.spans,
+                                 spec.acoustics.analysis_frequencies_hz, names, spec_json, "",
+                                 run.model->static_tension_n);
     }
     std::cerr << "wrote " << output_path << " (" << result.time_s.size() << " samples, "
               << result.stats.steps << " steps, " << beltcore::format_number(result.stats.wall_s)

@@ -37,7 +37,9 @@ beltcore_test(tooth_contact_test LIBS beltcore_dynamics)
 beltcore_test(belt_model_test LIBS beltcore_sampling
   SLOW "*SpanRingsAt*:*SynchronousKinematics:*EnergyAtTolerance*:*TorqueTransferAtLowSpeed:*ReusedJacobianCostsNoConvergence:*WatchingOnlyNearbyContactsChangesNothing:*PreloadAdjusterMeetsThePreloadOnTheRelaxedChain")
 beltcore_test(span_probes_test LIBS beltcore_sampling)
-beltcore_test(land_model_test LIBS beltcore_sampling)
+beltcore_test(land_model_test LIBS beltcore_sampling
+  SLOW "LandModel.StringDepartsAndArrivesAsAContinuousCord")
+beltcore_test(pipeline_test LIBS beltcore_pipeline)
 beltcore_test(bem_test LIBS beltcore_acoustics OpenMP::OpenMP_CXX
   SLOW "SphereTest.*:StripTest.PowerConvergesUnderRefinement:RigidPlaneTest.MonopoleAbovePlaneAgainstImageSource")
 

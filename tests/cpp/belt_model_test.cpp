@@ -9,7 +9,7 @@
 #include <complex>
 #include <tuple>
 
-#include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/march/simulate.hpp"
 #include "beltcore/sampling/span_probes.hpp"
 #include "test_specs.hpp"
 

@@ -1,4 +1,4 @@
-#include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/march/simulate.hpp"
 
 #include <algorithm>
 #include <cmath>

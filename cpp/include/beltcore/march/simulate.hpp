@@ -1,5 +1,5 @@
 #pragma once
-/// Simulation stage: integrates an assembled model with IDA and samples it on an exact
+/// The time march (the simulation stage): integrates an assembled model with IDA and samples it on an exact
 /// uniform grid after the settling revolutions. Arrays are row-major with the shapes
 /// given (samples first).
 

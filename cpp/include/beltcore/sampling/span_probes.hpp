@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "beltcore/model/belt_model.hpp"
-#include "beltcore/pipeline/simulate.hpp"
+#include "beltcore/march/simulate.hpp"
 
 namespace beltcore {
 
