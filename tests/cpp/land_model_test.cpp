@@ -7,8 +7,8 @@
 #include <complex>
 #include <string>
 
-#include "beltcore/model/belt_model.hpp"
 #include "beltcore/march/simulate.hpp"
+#include "beltcore/model/belt_model.hpp"
 #include "beltcore/sampling/span_probes.hpp"
 #include "test_specs.hpp"
 

@@ -1,7 +1,7 @@
 #pragma once
-/// The time march (the simulation stage): integrates an assembled model with IDA and samples it on an exact
-/// uniform grid after the settling revolutions. Arrays are row-major with the shapes
-/// given (samples first).
+/// The time march (the simulation stage): integrates an assembled model with IDA and samples it on
+/// an exact uniform grid after the settling revolutions. Arrays are row-major with the shapes given
+/// (samples first).
 
 #include <cstdint>
 #include <functional>

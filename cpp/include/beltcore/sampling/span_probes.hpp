@@ -19,8 +19,8 @@
 #include <complex>
 #include <vector>
 
-#include "beltcore/model/belt_model.hpp"
 #include "beltcore/march/simulate.hpp"
+#include "beltcore/model/belt_model.hpp"
 
 namespace beltcore {
 
