@@ -259,6 +259,10 @@ TEST(LandModel, StringDepartsAndArrivesAsAContinuousCord) {
   spec.contact.radial_stiffness_n_per_m *= 1000.0;
   spec.contact.back_stiffness_n_per_m *= 1000.0;
   spec.contact.flank_stiffness_n_per_m *= 1000.0;
+  // The window below is simulate_window's own; the spec's record (2 + 2 revolutions at
+  // 20 r/min) would be refused by the run's size estimate.
+  spec.simulation.settle_revolutions = 0.0;
+  spec.simulation.record_revolutions = 0.01;
   auto m = assemble(spec);
   const double period = 60.0 / (22.0 * rpm);  // s, one groove
   const long samples = 200;
