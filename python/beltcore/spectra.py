@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.fft
-import scipy.signal
+
+# scipy.signal takes about a second to import, so the two functions that need it import it
+# themselves: a `beltcore run` that only reads the report's names (remove_report) or a
+# worker that never draws a spectrum does not pay for it.
 
 
 def amplitude_spectrum(
@@ -32,7 +35,9 @@ def amplitude_spectrum(
         raise ValueError(f"signal: needs at least 2 samples along axis {axis}, got {n}")
     if not sample_rate_hz > 0:
         raise ValueError(f"sample_rate_hz: must be > 0, got {sample_rate_hz}")
-    w = scipy.signal.get_window(window, n, fftbins=True)
+    from scipy.signal import get_window
+
+    w = get_window(window, n, fftbins=True)
     shape = [1] * x.ndim
     shape[axis] = n
     spectrum = scipy.fft.rfft(x * w.reshape(shape), axis=axis)
@@ -53,9 +58,9 @@ def power_spectral_density(
     x = np.asarray(signal, dtype=float)
     n = x.shape[axis]
     nperseg = n if segment_samples is None else min(segment_samples, n)
-    return scipy.signal.welch(
-        x, fs=sample_rate_hz, window="hann", nperseg=nperseg, axis=axis, scaling="density"
-    )
+    from scipy.signal import welch
+
+    return welch(x, fs=sample_rate_hz, window="hann", nperseg=nperseg, axis=axis, scaling="density")
 
 
 def span_spectrum(

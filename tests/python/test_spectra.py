@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -51,3 +54,11 @@ def test_span_spectrum_averages_the_probes():
 def test_too_short_a_signal_is_an_error():
     with pytest.raises(ValueError, match=r"^signal: needs at least 2 samples along axis 0, got 1$"):
         amplitude_spectrum(np.ones(1), 100.0)
+
+
+def test_the_report_module_loads_without_scipy_signal():
+    # `beltcore run` imports the report module for remove_report alone; scipy.signal, about
+    # a second of the run's wall to import, is loaded only when a spectrum is drawn.
+    code = "import sys, beltcore.report; print('scipy.signal' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
