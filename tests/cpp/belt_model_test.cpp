@@ -18,20 +18,11 @@ namespace {
 
 constexpr double kPitch = 9.525e-3;
 
-// A 100-tooth belt on a 22-tooth crank and a 48-tooth cam 310 mm above it, the cam on a
-// vertical slide that sets the preload.
+// testing::crank_cam with the paper's 100-tooth belt, a preload and a load on the cam.
 ModelSpec crank_cam(double rpm, double tension, double cam_load) {
-  ModelSpec spec;
-  spec.belt = testing::paper_belt(100);
-  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
-  spec.pulleys[0].drive_speed_rad_per_s = rpm * M_PI / 30.0;
+  ModelSpec spec = testing::crank_cam(testing::paper_belt(100), rpm);
   spec.pulleys[1].load_torque_n_m = cam_load;
-  spec.pulleys[1].mount = MountKind::kSlide;
-  spec.pulleys[1].slide_direction = {0.0, 1.0};
-  spec.pulleys[1].slide_travel_m = 0.05;
-  spec.preload = {tension, "cam"};
-  spec.contact = testing::default_contact();
-  spec.simulation = testing::default_simulation();
+  spec.preload.tension_n = tension;
   return spec;
 }
 

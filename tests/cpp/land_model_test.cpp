@@ -33,21 +33,7 @@ BeltSpec belt_for(const BeltCase& c) {
   return belt;
 }
 
-// A 100-tooth belt on a 22-tooth crank turning at `rpm` and a 48-tooth cam 310 mm above
-// it on a slide that sets 300 N.
-ModelSpec crank_cam(const BeltSpec& belt, double rpm) {
-  ModelSpec spec;
-  spec.belt = belt;
-  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
-  spec.pulleys[0].drive_speed_rad_per_s = rpm * M_PI / 30.0;
-  spec.pulleys[1].mount = MountKind::kSlide;
-  spec.pulleys[1].slide_direction = {0.0, 1.0};
-  spec.pulleys[1].slide_travel_m = 0.05;
-  spec.preload = {300.0, "cam"};
-  spec.contact = testing::default_contact();
-  spec.simulation = testing::default_simulation();
-  return spec;
-}
+using testing::crank_cam;
 
 class BeltModels : public ::testing::TestWithParam<BeltCase> {};
 

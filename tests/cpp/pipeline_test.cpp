@@ -8,19 +8,9 @@
 namespace beltcore {
 namespace {
 
-// A 100-tooth belt on a 22-tooth crank at 600 r/min and a 48-tooth cam 310 mm above it,
-// set to 300 N by its slide; a short record.
+// A 100-tooth belt on 22/48 pulleys at 600 r/min, set to 300 N; a short record.
 ModelSpec short_drive() {
-  ModelSpec spec;
-  spec.belt = testing::paper_belt(100);
-  spec.pulleys = {testing::toothed("crank", 22, 0.0, 0.0), testing::toothed("cam", 48, 0.0, 0.31)};
-  spec.pulleys[0].drive_speed_rad_per_s = 600.0 * M_PI / 30.0;
-  spec.pulleys[1].mount = MountKind::kSlide;
-  spec.pulleys[1].slide_direction = {0.0, 1.0};
-  spec.pulleys[1].slide_travel_m = 0.05;
-  spec.preload = {300.0, "cam"};
-  spec.contact = testing::default_contact();
-  spec.simulation = testing::default_simulation();
+  ModelSpec spec = testing::crank_cam(testing::paper_belt(100), 600.0);
   spec.simulation.settle_revolutions = 0.05;
   spec.simulation.record_revolutions = 0.1;
   spec.acoustics.analysis_frequencies_hz = {220.0};

@@ -373,7 +373,7 @@ ContactLaw link_contact_law(const ContactLaw& law, const std::vector<LinkSection
     out.radial_stiffness_n_per_m *= share;
     out.radial_damping_n_s_per_m *= share;
     out.stick_damping_n_s_per_m *= share;
-  } else if (kind == ContactKind::kBack && links.size() > 1) {
+  } else if (kind == ContactKind::kBack) {  // the paper's one link: a share of exactly 1
     const double share = links[s].length_m / pitch;
     out.back_stiffness_n_per_m *= share;
     out.back_damping_n_s_per_m *= share;
@@ -656,8 +656,7 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
         m.contact_link.push_back(k);
         m.contact_pulley.push_back(j);
         elements.push_back(std::make_unique<ToothPulleyContact>(
-            k, m.pulley_body(j), m.link_geometry[s], g,
-            land ? link_contact_law(law, m.links, s, g.kind) : law));
+            k, m.pulley_body(j), m.link_geometry[s], g, link_contact_law(law, m.links, s, g.kind)));
       }
     }
     m.first_load = static_cast<int>(elements.size());
