@@ -109,7 +109,8 @@ double positive_number(const std::string& option, const char* text) {
 }
 
 // Checks, before any work is done, that an output file can be written at path: its
-// folder exists and takes a new file (tried with the temporary name the writers use).
+// folder exists and takes a new file (tried under a name of its own: the writers'
+// temporary name, path + ".tmp", existing means the results are being written).
 void check_output_path(const std::filesystem::path& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -124,7 +125,7 @@ void check_output_path(const std::filesystem::path& path) {
     throw beltcore::InputError("-o", "'" + folder.string() + "' is a file, not a folder");
   }
   fs::path probe = path;
-  probe += ".tmp";
+  probe += ".probe.tmp";
   const bool existed = fs::exists(probe, ec);
   std::FILE* f = std::fopen(probe.c_str(), "ab");
   if (f == nullptr) {
