@@ -18,7 +18,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "python"))
 
 from doc_tables import generated_by, write_page  # noqa: E402
-from drives import builtin_fixed, static_tensions, two_pulleys  # noqa: E402
+from drives import builtin_fixed, static_tensions_over_phase, two_pulleys  # noqa: E402
 
 import beltcore  # noqa: E402
 
@@ -29,22 +29,27 @@ def percent(a: float, b: float) -> str:
     return f"{(a / b - 1) * 100:+.2f} %"
 
 
+PHASES = 16
+
+
+def static_row(label: str, tension: float, config) -> str:
+    layout, engines = static_tensions_over_phase(config, PHASES)
+    mean = float(np.mean(engines))
+    return (
+        f"| {label} | {tension:.0f} | {layout:.2f} | {engines[0]:.2f} | "
+        f"{percent(engines[0], layout)} | {percent(mean, layout)} | "
+        f"{percent(min(engines), layout)} .. {percent(max(engines), layout)} |"
+    )
+
+
 def static_rows() -> list[str]:
     rows = []
     for z1, z2 in [(22, 48), (48, 48), (22, 22)]:
         for tension in (100.0, 300.0):
-            layout, engine = static_tensions(two_pulleys(z1, z2, tension))
-            rows.append(
-                f"| 132 teeth, {z1}/{z2} | {tension:.0f} | {layout:.2f} | {engine:.2f} | "
-                f"{percent(engine, layout)} |"
-            )
+            rows.append(static_row(f"132 teeth, {z1}/{z2}", tension, two_pulleys(z1, z2, tension)))
     for name in ("paper-layout-1", "paper-layout-2", "paper-layout-3"):
         for tension in (150.0, 350.0):
-            layout, engine = static_tensions(builtin_fixed(name, tension))
-            rows.append(
-                f"| {name} | {tension:.0f} | {layout:.2f} | {engine:.2f} | "
-                f"{percent(engine, layout)} |"
-            )
+            rows.append(static_row(name, tension, builtin_fixed(name, tension)))
     return rows
 
 
@@ -102,10 +107,14 @@ def main() -> None:
         "",
         "Centres placed by the layout stage for the tension given (two-pulley drives), or "
         "where its adjuster put the adjusted pulley (built-in layouts), then fixed; the "
-        "paper's belt (hinge stiffness 17.3 N mm/deg).",
+        "paper's belt (hinge stiffness 17.3 N mm/deg). The engine at belt offset 0, and "
+        f"over {PHASES} offsets evenly over a pitch (`simulation.belt_offset_mm`: the "
+        "belt's phase on the pulleys, on which the hinge chain's departures depend): their "
+        "mean and range. The layout stage takes the phase's mean.",
         "",
-        "| drive | tension placed for, N | layout stage, N | engine, N | engine - layout |",
-        "|---|---|---|---|---|",
+        "| drive | tension placed for, N | layout stage, N | engine at offset 0, N | "
+        "offset 0 - layout | phase mean - layout | phase range - layout |",
+        "|---|---|---|---|---|---|---|",
         *static_rows(),
         "",
         "## A loaded drive: 22/48 at 300 r/min, 10 N m on the cam, centres fixed for 300 N",

@@ -558,6 +558,17 @@ class SimulationConfig(_Strict):
         "simulated time, hours of computing). A run expecting more is refused before it "
         "starts; raise the limit here or with --step-limit.",
     )
+    belt_offset_mm: float = Field(
+        0.0,
+        ge=0,
+        description="Where the belt sits at the start, mm: its first tooth's rear hinge this "
+        "far along the belt path from the path's start on the first pulley, 0 to one pitch "
+        "(below belt.pitch_mm). It sets the belt's phase on the pulleys: the static tension "
+        "of a fixed-centre drive depends on it (on a 22/48 drive at 300 N by about 1 %, "
+        "the hinge chain's departures taking more or less belt, docs/tension.md), and so "
+        "does the start of a run. Runs at several offsets give a result's spread over the "
+        "drive's initial phase.",
+    )
 
 
 class AcousticsConfig(_Strict):
@@ -696,6 +707,12 @@ class DriveFile(_Strict):
                 "preload.adjust",
                 "must name a pulley (" + ", ".join(repr(n) for n in seen) + ")",
                 adjust,
+            )
+        if self.simulation.belt_offset_mm >= self.belt.pitch_mm:
+            raise _KeyError(
+                "simulation.belt_offset_mm",
+                "must be smaller than belt.pitch_mm",
+                self.simulation.belt_offset_mm,
             )
         _frequency_list(self, None, check=True)
         return self
@@ -975,6 +992,7 @@ def resolve_spec(config: DriveFile, source: str = "") -> dict[str, Any]:
         "min_step_growth": sim.min_step_growth,
         "memory_limit_mb": sim.memory_limit_mb,
         "step_limit": sim.step_limit,
+        "belt_offset_m": sim.belt_offset_mm * mm,
     }
     spec = {
         "belt": spec_belt,

@@ -52,7 +52,7 @@ def _bending_line(report: dict[str, Any]) -> list[str]:
         return []
     share = report["preload_tension_n"] - report["string_tension_n"]
     return [
-        f"bending: the belt leaves each pulley along its elastica and takes "
+        f"bending: leaving and joining the pulleys, the belt takes "
         f"{report['bending_length_mm'] * 1e3:.0f} um more than a string would "
         f"({share:+.1f} N of the static tension)"
     ]

@@ -68,8 +68,10 @@ TEST(Layout, GeometricTension) {
 // the layout stage uses, to within (lambda / R)^6 / 3584 of the leading term): the
 // static tension solves EA (2 D + z p + 4 dL(T) - N p) / (N p) = T.
 TEST(Layout, BendingStiffnessTakesBeltAtEachDeparture) {
+  // A belt that bends along its length (the land-resolved model) takes the elastica's.
   const double D = (90 * kPitch * (1 + 150.0 / 4e5) - 30 * kPitch) / 2;  // 150 N as a string
-  const ModelSpec spec = equal_pair(90, D, true);
+  ModelSpec spec = equal_pair(90, D, true);
+  spec.belt.model = BeltModelKind::kLand;
   const double ei = spec.belt.bending_stiffness_n_m_per_rad * kPitch;  // 9.44e-3 N m^2
   const double belt = 90 * kPitch, R = 30 * kPitch / (2 * M_PI);
   auto excess = [&](double T) {
@@ -87,6 +89,26 @@ TEST(Layout, BendingStiffnessTakesBeltAtEachDeparture) {
   EXPECT_GT(r.preload_tension_n - string, 25.0);
   RecordProperty("string_n", std::to_string(string));
   RecordProperty("bending_n", std::to_string(r.preload_tension_n));
+}
+
+// The hinge chain's departure: as its links shrink against the decay length lambda at
+// a fixed EI, the mean over its phase tends to the elastica's (the free chain's
+// linearised angles leave about 0.5 % at lambda / R = 0.29); at the paper's pitch
+// (p / lambda = 1.7 at 300 N on 22 teeth) it takes less belt, and how much depends on
+// the phase: tests/python/test_tension.py checks it against an exact shooting solution.
+TEST(Layout, HingeChainDepartureTendsToTheElastica) {
+  const double ei = 9.44e-3, R = 22 * kPitch / (2 * M_PI);
+  for (double T : {100.0, 300.0}) {
+    const double lambda = std::sqrt(ei / T);
+    const double elastica = elastica_departure_length(R, 2.0 * std::asin(lambda / (2.0 * R)));
+    for (double fraction : {1.0 / 16, 1.0 / 64}) {
+      EXPECT_NEAR(chain_departure_length(R, fraction * lambda, ei, T), elastica, 0.01 * elastica)
+          << T << " N, p = " << fraction << " lambda";
+    }
+    // The paper's pitch: 0.77 of the elastica's at 300 N, 0.90 at 100 N.
+    const double chain = chain_departure_length(R, kPitch, ei, T);
+    EXPECT_NEAR(chain / elastica, T == 300.0 ? 0.77 : 0.90, 0.01) << T << " N";
+  }
 }
 
 // Preload on a slide along the centre line: D* = (N p (1 + T/EA) - z p) / 2, exact.

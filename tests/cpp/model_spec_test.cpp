@@ -83,6 +83,15 @@ TEST(ModelSpec, InvariantMessages) {
   j["simulation"]["max_step_s"] = 1e-4;  // longer than the watched roots' refresh interval
   EXPECT_EQ(message_of(j), "simulation.max_step_s: must be in (0, 5e-05] (got 0.0001)");
   j = spec_to_json(two_pulley());
+  j["simulation"]["belt_offset_m"] = j["belt"]["pitch_m"];  // one pitch: offset 0's belt
+  EXPECT_EQ(message_of(j),
+            "simulation.belt_offset_m: must be in [0, belt.pitch_m) (0.009525) (got 0.009525)");
+  j["simulation"]["belt_offset_m"] = -1e-3;
+  EXPECT_EQ(message_of(j),
+            "simulation.belt_offset_m: must be in [0, belt.pitch_m) (0.009525) (got -0.001)");
+  j["simulation"].erase("belt_offset_m");  // optional: a spec written before it starts at 0
+  EXPECT_EQ(spec_from_json(j).simulation.belt_offset_m, 0.0);
+  j = spec_to_json(two_pulley());
   j["simulation"]["jacobian_cj_change"] = 1.0;
   EXPECT_EQ(message_of(j), "simulation.jacobian_cj_change: must be in (0, 1) (got 1)");
   j = spec_to_json(two_pulley());
@@ -188,7 +197,7 @@ TEST(ModelSpec, EveryDecimalIsRangeChecked) {
     }
     ++decimals;
   }
-  EXPECT_EQ(decimals, 69);
+  EXPECT_EQ(decimals, 70);
   using P = nlohmann::json::json_pointer;
   nlohmann::json edited = j;
   edited[P("/pulley/1/load_torque_n_m")] = 1e300;

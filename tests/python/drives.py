@@ -169,3 +169,18 @@ def static_tensions(config):
     """The layout stage's static tension and the engine's (N)."""
     layout = beltcore.check_layout(config)["preload_tension_n"]
     return layout, beltcore.simulate(config).static_tension_n
+
+
+def with_belt_offset(config, offset_mm):
+    """The drive with its belt started `offset_mm` along the path (its phase)."""
+    data = config.model_dump(exclude_none=True)
+    data["simulation"]["belt_offset_mm"] = offset_mm
+    return beltcore.config.validate_config(data)
+
+
+def static_tensions_over_phase(config, phases=8):
+    """The layout stage's static tension and the engine's at `phases` belt offsets evenly
+    over a pitch (N, a list)."""
+    pitch = config.belt.pitch_mm
+    runs = [static_tensions(with_belt_offset(config, k * pitch / phases)) for k in range(phases)]
+    return runs[0][0], [engine for _, engine in runs]

@@ -311,7 +311,7 @@ def test_advised_preloads_are_re_run_when_cheap(small_report):
     page = (small_report / "report.html").read_text(encoding="utf-8")
     assert "predicted by running the drive again (2 runs, same settings" in page
     # crank->cam mode 1 raised to +15 %: a change in dB is shown, not a dash.
-    row = re.search(r"<td>raise</td><td>351\.85</td>.*?</tr>", page).group(0)
+    row = re.search(r"<td>raise</td><td>351\.86</td>.*?</tr>", page).group(0)
     cells = re.findall(r"<td>([^<]*)</td>", row)
     assert float(cells[5]) == pytest.approx(float(cells[6]))  # one analysis frequency
     assert -60.0 < float(cells[5]) < 60.0

@@ -13,9 +13,16 @@ import math
 
 import numpy as np
 import pytest
-from drives import builtin_fixed, static_tensions, two_pulleys
+from drives import (
+    builtin_fixed,
+    static_tensions,
+    static_tensions_over_phase,
+    two_pulleys,
+    with_belt_offset,
+)
 
 import beltcore
+from beltcore.errors import ConfigError
 
 STIFF_STRING = dict(
     belt="bending_stiffness_nmm_per_deg = 0.0",
@@ -33,32 +40,115 @@ def test_a_string_belt_keeps_the_layout_tension_at_fixed_centres(z1, z2):
     assert engine == pytest.approx(layout, rel=0.005)
 
 
+def hinge_chain_departure(radius, pitch, ei, tension, phases=256):
+    """Belt a hinge chain's stiffness takes at one departure from a circle of its hinges,
+    m: an exact (nonlinear) shooting solution per phase, averaged over `phases`. The free
+    hinges carry (EI / p) theta = T (d - y) below the line of action y = d, found by
+    bisection between chains that rise through it and chains that fall away; the last
+    seated hinge is the earliest whose bend stays within the polygon's."""
+    kh, a = ei / pitch, 2.0 * math.asin(pitch / (2.0 * radius))
+
+    def hinge(psi):
+        return radius * math.sin(psi), radius * math.cos(psi)
+
+    def march(x, y, phi, d, n=40, stop=True):
+        xs = [x]
+        for _ in range(n):
+            phi -= tension * (d - y) / kh
+            x, y = x + pitch * math.cos(phi), y + pitch * math.sin(phi)
+            xs.append(x)
+            if not stop:
+                continue
+            if y > d or phi > 0.5:
+                return xs, +1
+            if y < d - 4.0 * pitch or phi < -1.5:
+                return xs, -1
+        return xs, 0
+
+    total = 0.0
+    for n in range(phases):
+        psi0 = ((n + 0.5) / phases - 0.5) * a
+        for lift in range(int(0.5 * math.pi / a), -1, -1):
+            psi = psi0 - lift * a
+            (x0, y0), (xm, ym) = hinge(psi - a), hinge(psi)
+            phi = math.atan2(ym - y0, xm - x0)
+            lo, hi = ym, ym + 2.0 * pitch
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                xs, sign = march(xm, ym, phi, mid)
+                lo, hi = (mid, hi) if sign > 0 else (lo, mid)
+            if tension * (lo - ym) / kh <= a:
+                break
+        far = 12  # hinges past j0, where the span is straight
+        xs, _ = march(xm, ym, phi, lo, n=far + lift + 1, stop=False)
+        straight = hinge(psi0)[0] + far * pitch
+        total += straight - xs[far + lift]
+    return total / phases
+
+
+@pytest.mark.parametrize("tension", [100.0, 300.0])
+def test_the_layout_stage_takes_the_hinge_chains_departure(tension):
+    # The paper's chain leaves a pulley by whole links (sqrt(EI / T) is 0.6-1.0 pitch):
+    # the layout stage's linearised departure, averaged over the chain's phase, against an
+    # exact shooting solution of the hinges on 22/22 (four departures and arrivals).
+    # Measured within 0.3 %; the elastica would take 30 % (300 N) and 10 % (100 N) more.
+    config = two_pulleys(22, 22, tension)
+    radius = 22 * 9.525e-3 / (2.0 * math.pi)
+    ei = 17.3e-3 * 180.0 / math.pi * 9.525e-3
+    exact = 4.0 * hinge_chain_departure(radius, 9.525e-3, ei, tension)
+    bending = beltcore.check_layout(config)["bending_length_mm"] * 1e-3
+    assert bending == pytest.approx(exact, rel=0.005)
+
+
 @pytest.mark.parametrize(
-    ("z1", "z2", "measured"), [(22, 48, 301.26), (48, 48, 298.92), (22, 22, 295.76)]
+    ("z1", "z2", "measured"), [(22, 48, 303.20), (48, 48, 299.67), (22, 22, 298.77)]
 )
 def test_the_paper_belt_keeps_the_layout_tension_at_fixed_centres(z1, z2, measured):
     # With the paper's hinge stiffness (EI = 9.4e-3 N m^2) the layout stage adds the belt
-    # the elastica takes at each departure (bending_length_mm). The hinge chain, one rigid
-    # link per pitch, leaves the polygon of its wrap differently: it matches within
-    # 0.5 % where the departure's decay length sqrt(EI / T) = 5.6 mm is short against the
-    # pulley (48 teeth) and falls 1.4 % short on a 22/22 drive. What remains is pinned.
-    layout, engine = static_tensions(two_pulleys(z1, z2, 300.0))
+    # the hinge chain takes at each departure (bending_length_mm), averaged over the
+    # chain's phase on the pulley. The engine's static state sits at one phase, set by
+    # simulation.belt_offset_mm: over 8 offsets a pitch its mean is within 1 % (measured
+    # +0.58, +0.23 and +0.82 %; with the elastica's departure instead, offset 0 was +0.42,
+    # -0.36 and -1.41 %), and one offset moves it by up to 1-4 % (22/48: -0.79 to
+    # +1.48 %). Offset 0 is pinned.
+    layout, engines = static_tensions_over_phase(two_pulleys(z1, z2, 300.0))
     assert layout == pytest.approx(300.0, rel=1e-6)
-    assert engine == pytest.approx(layout, rel=0.015)
-    assert engine == pytest.approx(measured, abs=0.05)
+    assert np.mean(engines) == pytest.approx(layout, rel=0.01)
+    assert engines[0] == pytest.approx(measured, abs=0.05)
+
+
+def test_the_belt_offset_is_periodic_in_the_pitch():
+    # An offset of one pitch places the same belt, its teeth numbered from the next: the
+    # static tension returns to offset 0's within what friction leaves of the relaxation's
+    # path (measured 1.6e-4 of it, against the 2.3 % the offset moves it over the pitch).
+    config = two_pulleys(22, 48, 300.0)
+    pitch = config.belt.pitch_mm
+    _, start = static_tensions(config)
+    _, almost_one = static_tensions(with_belt_offset(config, pitch * (1.0 - 1e-9)))
+    assert almost_one == pytest.approx(start, rel=5e-4)
+
+
+def test_a_belt_offset_of_a_pitch_is_refused():
+    data = two_pulleys(22, 48, 300.0).model_dump(exclude_none=True)
+    data["simulation"]["belt_offset_mm"] = 9.525
+    with pytest.raises(ConfigError) as info:
+        beltcore.config.validate_config(data)
+    assert str(info.value) == (
+        "<dict>: simulation.belt_offset_mm: must be smaller than belt.pitch_mm (got 9.525)"
+    )
 
 
 @pytest.mark.parametrize(
     ("name", "measured"),
-    [("paper-layout-1", 346.70), ("paper-layout-2", 342.31), ("paper-layout-3", 349.16)],
+    [("paper-layout-1", 349.85), ("paper-layout-2", 347.14), ("paper-layout-3", 352.19)],
 )
 def test_builtin_layouts_keep_the_layout_tension_at_fixed_centres(name, measured):
-    # At 350 N, centres fixed where the layout stage's adjuster put them: within 2.3 %
-    # (layout 2's two 60 mm plain idlers, where the hinge chain's departure differs most
-    # from the elastica's). What remains is pinned.
-    layout, engine = static_tensions(builtin_fixed(name, 350.0))
-    assert engine == pytest.approx(layout, rel=0.025)
-    assert engine == pytest.approx(measured, abs=0.05)
+    # At 350 N, centres fixed where the layout stage's adjuster put them: the mean over 8
+    # belt offsets within 1 % (measured +0.70, +0.96 and +0.72 %; offset 0 with the
+    # elastica's departure -0.94, -2.2 and -0.24 %). Offset 0 is pinned.
+    layout, engines = static_tensions_over_phase(builtin_fixed(name, 350.0))
+    assert np.mean(engines) == pytest.approx(layout, rel=0.01)
+    assert engines[0] == pytest.approx(measured, abs=0.05)
 
 
 def span_tensions(result, layout):

@@ -137,19 +137,11 @@ double geometric_tension(const BeltSpec& belt, double path_length) {
 }
 
 // Belt the bending stiffness takes at the arrivals and departures of a path at static
-// tension `tension_n` (N), m. A belt of bending stiffness EI under tension T leaves a
-// pulley of radius R before the string's tangent point, where its curvature has fallen
-// to 1/R, and runs on to its span along the decaying elastica; the line of action lies
-// EI / (2 T R) outside the circle. Against the string path over the same centres each
-// arrival and departure takes, exactly for the planar elastica (lambda^2 = EI / T,
-// u = lambda / (2 R)),
-//     dL = 2 R [2 u - asin(u) - u sqrt(1 - u^2)] = lambda^3 / (12 R^2) (1 + 3 lambda^2 / (80 R^2) +
-//     ...),
-// the offsets of the lines of action cancelling to first order against the wraps that
-// stay on R (checked against a boundary-value solution of the elastica round two
-// pulleys to 1e-8 for lambda / R up to 0.3; docs/tension.md). A wrap shorter than the two
-// detachment angles 2 * 2 asin(u) touches at a point: the angle it has is shared out.
-// EI is the hinge stiffness times the pitch (physics reference).
+// tension `tension_n` (N), m: each pulley's two ends, by the elastica for a belt that
+// bends along its length and by the hinge chain's departure for the paper's chain (EI
+// is the hinge stiffness times the pitch, physics reference). Where the wrap is shorter
+// than two of the elastica's detachment angles the ends overlap and the elastica's form,
+// given the angle the wrap has, stands for both models.
 double bending_length(const ModelSpec& spec, const BeltPath& path, double tension_n) {
   const double ei = spec.belt.bending_stiffness_n_m_per_rad * spec.belt.pitch_m;
   if (!(ei > 0.0) || !(tension_n > 0.0)) return 0.0;
@@ -158,10 +150,11 @@ double bending_length(const ModelSpec& spec, const BeltPath& path, double tensio
   for (int i = 0; i < static_cast<int>(spec.pulleys.size()); ++i) {
     const double R = path_radius(spec.belt, spec.pulleys[i]);
     // The detachment angle theta0 (sin(theta0 / 2) = u), at most half the wrap.
-    const double theta0 = std::min(2.0 * std::asin(std::min(1.0, lambda / (2.0 * R))),
-                                   0.5 * std::max(contact_wrap(path, i), 0.0));
-    const double u = std::sin(0.5 * theta0);
-    total += 2.0 * 2.0 * R * (2.0 * u - std::asin(u) - u * std::sqrt(1.0 - u * u));  // 2 ends
+    const double free_angle = 2.0 * std::asin(std::min(1.0, lambda / (2.0 * R)));
+    const double half_wrap = 0.5 * std::max(contact_wrap(path, i), 0.0);
+    const bool chain = spec.belt.model == BeltModelKind::kPaper && free_angle <= half_wrap;
+    total += 2.0 * (chain ? chain_departure_length(R, spec.belt.pitch_m, ei, tension_n)
+                          : elastica_departure_length(R, std::min(free_angle, half_wrap)));
   }
   return total;
 }
@@ -286,6 +279,69 @@ PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector
 }
 
 }  // namespace
+
+// Belt a homogeneous beam's bending takes at one arrival or departure of a pulley of
+// radius R under tension T, against the string path over the same centres, with its
+// detachment angle theta0 (at most half the wrap). A belt of bending stiffness EI leaves
+// the pulley before the string's tangent point, where its curvature has fallen to 1/R,
+// and runs on to its span along the decaying elastica; the line of action lies
+// EI / (2 T R) outside the circle. Exactly for the planar elastica (lambda^2 = EI / T,
+// u = lambda / (2 R) = sin(theta0 / 2)),
+//     dL = 2 R [2 u - asin(u) - u sqrt(1 - u^2)] = lambda^3 / (12 R^2) (1 + 3 lambda^2 / (80 R^2) +
+//     ...),
+// the offsets of the lines of action cancelling to first order against the wraps that
+// stay on R (checked against a boundary-value solution of the elastica round two
+// pulleys to 1e-8 for lambda / R up to 0.3; docs/tension.md). A wrap shorter than the two
+// detachment angles 2 * 2 asin(u) touches at a point: the angle it has is shared out.
+double elastica_departure_length(double R, double theta0) {
+  const double u = std::sin(0.5 * theta0);
+  return 2.0 * R * (2.0 * u - std::asin(u) - u * std::sqrt(1.0 - u * u));
+}
+
+// The same for the paper's hinge chain: rigid links of pitch p, hinge springs EI / p,
+// the hinges seated on a circle of radius R at the polygon's angle a = 2 asin(p / (2 R))
+// until the chain lifts off. A free hinge i carries the moment of the span's tension,
+// (EI / p) theta_i = T w_i, w_i its depth under the line of action, so that
+// w_{i+1} - (2 + beta) w_i + w_{i-1} = 0 (beta = p^2 / lambda^2) and w_i = w_j r^(i - j),
+// r + 1 / r = 2 + beta. The last seated hinge j, whose seated chord runs at phi above the
+// line, then sits w_j = p phi / (beta + 1 - r) under it and bends by theta_j = beta w_j / p;
+// it is the earliest hinge whose bend stays within the polygon's (theta_j <= a: the next
+// link does not press into the pulley; at the limit the seat's reaction at j vanishes).
+// Against the same chain without stiffness, which leaves at the hinge j0 nearest the
+// string's tangent point, the far span's hinges sit further back by
+//     dL = R sin psi_j0 - R sin psi_j - p (j0 - j) + p phi_j^2 / (2 (1 - r^2)),
+// phi_j = w_j (1 - r) / p the first free link's angle (linear in the angles of the free
+// chain, quadratic in its length: within 0.5 % of an exact shooting solution of the
+// hinges at the paper's stiffness, and the elastica's dL as p / lambda -> 0). dL depends
+// on where the chain's hinges sit on the pulley (by a factor of ten over a pitch on 22
+// teeth at 300 N); the layout stage takes its mean over that phase, as the running belt
+// does (docs/tension.md).
+double chain_departure_length(double R, double pitch, double ei, double tension) {
+  const double a = 2.0 * std::asin(std::min(1.0, pitch / (2.0 * R)));
+  const double beta = tension * pitch * pitch / ei;
+  const double r = 1.0 + 0.5 * beta - std::sqrt(beta + 0.25 * beta * beta);
+  // The phase: hinge j0 at psi0 from the string's tangent point, psi0 in [-a/2, a/2),
+  // sampled at the midpoints of kPhases equal parts (dL jumps where j changes, so the
+  // midpoint rule's error is about that jump over kPhases: 0.2 % at 256).
+  constexpr int kPhases = 256;
+  double total = 0.0;
+  for (int n = 0; n < kPhases; ++n) {
+    const double psi0 = ((n + 0.5) / kPhases - 0.5) * a;
+    int lift = 0;  // j0 - j
+    double w = 0.0;
+    for (int k = 0; k < 1000; ++k) {
+      const double phi = 0.5 * a - (psi0 - k * a);
+      const double depth = pitch * phi / (beta + 1.0 - r);
+      if (k > 0 && beta * depth / pitch > a) break;
+      lift = k;
+      w = depth;
+    }
+    const double phi_j = w * (1.0 - r) / pitch;
+    total += R * std::sin(psi0) - R * std::sin(psi0 - lift * a) - pitch * lift +
+             0.5 * pitch * phi_j * phi_j / (1.0 - r * r);
+  }
+  return total / kPhases;
+}
 
 Eigen::Vector2d adjusted_center(const PulleySpec& p, const Eigen::Vector2d& direction,
                                 double travel) {

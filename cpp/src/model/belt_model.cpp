@@ -572,15 +572,19 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     return land ? land_chain_geometry(spec, m.layout, at, tension, &pitch_chords, &geometry)
                 : chain_geometry(spec, m.layout, at, tension, &chords, &geometry);
   };
+  // The chain's phase on the path at the start (simulation.belt_offset_m).
+  const double start = spec.simulation.belt_offset_m;
   auto closure_of = [&](const std::vector<PathCircle>& circles) {
-    return land ? link_closure_error(circles, pitch_chords, N) : closure_error(circles, chords, N);
+    return land ? link_closure_error(circles, pitch_chords, N, start)
+                : closure_error(circles, chords, N, start);
   };
   const int NL = N * L;
   // Polygon placement for pulley centres and a tension; sets the pulley phases so that a
   // groove of each meshing pulley faces a tooth on it.
   auto place = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
     const auto circles = chain_circles(at, tension);
-    m.placement = land ? place_links(circles, pitch_chords, N) : place_chain(circles, chords, N);
+    m.placement = land ? place_links(circles, pitch_chords, N, start)
+                       : place_chain(circles, chords, N, start);
     m.pulley_phase_rad.assign(P, 0.0);
     for (int j = 0; j < P; ++j) {
       if (mesh_teeth[j] == 0) continue;

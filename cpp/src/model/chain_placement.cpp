@@ -80,15 +80,16 @@ double next_point(const PathWalker& walker, double s, double chord) {
 }
 }  // namespace
 
-std::vector<double> walk_chords(const PathWalker& walker, const Chords& chords, int elements) {
+std::vector<double> walk_chords(const PathWalker& walker, const Chords& chords, int elements,
+                                double start) {
   std::vector<double> s(elements + 1);
-  s[0] = 0.0;
+  s[0] = start;
   for (int i = 0; i < elements; ++i) {
     // On an arc, try the arc's chord; keep it if the next point stays on that arc.
     const int circle = walker.circle_at(s[i]);
     if (circle >= 0 && chords.wrap[circle] > 0.0) {
       const double candidate = next_point(walker, s[i], chords.wrap[circle]);
-      if (walker.circle_at(candidate) == circle && candidate < walker.length()) {
+      if (walker.circle_at(candidate) == circle && candidate < start + walker.length()) {
         s[i + 1] = candidate;
         continue;
       }
@@ -99,9 +100,9 @@ std::vector<double> walk_chords(const PathWalker& walker, const Chords& chords, 
 }
 
 double closure_error(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
-                     int elements) {
+                     int elements, double start) {
   const PathWalker walker(fulcrum_circles);
-  return walk_chords(walker, chords, elements).back() - walker.length();
+  return walk_chords(walker, chords, elements, start).back() - start - walker.length();
 }
 
 double chain_pitch_radius(double chord, int teeth) {
@@ -109,10 +110,10 @@ double chain_pitch_radius(double chord, int teeth) {
 }
 
 ChainPlacement place_chain(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
-                           int elements) {
+                           int elements, double start) {
   BELTCORE_DEMAND(elements > 2 && chords.span > 0.0, "place_chain arguments");
   const PathWalker walker(fulcrum_circles);
-  const std::vector<double> s = walk_chords(walker, chords, elements);
+  const std::vector<double> s = walk_chords(walker, chords, elements, start);
   ChainPlacement out;
   out.chords = chords;
   out.circles = fulcrum_circles;
@@ -124,24 +125,24 @@ ChainPlacement place_chain(const std::vector<PathCircle>& fulcrum_circles, const
 }
 
 std::vector<double> walk_links(const PathWalker& walker, const std::vector<double>& pitch_chords,
-                               int pitches) {
+                               int pitches, double start) {
   const int L = static_cast<int>(pitch_chords.size());
-  std::vector<double> s(static_cast<std::size_t>(pitches) * L + 1, 0.0);
+  std::vector<double> s(static_cast<std::size_t>(pitches) * L + 1, start);
   for (int k = 0; k < pitches * L; ++k) s[k + 1] = next_point(walker, s[k], pitch_chords[k % L]);
   return s;
 }
 
 double link_closure_error(const std::vector<PathCircle>& circles,
-                          const std::vector<double>& pitch_chords, int pitches) {
+                          const std::vector<double>& pitch_chords, int pitches, double start) {
   const PathWalker walker(circles);
-  return walk_links(walker, pitch_chords, pitches).back() - walker.length();
+  return walk_links(walker, pitch_chords, pitches, start).back() - start - walker.length();
 }
 
 ChainPlacement place_links(const std::vector<PathCircle>& circles,
-                           const std::vector<double>& pitch_chords, int pitches) {
+                           const std::vector<double>& pitch_chords, int pitches, double start) {
   BELTCORE_DEMAND(pitches > 2 && !pitch_chords.empty(), "place_links arguments");
   const PathWalker walker(circles);
-  const std::vector<double> s = walk_links(walker, pitch_chords, pitches);
+  const std::vector<double> s = walk_links(walker, pitch_chords, pitches, start);
   ChainPlacement out;
   for (double c : pitch_chords) out.chords.span += c;
   out.chords.wrap.assign(circles.size(), 0.0);

@@ -545,6 +545,11 @@ void validate(const ModelSpec& spec) {
                      "must be in (0, " + format_number(kMaxStepLimit) + "]",
                      format_number(sim.max_step_s));
   }
+  if (!(sim.belt_offset_m >= 0.0 && sim.belt_offset_m < spec.belt.pitch_m)) {
+    throw InputError("simulation.belt_offset_m",
+                     "must be in [0, belt.pitch_m) (" + format_number(spec.belt.pitch_m) + ")",
+                     format_number(sim.belt_offset_m));
+  }
   if (sim.max_order < 1 || sim.max_order > 5) {
     throw InputError("simulation.max_order", "must be in 1..5", std::to_string(sim.max_order));
   }
@@ -675,6 +680,7 @@ ModelSpec spec_from_json(const json& root) {
   sim.min_step_growth = simulation.number("min_step_growth");
   if (simulation.has("memory_limit_mb")) sim.memory_limit_mb = simulation.number("memory_limit_mb");
   if (simulation.has("step_limit")) sim.step_limit = simulation.number("step_limit");
+  if (simulation.has("belt_offset_m")) sim.belt_offset_m = simulation.number("belt_offset_m");
   simulation.finish();
 
   ObjectReader acoustics(top.at("acoustics"), "acoustics");
@@ -769,7 +775,8 @@ json spec_to_json(const ModelSpec& spec) {
                      {"jacobian_cj_change", sim.jacobian_cj_change},
                      {"min_step_growth", sim.min_step_growth},
                      {"memory_limit_mb", sim.memory_limit_mb},
-                     {"step_limit", sim.step_limit}};
+                     {"step_limit", sim.step_limit},
+                     {"belt_offset_m", sim.belt_offset_m}};
   return {{"belt", belt},
           {"pulley", pulleys},
           {"contact", contact},

@@ -106,6 +106,19 @@ Eigen::Vector2d adjusted_center(const PulleySpec& pulley, const Eigen::Vector2d&
 /// chord's half-angle on the pitch-line circle.
 double seat_compression_m(const ModelSpec& spec, int pulley, double tension_n, double chord_m);
 
+/// Belt a beam of bending stiffness EI takes at one arrival or departure of a pulley
+/// of radius `radius_m` (m) against the string path, m, for its detachment angle
+/// `detachment_rad` (sin(theta0 / 2) = sqrt(EI / T) / (2 R), or half the wrap where
+/// that is shorter): the planar elastica's exact form (docs/tension.md).
+double elastica_departure_length(double radius_m, double detachment_rad);
+
+/// The same for the paper's hinge chain (links of `pitch_m`, hinge springs EI / p, EI
+/// `bending_stiffness_n_m2`) seated on a circle of its hinges of radius `radius_m`, at
+/// tension `tension_n`, m: the mean over the chain's phase on the pulley of what its
+/// stiffness takes against the same chain without it (docs/tension.md).
+double chain_departure_length(double radius_m, double pitch_m, double bending_stiffness_n_m2,
+                              double tension_n);
+
 /// Radius of the belt's pitch line where it wraps the pulley, m: the pitch radius z p /
 /// (2 pi) of a toothed pulley on the teeth side, the outer radius plus the pitch line to
 /// back on the back side, the radius plus tooth height and PLD of a plain one on the teeth.

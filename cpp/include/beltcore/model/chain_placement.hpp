@@ -45,14 +45,16 @@ struct Chords {
   std::vector<double> wrap;  ///< (circles)
 };
 
-/// Arc lengths of elements + 1 points from s = 0, each one chord after the previous
-/// (the wrap chord of a circle when both points lie on its arc, else the span chord).
-std::vector<double> walk_chords(const PathWalker& walker, const Chords& chords, int elements);
+/// Arc lengths of elements + 1 points from s = start (m, 0 to one chord: the chain's phase
+/// on the path), each one chord after the previous (the wrap chord of a circle when both
+/// points lie on its arc, else the span chord).
+std::vector<double> walk_chords(const PathWalker& walker, const Chords& chords, int elements,
+                                double start = 0.0);
 
-/// Closure error of the polygon: arc length reached after `elements` chords minus the
-/// path length, m (0 when the chain closes).
+/// Closure error of the polygon started at `start`: arc length reached after `elements`
+/// chords minus start and the path length, m (0 when the chain closes).
 double closure_error(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
-                     int elements);
+                     int elements, double start = 0.0);
 
 /// Chain pitch circle radius c / (2 sin(pi/z)).
 double chain_pitch_radius(double chord, int teeth);
@@ -66,24 +68,28 @@ struct ChainPlacement {
 };
 
 /// Places the fulcrums of `elements` chords on the path through `fulcrum_circles`,
-/// the first where the belt leaves circle 0. The chord should close the chain.
+/// the first `start` (m) along it from its start on circle 0. The chord should close the
+/// chain.
 ChainPlacement place_chain(const std::vector<PathCircle>& fulcrum_circles, const Chords& chords,
-                           int elements);
+                           int elements, double start = 0.0);
 
 /// A chain of links whose chords (m, rear point to the next link's rear point) repeat
 /// `pitch_chords` (one pitch, in the running direction) `pitches` times: the arc lengths of
-/// its pitches x pitch_chords.size() + 1 points from s = 0, each one chord after the last.
+/// its pitches x pitch_chords.size() + 1 points from s = start, each one chord after the
+/// last.
 std::vector<double> walk_links(const PathWalker& walker, const std::vector<double>& pitch_chords,
-                               int pitches);
+                               int pitches, double start = 0.0);
 
 /// Closure error of that chain on the path through `circles`, m (0 when it closes).
 double link_closure_error(const std::vector<PathCircle>& circles,
-                          const std::vector<double>& pitch_chords, int pitches);
+                          const std::vector<double>& pitch_chords, int pitches, double start = 0.0);
 
 /// Places the rear points of that chain's links (fulcrums, pitches x pitch_chords.size())
-/// on the path through `circles`, the first where the belt leaves circle 0. The placement's
-/// chords carry the pitch chord (the sum of pitch_chords) on spans and wraps alike.
+/// on the path through `circles`, the first `start` (m) along it from its start on circle 0.
+/// The placement's chords carry the pitch chord (the sum of pitch_chords) on spans and
+/// wraps alike.
 ChainPlacement place_links(const std::vector<PathCircle>& circles,
-                           const std::vector<double>& pitch_chords, int pitches);
+                           const std::vector<double>& pitch_chords, int pitches,
+                           double start = 0.0);
 
 }  // namespace beltcore

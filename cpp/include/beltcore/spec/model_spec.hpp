@@ -192,6 +192,11 @@ struct SimulationSpec {
   /// Engine option, not read from a spec file: refresh the iteration matrix for a new cj
   /// from the last element derivatives (IntegratorOptions::reuse_jacobian).
   bool reuse_jacobian = true;
+  /// Where the belt sits at the start: its first tooth's rear hinge this far along the
+  /// path from the path's start on the first pulley, m, 0 to one pitch (JSON
+  /// "belt_offset_m", optional). The chain's phase on the pulleys: the static tension of
+  /// a fixed-centre drive and the run's start depend on it (docs/tension.md).
+  double belt_offset_m = 0.0;
 };
 
 /// Span sampling and acoustic analysis. JSON object "acoustics".
