@@ -249,10 +249,14 @@ class RadiationSolver:
         fields (c, m) complex m/s: row i as field_pressure(normal_velocities[i], points)
         gives it, for about the cost of one (the kernels are integrated once)."""
         velocities = [_velocity(v) for v in normal_velocities]
-        return self._fields(velocities, [self._solve(v)[1] for v in velocities], points)
+        return self.solved_field_pressures(
+            velocities, [self._solve(v)[1] for v in velocities], points
+        )
 
-    def _fields(self, velocities, pressures, points) -> np.ndarray:
-        # Pressures at the points of the fields (velocities[i], pressures[i]) solved here.
+    def solved_field_pressures(self, velocities, pressures, points) -> np.ndarray:
+        """(c, k) complex pressure, Pa, at field points (k, 3) m of c fields already
+        solved here: normal velocities[i] (m,) m/s and their surface pressures[i] (m,) Pa
+        (surface_pressure), without solving them again."""
         point_array = _points(points)
         if not velocities:
             return np.zeros((0, len(point_array)), dtype=np.complex128)

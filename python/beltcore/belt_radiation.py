@@ -48,17 +48,19 @@ import tomllib
 from pydantic import ValidationError
 
 from beltcore import _core, acoustics
-from beltcore.config import AcousticsConfig, _describe
+from beltcore.config import AcousticsConfig, describe_error
 from beltcore.errors import ConfigError
 
 __all__ = [
     "BeltMesh",
+    "FieldPlane",
     "SoundPower",
     "StripGeometry",
     "a_weighting_db",
     "belt_mesh",
     "face_velocity",
     "far_field_points",
+    "field_plane_points",
     "level_db",
     "radiate",
     "radiation_options",
@@ -67,6 +69,7 @@ __all__ = [
 ]
 
 REFERENCE_POWER_W = 1e-12
+REFERENCE_PRESSURE_PA = 20e-6
 
 
 def a_weighting_db(frequency_hz) -> np.ndarray:
@@ -139,19 +142,25 @@ def _acoustics_of(result, overrides: dict, source: str) -> AcousticsConfig:
         key = "acoustics." + ".".join(str(part) for part in error["loc"])
         if error["type"] == "extra_forbidden":
             raise ConfigError(source, key, "unknown key") from None
-        rule, show = _describe(error)
+        rule, show = describe_error(error)
         raise ConfigError(source, key, rule, error.get("input"), has_value=show) from None
 
 
 def strip_geometry(
-    spec: dict, acoustics_config: AcousticsConfig, *, frequency_hz: float, static_tension_n: float
+    spec: dict,
+    acoustics_config: AcousticsConfig,
+    *,
+    frequency_hz: float,
+    static_tension_n: float,
+    belt_speed_m_per_s: float | None = None,
 ) -> StripGeometry:
     """The strip section and element size for a model spec (SI) and its [acoustics] keys.
 
     Default thickness: the belt's full height (back to tooth tips). Default element size:
     a sixth of the shorter of the sound wavelength c0 / f and the slower transverse belt
     wave's (sqrt(T0 / rho) - V) / f at frequency_hz (the highest analysis frequency),
-    T0 the static tension, V the belt speed (from the layout report)."""
+    T0 the static tension, V the belt speed (m/s, the layout report's; the layout stage
+    is run on the spec for it when not given)."""
     belt = spec["belt"]
     a = acoustics_config
     if a.strip_thickness_mm is not None:
@@ -165,9 +174,11 @@ def strip_geometry(
     if a.element_size_mm is not None:
         size = a.element_size_mm * 1e-3
     else:
-        report = json.loads(_core.analyze_layout(json.dumps(spec)))
+        if belt_speed_m_per_s is None:
+            report = json.loads(_core.analyze_layout(json.dumps(spec)))
+            belt_speed_m_per_s = report["belt_speed_m_per_s"]
         wave = math.sqrt(max(static_tension_n, 0.0) / belt["mass_per_length_kg_per_m"])
-        belt_wave = max(wave - report["belt_speed_m_per_s"], 0.1 * wave)
+        belt_wave = max(wave - belt_speed_m_per_s, 0.1 * wave)
         size = min(343.0, belt_wave) / frequency_hz / 6.0
     return StripGeometry(
         width_m=belt["width_m"] if a.strip_width_mm is None else a.strip_width_mm * 1e-3,
@@ -177,11 +188,19 @@ def strip_geometry(
     )
 
 
-def radiation_options(result, *, source: str = "sound_power", **overrides) -> RadiationOptions:
+def radiation_options(
+    result,
+    *,
+    source: str = "sound_power",
+    belt_speed_m_per_s: float | None = None,
+    **overrides,
+) -> RadiationOptions:
     """The radiation model's options for a result: its configuration's [acoustics] keys
     (``strip_thickness_mm``, ``strip_width_mm``, ``element_size_mm``, ``width_phase_deg``,
     ``rigid_plane``,
-    ``plane_gap_mm``), each overridable by keyword. Raises ConfigError for bad values."""
+    ``plane_gap_mm``), each overridable by keyword. ``belt_speed_m_per_s``: the layout
+    report's belt speed (m/s) for the default element size (strip_geometry). Raises
+    ConfigError for bad values."""
     a = _acoustics_of(result, overrides, source)
     frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)
     if frequencies.size == 0:
@@ -196,6 +215,7 @@ def radiation_options(result, *, source: str = "sound_power", **overrides) -> Ra
         a,
         frequency_hz=float(frequencies.max()),
         static_tension_n=float(result.static_tension_n),
+        belt_speed_m_per_s=belt_speed_m_per_s,
     )
     return RadiationOptions(
         geometry=geometry,
@@ -300,6 +320,7 @@ def estimate_face_count(spec: dict, acoustics_config: AcousticsConfig, layout: d
         acoustics_config,
         frequency_hz=max(frequencies),
         static_tension_n=layout["preload_tension_n"],
+        belt_speed_m_per_s=layout["belt_speed_m_per_s"],
     )
     if not g.element_size_m > 0:  # no belt wave to size the elements: belt_mesh refuses it
         return 0
@@ -408,6 +429,47 @@ def face_velocity(
 
 
 @dataclass(frozen=True)
+class FieldPlane:
+    """Sound pressure level on a plane z = height_m parallel to the drive: x_m (nx,), y_m
+    (ny,), spl_db (ny, nx) dB re 20 uPa, at frequency_hz, the analysis frequency of index
+    frequency_index."""
+
+    x_m: np.ndarray
+    y_m: np.ndarray
+    spl_db: np.ndarray
+    height_m: float
+    frequency_hz: float
+    frequency_index: int
+
+
+def field_plane_points(
+    mesh: BeltMesh, *, grid: int = 41, margin_m: float = 0.1, height_m: float | None = None
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """A grid x grid plane parallel to the drive, height_m above z = 0 (default: 50 mm
+    above the strips' upper edge), covering the mesh's extent plus margin_m: x (grid,),
+    y (grid,), z, and the points (grid * grid, 3) m, row by row in y."""
+    xy = mesh.vertices[:, :2]
+    x = np.linspace(xy[:, 0].min() - margin_m, xy[:, 0].max() + margin_m, grid)
+    y = np.linspace(xy[:, 1].min() - margin_m, xy[:, 1].max() + margin_m, grid)
+    z = mesh.geometry.width_m + 0.05 if height_m is None else height_m
+    gx, gy = np.meshgrid(x, y)
+    points = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)], axis=1)
+    return x, y, z, points
+
+
+def _field_plane(
+    frequencies_hz: np.ndarray, index: int, pressure_pa: np.ndarray, grid: tuple
+) -> FieldPlane:
+    """The level of the complex pressures (peak, Pa) at the points of field_plane_points,
+    at the analysis frequency of that index."""
+    x, y, z, _ = grid
+    rms = np.abs(pressure_pa.reshape(len(y), len(x))) / math.sqrt(2.0)
+    with np.errstate(divide="ignore"):
+        spl = 20.0 * np.log10(np.maximum(rms, 1e-30) / REFERENCE_PRESSURE_PA)
+    return FieldPlane(x, y, spl, z, float(frequencies_hz[index]), index)
+
+
+@dataclass(frozen=True)
 class SoundPower:
     """Sound power of the belt's spans at the analysis frequencies.
 
@@ -418,7 +480,9 @@ class SoundPower:
     power_w (f, spans): each span vibrating alone, the others at rest but present;
     surface_power_w (f,): the total from the surface, 1/2 Re sum p conj(v) A, a check
     (unreliable for subsonic span waves, see the module notes); face_count; bem_s (f,)
-    wall time per frequency (assembly, factorisation, solves, far field), s; options.
+    wall time per frequency (assembly, factorisation, solves, far field), s; options;
+    field_plane: the sound pressure level on a plane above the drive at one analysis
+    frequency, from the same solution (None unless asked for).
     """
 
     frequencies_hz: np.ndarray
@@ -430,6 +494,7 @@ class SoundPower:
     face_count: int
     bem_s: np.ndarray
     options: RadiationOptions
+    field_plane: FieldPlane | None = None
 
     @property
     def span_power_db(self) -> np.ndarray:
@@ -526,12 +591,17 @@ def radiate(
     plane_gap_m: float | None = None,
     density_kg_per_m3: float = 1.21,
     sound_speed_m_per_s: float = 343.0,
+    field_index: int | None = None,
+    field_points_m: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Sound power of the belt mesh: amplitudes[i] (frequencies, probes) complex, the
     engine's convention, for span i with probes at positions_m[i]. Returns arrays
     span_power_w, span_alone_power_w (f, spans), total_power_w, surface_power_w, bem_s
     (f,), as in SoundPower. One RadiationSolver (one assembly and LU factorisation) per
-    frequency; one solve per span; the whole belt's field is the sum of the spans'."""
+    frequency; one solve per span; the whole belt's field is the sum of the spans'.
+    With ``field_index`` and ``field_points_m`` (k, 3) m, also ``field_pressure_pa``
+    (k,): the whole belt's complex pressure at those points at that frequency, from its
+    own solve with the same solver (not counted in bem_s)."""
     spans = len(positions_m)
     count = len(frequencies_hz)
     out = {
@@ -564,7 +634,7 @@ def radiate(
             pressures.append(solver.surface_pressure(velocities[-1]))
             surface += pressures[-1]
         # All spans' far fields in one pass over points and faces.
-        field = solver._fields(velocities, pressures, points)
+        field = solver.solved_field_pressures(velocities, pressures, points)
         total = field.sum(axis=0)
         out["total_power_w"][k] = np.sum(np.abs(total) ** 2) * area / impedance
         out["span_power_w"][k] = np.real(field @ np.conj(total)) * area / impedance
@@ -573,23 +643,39 @@ def radiate(
             np.sum(surface * np.conj(whole) * solver.face_areas_m2)
         )
         out["bem_s"][k] = time.perf_counter() - begin
+        if k == field_index:
+            out["field_pressure_pa"] = solver.field_pressure(whole, field_points_m)
     return out
 
 
-def sound_power(result, *, source: str = "sound_power", **overrides) -> SoundPower:
+def sound_power(
+    result,
+    *,
+    source: str = "sound_power",
+    belt_speed_m_per_s: float | None = None,
+    field_plane_index: int | None = None,
+    **overrides,
+) -> SoundPower:
     """Sound power radiated by the free spans of a simulation result, at its analysis
     frequencies, each span a closed strip and all spans one BEM problem.
 
     The options are the run's ``[acoustics]`` keys (``result.acoustics``), each
     overridable by keyword: ``strip_thickness_mm``, ``element_size_mm``, ``width_phase_deg``,
-    ``rigid_plane``, ``plane_gap_mm``. Raises ConfigError for a bad option or overlapping
-    strips, naming the key (``source`` labels the message)."""
-    options = radiation_options(result, source=source, **overrides)
+    ``rigid_plane``, ``plane_gap_mm``. ``belt_speed_m_per_s``: the layout report's, for
+    the default element size (else the layout stage is run for it). With
+    ``field_plane_index`` (an index into the analysis frequencies) the result also holds
+    the sound pressure level on the plane of field_plane_points at that frequency, from
+    the same boundary element solution. Raises ConfigError for a bad option or
+    overlapping strips, naming the key (``source`` labels the message)."""
+    options = radiation_options(
+        result, source=source, belt_speed_m_per_s=belt_speed_m_per_s, **overrides
+    )
     try:
         mesh = belt_mesh(result.spans, options.geometry)
     except ValueError as exc:
         raise ConfigError(source, "acoustics.strip_thickness_mm", str(exc)) from None
     frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)
+    grid = None if field_plane_index is None else field_plane_points(mesh)
     power = radiate(
         mesh,
         frequencies,
@@ -597,11 +683,18 @@ def sound_power(result, *, source: str = "sound_power", **overrides) -> SoundPow
         [s.velocity_amplitude_m_per_s for s in result.spans],
         width_phase_rad=options.width_phase_rad,
         plane_gap_m=options.plane_gap_m,
+        field_index=field_plane_index,
+        field_points_m=None if grid is None else grid[3],
     )
+    plane = None
+    if grid is not None:
+        pressure = power.pop("field_pressure_pa")
+        plane = _field_plane(frequencies, field_plane_index, pressure, grid)
     return SoundPower(
         frequencies_hz=frequencies,
         span_names=[s.name for s in result.spans],
         face_count=mesh.face_count,
         **power,
         options=options,
+        field_plane=plane,
     )

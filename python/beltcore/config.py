@@ -843,7 +843,7 @@ def _inner_model(annotation: Any) -> Any:
     return annotation
 
 
-def _describe(error: dict[str, Any]) -> tuple[str, bool]:
+def describe_error(error: dict[str, Any]) -> tuple[str, bool]:
     """A rule a user can act on, from one pydantic error; and whether to show the value."""
     kind = error["type"]
     ctx = error.get("ctx", {})
@@ -903,7 +903,7 @@ def _first_error(exc: ValidationError, label: str) -> ConfigError:
         if inner.raw:
             return ConfigError(label, key, inner.rule + f" (got {inner.value})", has_value=False)
         return ConfigError(label, key, inner.rule, inner.value, has_value=inner.has_value)
-    rule, show = _describe(error)
+    rule, show = describe_error(error)
     return ConfigError(label, _loc_key(loc), rule, error.get("input"), has_value=show)
 
 
@@ -911,13 +911,34 @@ def _first_error(exc: ValidationError, label: str) -> ConfigError:
 # Resolution into the SI model spec
 
 
-def resolve_spec(config: DriveFile, source: str = "") -> dict[str, Any]:
+def resolve_spec(
+    config: DriveFile, source: str = "", *, layout_report: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """Resolves a configuration into the model spec (SI, every field explicit).
 
     The spec's keys are the C++ core's (``beltcore::spec_from_json``); it checks them again.
-    Raises ConfigError (naming `source`) where the analysis frequencies need the layout
-    stage and it finds the layout infeasible.
+    Where the analysis frequencies need the layout stage (:func:`frequencies_need_layout`)
+    they come from ``layout_report``, the layout report of :func:`layout_spec`; without
+    it the layout stage is run here, and raises ConfigError (naming `source`) if it finds
+    the layout infeasible.
     """
+    spec = layout_spec(config)
+    spec["acoustics"]["analysis_frequencies_hz"] = _analysis_frequencies(
+        config, spec, source, layout_report
+    )
+    return spec
+
+
+def frequencies_need_layout(config: DriveFile) -> bool:
+    """Whether the analysis frequencies need the layout report: span modes are analysed,
+    or the driver is a plain pulley (its meshing frequency is the belt's)."""
+    driver = next(p for p in config.pulley if p.drive)
+    return config.acoustics.span_modes > 0 or driver.teeth is None
+
+
+def layout_spec(config: DriveFile) -> dict[str, Any]:
+    """The model spec of :func:`resolve_spec` without its analysis frequencies (an empty
+    list): what the layout stage needs, the frequencies aside."""
     mm = 1e-3
     belt = config.belt
     spec_belt = {
@@ -987,16 +1008,17 @@ def resolve_spec(config: DriveFile, source: str = "") -> dict[str, Any]:
             "analysis_frequencies_hz": [],
         },
     }
-    spec["acoustics"]["analysis_frequencies_hz"] = _analysis_frequencies(config, spec, source)
     return spec
 
 
-def _analysis_frequencies(config: DriveFile, spec: dict[str, Any], source: str) -> list[float]:
-    """The ``[acoustics]`` selection as a sorted list of distinct frequencies, Hz."""
-    driver = next(p for p in config.pulley if p.drive)
-    report = None
-    if config.acoustics.span_modes > 0 or driver.teeth is None:
-        from beltcore import _core
+def _analysis_frequencies(
+    config: DriveFile, spec: dict[str, Any], source: str, report: dict[str, Any] | None
+) -> list[float]:
+    """The ``[acoustics]`` selection as a sorted list of distinct frequencies, Hz; the
+    layout stage is run on `spec` where they need it and `report` is not given."""
+    if not frequencies_need_layout(config):
+        report = None
+    elif report is None:
         from beltcore.errors import from_core
 
         try:

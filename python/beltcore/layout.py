@@ -3,30 +3,56 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from typing import Any
 
 from beltcore import _core
-from beltcore.config import DriveFile, resolve_spec
+from beltcore.config import DriveFile, frequencies_need_layout, layout_spec, resolve_spec
 from beltcore.errors import from_core
 
 
-def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
-    """Runs the layout stage; returns the report (keys carry their units: mm, deg, Hz, N).
+@dataclass(frozen=True)
+class Layout:
+    """The layout stage's output: the resolved SI model spec (``resolve_spec``, its
+    analysis frequencies filled in) and the layout report (keys carry their units: mm,
+    deg, Hz, N)."""
 
-    Raises ConfigError (naming `source`) for an infeasible layout.
-    Also refuses (ConfigError) a drive whose run would not fit its resource limits: the
-    C++ spec checks the recorded results and the integration steps, and here the sound
-    radiation's boundary element matrix is sized (its faces need the layout's spans).
+    spec: dict[str, Any]
+    report: dict[str, Any]
+
+
+def _analyze(spec: dict[str, Any], source: str) -> dict[str, Any]:
+    try:
+        return json.loads(_core.analyze_layout(json.dumps(spec)))
+    except _core.InputError as exc:
+        raise from_core(exc, source) from None
+
+
+def layout_stage(config: DriveFile, source: str = "") -> Layout:
+    """Runs the layout stage once and resolves the model spec with its report (the
+    analysis frequencies may need the report: span modes, a plain driver).
+
+    Raises ConfigError (naming `source`) for an infeasible layout. Also refuses
+    (ConfigError) a drive whose run would not fit its resource limits: the C++ spec checks
+    the recorded results and the integration steps, and here the sound radiation's
+    boundary element matrix is sized (its faces need the layout's spans).
     """
     from beltcore.belt_radiation import check_radiation_size
 
-    spec = resolve_spec(config, source)
-    try:
-        report = json.loads(_core.analyze_layout(json.dumps(spec)))
-    except _core.InputError as exc:
-        raise from_core(exc, source) from None
+    if frequencies_need_layout(config):
+        report = _analyze(layout_spec(config), source)
+        spec = resolve_spec(config, source, layout_report=report)
+    else:
+        spec = resolve_spec(config, source)
+        report = _analyze(spec, source)
     check_radiation_size(spec, config, report, source)
-    return report
+    return Layout(spec, report)
+
+
+def check_layout(config: DriveFile, source: str = "") -> dict[str, Any]:
+    """Runs the layout stage (:func:`layout_stage`); returns its report (keys carry their
+    units: mm, deg, Hz, N). Raises ConfigError as layout_stage does."""
+    return layout_stage(config, source).report
 
 
 def format_table(headers: list[str], rows: list[list[str]]) -> list[str]:

@@ -261,6 +261,20 @@ def simulate(
         source, text = read_config_text(drive)
         config = parse_config(text, source)
     spec = resolve_spec(config, source)
+    return simulate_spec(config, spec, source=source, config_toml=text, progress=progress)
+
+
+def simulate_spec(
+    config: DriveFile,
+    spec: dict[str, Any],
+    *,
+    source: str = "<config>",
+    config_toml: str = "",
+    progress: Callable[[float, float], None] | None = None,
+) -> Result:
+    """Simulates the model spec resolved from ``config`` (``resolve_spec``, or the layout
+    stage's ``Layout.spec``); ``config_toml``: the configuration's text, kept with the
+    results. As :func:`simulate` otherwise (ConfigError naming `source`)."""
     try:
         raw = _core.simulate(json.dumps(spec), progress)
     except _core.InputError as exc:
@@ -278,7 +292,7 @@ def simulate(
     return Result(
         arrays={name: raw[name] for name in ARRAYS + OPTIONAL_ARRAYS},
         spec=spec,
-        config_toml=text,
+        config_toml=config_toml,
         solver=dict(raw["stats"]),
         settle_s=float(raw["settle_s"]),
         static_tension_n=float(raw["static_tension_n"]),
