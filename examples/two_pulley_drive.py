@@ -46,18 +46,17 @@ record_revolutions = 0.5
 def main(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     config = beltcore.parse_config(DRIVE, "two-pulley")
-    layout = beltcore.check_layout(config)
-    print(beltcore.format_report(layout, "two-pulley drive"))
-
-    result = beltcore.simulate(config)
-    result.config_toml = DRIVE  # kept in results.h5 and shown in the report
-    result.save(out / "results.h5")
-    power = beltcore.sound_power(result)
-    for f, db in zip(power.frequencies_hz, power.total_power_db, strict=True):
+    # The pipeline: layout stage, simulation, summary and sound power, with the field plane
+    # the report draws; the text is kept in results.h5 and shown in the report.
+    run = beltcore.run(config, source="two-pulley", config_toml=DRIVE, field_plane=True)
+    print(beltcore.format_report(run.layout, "two-pulley drive"))
+    run.result.save(out / "results.h5")
+    for f, db in zip(run.sound.frequencies_hz, run.sound.total_power_db, strict=True):
         print(f"sound power at {f:.1f} Hz: {db:.1f} dB re 1e-12 W")
     # rerun_budget_s=0: the design advice gives the preloads without simulating them again
-    # (raise it to have the report predict their sound power, a run per preload).
-    files = beltcore.write_report(result, out / "report.html", sound=power, rerun_budget_s=0.0)
+    # (raise it to have the advice predict their sound power, a run per preload).
+    advice = beltcore.advise(run, rerun_budget_s=0.0)
+    files = beltcore.write_report(run, out / "report.html", advice)
     print(f"wrote {out / 'results.h5'}, {files.html} and {len(files.figures)} figures")
 
 

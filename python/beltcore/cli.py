@@ -24,7 +24,6 @@ from typing import Any
 
 import tomllib
 
-from beltcore import __version__
 from beltcore.config import (
     MAX_COORDINATE_MM,
     MAX_FREQUENCY_HZ,
@@ -37,6 +36,7 @@ from beltcore.config import (
 from beltcore.errors import ConfigError, from_core, show_value
 from beltcore.files import check_output_folder, write_text_atomically
 from beltcore.sweep import DEFAULT_MAX_CASES
+from beltcore.version import __version__
 
 DEFAULT_LAYOUT = "paper-layout-3"
 
@@ -290,33 +290,25 @@ def _check_rerun_budget(args: argparse.Namespace, source: str) -> None:
         raise ConfigError(source, "--rerun-budget-s", "must be a finite number >= 0", budget)
 
 
-def _write_report(
-    result,
-    html_path: Path,
-    *,
-    sound,
-    quiet: bool,
-    source: str,
-    rerun_budget_s: float,
-    config=None,
-) -> None:
+# The report's stages on its progress bar: the advice's two (resonance map, design
+# advice) and the page's two (figures, page).
+REPORT_STAGES = 4
+
+
+def _write_report(run, html_path: Path, *, bar, progress, rerun_budget_s: float) -> None:
+    """The design advice of a run, then its report page and figures at html_path;
+    ``bar``, ``progress``: a _progress_bar's (None, None when quiet), closed here."""
+    from beltcore.advice import advise
     from beltcore.report import write_report
 
-    bar, progress = _progress_bar(quiet, "report", unit="stage")
-
-    def stage_progress(stage: str, done: int, total: int) -> None:
-        progress(done, total, stage)
+    def stage_progress(offset: int):
+        if progress is None:
+            return None
+        return lambda stage, done, total: progress(offset + done, REPORT_STAGES, stage)
 
     try:
-        files = write_report(
-            result,
-            html_path,
-            sound=sound,
-            progress=None if progress is None else stage_progress,
-            source=source,
-            rerun_budget_s=rerun_budget_s,
-            config=config,
-        )
+        advice = advise(run, rerun_budget_s=rerun_budget_s, progress=stage_progress(0))
+        files = write_report(run, html_path, advice, progress=stage_progress(2))
     finally:
         if bar is not None:
             bar.close()
@@ -333,34 +325,36 @@ def run_writes_report(args: argparse.Namespace) -> bool:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from beltcore.layout import check_layout
-    from beltcore.simulation import simulate, summarize
+    from beltcore import pipeline
 
     out_dir = _out_dir(args.output)
     if args.summary_json:
         _output_path(args.summary_json, "--summary-json", made=out_dir)
     report = run_writes_report(args)
     config_name = args.config if args.config is not None else DEFAULT_LAYOUT
-    _check_rerun_budget(args, str(config_name))
+    source = str(config_name)
+    _check_rerun_budget(args, source)
     target = args.running_tension_n
     if target is not None and not (0.0 < target < float("inf")):
-        raise ConfigError(
-            str(config_name), "--running-tension-n", "must be a finite number > 0", target
-        )
-    config = _with_limits(load_config(config_name), args, str(config_name))
-    layout = check_layout(config, str(config_name))
+        raise ConfigError(source, "--running-tension-n", "must be a finite number > 0", target)
+    config = _with_limits(load_config(config_name), args, source)
     bar = None
-    if not args.quiet:
-        from tqdm import tqdm
+    stage_now = ""
 
-        bar = tqdm(
-            total=1.0,
-            unit="run",
-            desc="simulating",
-            file=sys.stderr,
-            bar_format="{desc} {percentage:3.0f}%|{bar}| {postfix}",
-            disable=None,  # off when stderr is not a terminal (logs get no bar)
-        )
+    def stage(name: str) -> None:
+        nonlocal bar, stage_now
+        stage_now = name
+        if name == "simulation" and not args.quiet:
+            from tqdm import tqdm
+
+            bar = tqdm(
+                total=1.0,
+                unit="run",
+                desc="simulating",
+                file=sys.stderr,
+                bar_format="{desc} {percentage:3.0f}%|{bar}| {postfix}",
+                disable=None,  # off when stderr is not a terminal (logs get no bar)
+            )
 
     def progress(t: float, t_end: float) -> None:
         if bar is not None:
@@ -368,57 +362,69 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.set_postfix_str(f"t = {t * 1e3:.1f} of {t_end * 1e3:.1f} ms")
             bar.refresh()
 
+    def save(result) -> None:
+        # The results file first, before the slower stages after the simulation.
+        nonlocal stage_now
+        stage_now = "saving"
+        if bar is not None:
+            bar.close()
+        from beltcore.report import remove_report
+
+        path = out_dir / "results.h5"
+        # A report left from an earlier run would show other results than the new file's.
+        stale = out_dir / "report.html"
+        if remove_report(stale) and not report:
+            print(f"removed {stale}: it was the report of the previous results", file=sys.stderr)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            result.save(path)
+        except OSError as exc:
+            raise ConfigError(
+                args.output, "-o", f"cannot write results.h5: {exc.strerror}"
+            ) from None
+        print(f"wrote {path}", file=sys.stderr)
+
+    hooks = pipeline.RunHooks(stage=stage, progress=progress, simulated=save)
     try:
-        result = simulate(config, progress=progress)
+        run = pipeline.run(
+            config,
+            source=source,
+            config_toml=read_config_text(config_name)[1],
+            hooks=hooks,
+            sound=bool(args.summary_json or not args.quiet or report),
+            field_plane=report,
+            target_n=target,
+        )
     except Terminated:
         raise
     except KeyboardInterrupt:
-        raise ConfigError(str(config_name), "", "interrupted: no results written") from None
-    except RuntimeError as exc:
-        raise ConfigError(str(config_name), "simulation", f"the integrator failed: {exc}") from None
+        if stage_now != "simulation":
+            raise
+        raise ConfigError(source, "", "interrupted: no results written") from None
     finally:
         if bar is not None:
             bar.close()
-    result.config_toml = read_config_text(config_name)[1]
-    path = out_dir / "results.h5"
-    from beltcore.report import remove_report
-
-    # A report left from an earlier run would show other results than the new file's.
-    stale = out_dir / "report.html"
-    if remove_report(stale) and not report:
-        print(f"removed {stale}: it was the report of the previous results", file=sys.stderr)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        result.save(path)
-    except OSError as exc:
-        raise ConfigError(args.output, "-o", f"cannot write results.h5: {exc.strerror}") from None
-    print(f"wrote {path}", file=sys.stderr)
-    summary = summarize(result, layout, target_n=target)
-    sound = None
-    if args.summary_json or not args.quiet or report:
-        from beltcore.belt_radiation import sound_power
-
-        sound = sound_power(result, source=str(config_name))
-        summary["acoustics"] = sound.summary()
     if args.summary_json:
         write_text_atomically(
-            _output_path(args.summary_json, "--summary-json"), json.dumps(summary, indent=2) + "\n"
+            _output_path(args.summary_json, "--summary-json"),
+            json.dumps(run.summary, indent=2) + "\n",
         )
     if not args.quiet:
-        print(_format_summary(summary, str(config_name)))
+        print(_format_summary(run.summary, source))
     if report:
+        bar, progress = _progress_bar(args.quiet, "report", unit="stage")
         _write_report(
-            result,
+            run,
             out_dir / "report.html",
-            sound=sound,
-            quiet=args.quiet,
-            source=str(config_name),
+            bar=bar,
+            progress=progress,
             rerun_budget_s=args.rerun_budget_s,
         )
     return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    from beltcore import pipeline
     from beltcore.simulation import load_result
 
     _check_rerun_budget(args, args.results)
@@ -437,15 +443,21 @@ def cmd_report(args: argparse.Namespace) -> int:
     if html_path.suffix not in (".html", ".htm"):
         raise ConfigError(str(html_path), "-o", "the report's file name must end in .html")
     config = load_config(args.config) if args.config else None
-    _write_report(
-        result,
-        html_path,
-        sound=None,
-        quiet=args.quiet,
-        source=args.results,
-        rerun_budget_s=args.rerun_budget_s,
-        config=config,
-    )
+    bar, progress = _progress_bar(args.quiet, "report", unit="stage")
+    try:
+        run = pipeline.run_of_result(
+            result,
+            config=config,
+            source=args.results,
+            hooks=pipeline.RunHooks(
+                stage=None if progress is None else lambda name: progress(0, REPORT_STAGES, name)
+            ),
+        )
+    except BaseException:
+        if bar is not None:
+            bar.close()
+        raise
+    _write_report(run, html_path, bar=bar, progress=progress, rerun_budget_s=args.rerun_budget_s)
     return 0
 
 

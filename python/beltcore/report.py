@@ -1,7 +1,9 @@
-"""The run report: one self-contained HTML page of a simulation's results (pipeline stage
-"report", after the BEM sound power), with every figure also written as a PNG file.
+"""The run report: one self-contained HTML page of a run's results, with every figure
+also written as a PNG file. It renders and computes nothing of the model: the stages did.
 
-:func:`write_report` takes a ``Result`` (``simulate`` or ``load_result``) and writes
+:func:`write_report` takes a :class:`~beltcore.pipeline.Run` (``pipeline.run``, or
+``pipeline.run_of_result`` for a saved result) with its sound power and field plane, and
+its :class:`~beltcore.advice.Advice` (``advice.advise``), and writes
 
 - ``report.html``: the figures embedded as base64 PNG (the page opens offline, alone), the
   tables and the design advice;
@@ -19,16 +21,14 @@ Figures (matplotlib, Agg backend; SI inside, units on every axis):
 5. the sound power at the analysis frequencies with the linear and A-weighted sums (Fig. 9);
 6. the span shapes at the analysis frequency nearest the meshing frequency, coloured by
    velocity amplitude, and the sound pressure level on a field plane above the drive
-   (boundary elements, ``RadiationSolver.field_pressure``) (Figs. 10-11);
+   (from the sound power's boundary element solution: ``SoundPower.field_plane``)
+   (Figs. 10-11);
 7. the resonance (Campbell) map: meshing frequency and harmonics against crank speed, each
    span's moving-string natural frequencies from the layout stage at each speed, their
    crossings (solved on the layout stage) and the operating speed.
 
-The design advice is computed: for each span mode within 10 % of the meshing frequency or a
-harmonic, the preload (and the adjusting pulley's displacement) that moves the mode to 15 %
-separation, found by bisection on ``preload.tension_n`` through the layout stage; when a
-re-run is cheap (``rerun_budget_s``) the drive is simulated again at each advised preload
-and the sound power change is given in dB, else the page says it was not re-run.
+The design advice (the resonance map, the preloads that move a span mode away from the
+meshing frequency and, when re-run, their sound power change) is :mod:`beltcore.advice`'s.
 """
 
 from __future__ import annotations
@@ -46,370 +46,25 @@ from typing import Any
 
 import numpy as np
 
-from beltcore.config import DriveFile, parse_config
+from beltcore.advice import RESONANCE_BAND, Advice, CampbellMap
+from beltcore.belt_radiation import FieldPlane
 from beltcore.errors import ConfigError
 from beltcore.files import atomic_path, write_text_atomically
-from beltcore.layout import check_layout
-from beltcore.simulation import CONTACT_KINDS, Result, running_tension_sentence, summarize
+from beltcore.pipeline import Run
+from beltcore.simulation import CONTACT_KINDS, Result, running_tension_sentence
 from beltcore.spectra import span_spectrum
 
 __all__ = [
-    "CampbellMap",
-    "Crossing",
     "ReportFiles",
-    "campbell_map",
-    "design_advice",
-    "field_plane_spl",
+    "peak_loads",
     "remove_report",
     "transmission_error",
     "write_report",
 ]
 
-RESONANCE_BAND = 0.10  # a mode this close to a forcing frequency (fraction) gets advice
-TARGET_SEPARATION = 0.15  # the advice moves it this far away
-REFERENCE_PRESSURE_PA = 20e-6
 FIGURE_DPI = 110
 
 Progress = Callable[[str, int, int], None]
-
-
-# ---------------------------------------------------------------------------------------
-# Layout stage at other settings
-
-
-def _driver_index(config: DriveFile) -> int:
-    return next(i for i, p in enumerate(config.pulley) if p.drive is not None)
-
-
-def with_speed(config: DriveFile, speed_rpm: float) -> DriveFile:
-    """A copy of the configuration with the driving pulley at speed_rpm (r/min)."""
-    pulleys = list(config.pulley)
-    i = _driver_index(config)
-    drive = pulleys[i].drive.model_copy(update={"speed_rpm": float(speed_rpm)})
-    pulleys[i] = pulleys[i].model_copy(update={"drive": drive})
-    return config.model_copy(update={"pulley": pulleys})
-
-
-def with_preload(config: DriveFile, tension_n: float) -> DriveFile:
-    """A copy of the configuration with preload.tension_n = tension_n (N)."""
-    preload = config.preload.model_copy(update={"tension_n": float(tension_n)})
-    return config.model_copy(update={"preload": preload})
-
-
-@dataclass(frozen=True)
-class Crossing:
-    """A span mode meeting a meshing order: span (name), mode (1..), order (1 = the meshing
-    frequency), speed_rpm (driver, r/min), frequency_hz."""
-
-    span: str
-    mode: int
-    order: int
-    speed_rpm: float
-    frequency_hz: float
-
-
-@dataclass
-class CampbellMap:
-    """Span natural frequencies against driver speed, from the layout stage.
-
-    speeds_rpm (n,); meshing_hz (n,) the meshing frequency; span_names; modes_hz (spans,
-    modes, n) the moving-string frequencies; orders: meshing orders drawn; crossings;
-    operating_rpm."""
-
-    speeds_rpm: np.ndarray
-    meshing_hz: np.ndarray
-    span_names: list[str]
-    modes_hz: np.ndarray
-    orders: list[int]
-    crossings: list[Crossing]
-    operating_rpm: float
-
-
-def campbell_map(
-    config: DriveFile,
-    *,
-    orders: int = 3,
-    speed_range_rpm: tuple[float, float] | None = None,
-    points: int = 41,
-    source: str = "",
-) -> CampbellMap:
-    """Runs the layout stage at ``points`` driver speeds over speed_range_rpm (default 5 %
-    to 200 % of the operating speed) and solves each crossing of a span mode with a
-    meshing order k (k f_mesh(n) = f_mode(n)) by Brent's method on the layout stage, to
-    1e-6 of the operating speed. The meshing frequency rises with speed while a moving
-    string's frequencies fall, so each pair crosses at most once."""
-    import scipy.optimize
-
-    operating = float(config.pulley[_driver_index(config)].drive.speed_rpm)
-    lo, hi = speed_range_rpm or (0.05 * operating, 2.0 * operating)
-    if not (0 < lo < hi):
-        raise ConfigError(source, "speed_range_rpm", "must be 0 < low < high", [lo, hi])
-    speeds = np.linspace(lo, hi, points)
-    cache: dict[float, dict] = {}
-
-    def layout_at(n: float) -> dict:
-        if n not in cache:
-            cache[n] = check_layout(with_speed(config, n), source)
-        return cache[n]
-
-    reports = [layout_at(float(n)) for n in speeds]
-    names = [f"{s['from']}->{s['to']}" for s in reports[0]["spans"]]
-    meshing = np.array([r["meshing_frequency_hz"] for r in reports])
-    modes = np.array([[s["frequencies_moving_hz"] for s in r["spans"]] for r in reports])
-    modes = np.transpose(modes, (1, 2, 0))  # (spans, modes, speeds)
-    # Above the critical speed the layout stage gives 0 Hz: no mode left to meet.
-    modes = np.where(modes > 0, modes, np.nan)
-
-    def gap(n: float, span: int, mode: int, order: int) -> float:
-        r = layout_at(n)
-        f = r["spans"][span]["frequencies_moving_hz"][mode]
-        return order * r["meshing_frequency_hz"] - (f if f > 0 else -1e9)
-
-    crossings = []
-    for s in range(modes.shape[0]):
-        for m in range(modes.shape[1]):
-            for k in range(1, orders + 1):
-                g = k * meshing - np.nan_to_num(modes[s, m], nan=-1e9)
-                change = np.nonzero((g[:-1] < 0) & (g[1:] >= 0))[0]
-                if change.size == 0:
-                    continue
-                i = int(change[0])
-                n = scipy.optimize.brentq(
-                    gap, speeds[i], speeds[i + 1], args=(s, m, k), xtol=1e-6 * operating
-                )
-                f = k * layout_at(n)["meshing_frequency_hz"]
-                crossings.append(Crossing(names[s], m + 1, k, float(n), float(f)))
-    crossings.sort(key=lambda c: (c.speed_rpm, c.span, c.mode))
-    return CampbellMap(
-        speeds, meshing, names, modes, list(range(1, orders + 1)), crossings, operating
-    )
-
-
-def _adjuster_position(report: dict) -> tuple[float | None, str]:
-    """The adjusting pulley's setting: (value, unit) - slide offset (mm) or eccentric angle
-    (deg); (None, '') without an adjustment."""
-    adj = report.get("preload_adjustment")
-    if not adj:
-        return None, ""
-    if adj["mount"] == "slide":
-        return float(adj["slide_offset_mm"]), "mm"
-    return float(adj["eccentric_angle_deg"]), "deg"
-
-
-def design_advice(
-    config: DriveFile, layout: dict, *, orders: int = 3, source: str = ""
-) -> list[dict[str, Any]]:
-    """Preload changes that move each span mode near a forcing frequency out of the way.
-
-    For every span mode (1-10, moving string) within 10 % of k f_mesh (k = 1..orders), two
-    candidate preloads: the mode 15 % above and 15 % below the forcing frequency, each
-    solved by bisection on preload.tension_n through the layout stage (to 0.01 N), with
-    the adjusting pulley's new setting, and the span's other modes that the new preload
-    brings within 15 % of a forcing frequency. A candidate the adjuster cannot reach (the
-    layout stage rejects it) or outside 0.1-10 x the preload says so.
-    Each entry: span, mode, order, forcing_hz, mode_hz, separation_pct, and options:
-    a list of dicts with direction ("raise"/"lower"), and either preload_n, change_n,
-    mode_hz, adjuster (pulley name), setting_before, setting_after, setting_unit,
-    span_tension_n, conflicts (list of "mode m at f Hz, s % from k x mesh") or
-    reason (why no preload was found).
-    """
-    preload = float(layout["preload_tension_n"])
-    meshing = float(layout["meshing_frequency_hz"])
-    adjust = config.preload.adjust
-    advice = []
-    if meshing <= 0:
-        return advice
-    for si, span in enumerate(layout["spans"]):
-        name = f"{span['from']}->{span['to']}"
-        for mi, f_mode in enumerate(span["frequencies_moving_hz"]):
-            for k in range(1, orders + 1):
-                forcing = k * meshing
-                sep = (f_mode - forcing) / forcing
-                if f_mode <= 0 or abs(sep) >= RESONANCE_BAND:
-                    continue
-                entry = {
-                    "span": name,
-                    "mode": mi + 1,
-                    "order": k,
-                    "forcing_hz": forcing,
-                    "mode_hz": float(f_mode),
-                    "separation_pct": sep * 100.0,
-                    "options": [],
-                }
-                # Modes n f1 lie f1 apart: with f1 below 2 x 15 % of the forcing frequency,
-                # a neighbouring mode always sits within 15 % of it, whatever the preload.
-                if span["frequencies_moving_hz"][0] < 2 * TARGET_SEPARATION * forcing:
-                    entry["note"] = (
-                        f"f1 = {span['frequencies_moving_hz'][0]:.1f} Hz is below 30 % of "
-                        f"{forcing:.1f} Hz: a neighbouring mode stays within 15 % at any "
-                        "preload; shorten the span (move an idler) to clear it"
-                    )
-                for direction, target in (
-                    ("raise", TARGET_SEPARATION),
-                    ("lower", -TARGET_SEPARATION),
-                ):
-                    if adjust is None:
-                        entry["options"].append(
-                            {
-                                "direction": direction,
-                                "reason": "no pulley sets the preload (preload.adjust): "
-                                "change the geometry instead",
-                            }
-                        )
-                        continue
-                    entry["options"].append(
-                        _solve_preload(
-                            config, si, mi, forcing, target, preload, layout, orders, source
-                        )
-                        | {"direction": direction}
-                    )
-                advice.append(entry)
-    return advice
-
-
-def _solve_preload(
-    config: DriveFile,
-    span: int,
-    mode: int,
-    forcing_hz: float,
-    target: float,
-    preload_n: float,
-    layout: dict,
-    orders: int,
-    source: str,
-) -> dict[str, Any]:
-    def layout_at(t: float) -> dict | None:
-        try:
-            return check_layout(with_preload(config, t), source)
-        except ConfigError:
-            return None
-
-    def miss(report: dict) -> float:
-        f = report["spans"][span]["frequencies_moving_hz"][mode]
-        return (f - forcing_hz) / forcing_hz - target
-
-    # Bracket: the span frequencies rise with preload; step geometrically from the preload
-    # toward the target until the sign changes or the layout stage refuses the preload.
-    factor = 1.25 if target > 0 else 0.8
-    a, ra = preload_n, layout
-    b, rb = None, None
-    t = preload_n
-    for _ in range(40):
-        t *= factor
-        if t > 10.0 * preload_n or t < 0.1 * preload_n:
-            return {"reason": "no preload within 0.1-10 x the present one reaches it"}
-        r = layout_at(t)
-        if r is None:
-            return {
-                "reason": f"the adjusting pulley cannot reach the preload ({t:.0f} N is "
-                "outside its travel or makes the layout infeasible)"
-            }
-        if np.sign(miss(r)) != np.sign(miss(ra)):
-            b, rb = t, r
-            break
-        a, ra = t, r
-    if b is None:
-        return {"reason": "no bracket found"}
-    # Bisection to 0.01 N.
-    while abs(b - a) > 0.01:
-        mid = 0.5 * (a + b)
-        rm = layout_at(mid)
-        if rm is None:
-            return {"reason": f"the layout stage rejects the preload {mid:.1f} N"}
-        if np.sign(miss(rm)) == np.sign(miss(ra)):
-            a, ra = mid, rm
-        else:
-            b, rb = mid, rm
-    result_report = rb
-    before, unit = _adjuster_position(layout)
-    after, _ = _adjuster_position(result_report)
-    meshing = result_report["meshing_frequency_hz"]
-    conflicts = []
-    for mj, f in enumerate(result_report["spans"][span]["frequencies_moving_hz"]):
-        if mj == mode or f <= 0:
-            continue
-        for k in range(1, orders + 1):
-            s = (f - k * meshing) / (k * meshing)
-            if abs(s) < TARGET_SEPARATION:
-                conflicts.append(f"mode {mj + 1} at {f:.1f} Hz, {s * 100:+.1f} % from {k} x mesh")
-    return {
-        "preload_n": b,
-        "change_n": b - preload_n,
-        "mode_hz": float(result_report["spans"][span]["frequencies_moving_hz"][mode]),
-        "adjuster": config.preload.adjust,
-        "setting_before": before,
-        "setting_after": after,
-        "setting_unit": unit,
-        "span_tension_n": float(result_report["spans"][span]["tension_n"]),
-        "conflicts": conflicts,
-    }
-
-
-def rerun_advice(
-    config: DriveFile,
-    result: Result,
-    sound,
-    advice: list[dict[str, Any]],
-    *,
-    budget_s: float,
-    source: str = "",
-) -> str:
-    """Predicts the sound power change of each advised preload by running the drive again
-    at it (same settings, same radiation options and boundary element size), if the runs
-    fit in budget_s: their cost is estimated as this run's simulation and BEM wall time
-    per distinct preload. Adds to each option ``delta_db`` (total over the analysis
-    frequencies both runs share, dB) and ``delta_forcing_db`` (at the forcing frequency,
-    if analysed; else None), both None when not re-run. Returns a sentence saying what
-    was done."""
-    from beltcore.belt_radiation import level_db, sound_power
-    from beltcore.simulation import simulate
-
-    options = [o for a in advice for o in a["options"] if "preload_n" in o]
-    for o in options:
-        o["delta_db"] = o["delta_forcing_db"] = None
-    preloads = sorted({o["preload_n"] for o in options})
-    if not preloads:
-        return ""
-    per_run = float(result.solver.get("wall_s", math.inf)) + float(np.sum(sound.bem_s))
-    if per_run * len(preloads) > budget_s:
-        return (
-            f"The sound power at the advised preloads was not re-run: {len(preloads)} runs of "
-            f"about {per_run:.0f} s each exceed the re-run budget of {budget_s:g} s."
-        )
-    g = sound.options.geometry
-    overrides = {
-        "strip_thickness_mm": g.thickness_m * 1e3,
-        "element_size_mm": g.element_size_m * 1e3,
-        "width_phase_deg": math.degrees(sound.options.width_phase_rad),
-        "rigid_plane": sound.options.plane_gap_m is not None,
-    }
-    if sound.options.plane_gap_m is not None:
-        overrides["plane_gap_mm"] = sound.options.plane_gap_m * 1e3
-    base = dict(zip(sound.frequencies_hz.tolist(), sound.total_power_w.tolist(), strict=True))
-    again = {}
-    for t in preloads:
-        run = simulate(with_preload(config, t))
-        power = sound_power(run, source=source, **overrides)
-        again[t] = dict(
-            zip(power.frequencies_hz.tolist(), power.total_power_w.tolist(), strict=True)
-        )
-    for a in advice:
-        for o in a["options"]:
-            if "preload_n" not in o:
-                continue
-            new = again[o["preload_n"]]
-            common = [f for f in base if f in new]
-            o["delta_db"] = float(
-                level_db(sum(new[f] for f in common)) - level_db(sum(base[f] for f in common))
-            )
-            match = [f for f in common if math.isclose(f, a["forcing_hz"], rel_tol=1e-9)]
-            if match:
-                o["delta_forcing_db"] = float(level_db(new[match[0]]) - level_db(base[match[0]]))
-    return (
-        f"The sound power at each advised preload was predicted by running the drive again "
-        f"({len(preloads)} runs, same settings and boundary elements): the change is in dB "
-        "against this run."
-    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -466,69 +121,6 @@ def peak_loads(result: Result) -> list[dict[str, Any]]:
             }
         )
     return out
-
-
-def _analysis_index(result: Result, meshing_hz: float) -> int:
-    f = np.asarray(result.analysis_frequencies_hz)
-    if f.size == 0:
-        raise ConfigError(
-            "report",
-            "acoustics",
-            "the result has no analysis frequencies (set meshing_harmonics, rotation_orders, "
-            "span_modes or frequencies_hz)",
-        )
-    return int(np.argmin(np.abs(f - meshing_hz)))
-
-
-@dataclass
-class FieldPlane:
-    """Sound pressure level on a plane z = height_m parallel to the drive: x_m (nx,), y_m
-    (ny,), spl_db (ny, nx) dB re 20 uPa, frequency_hz."""
-
-    x_m: np.ndarray
-    y_m: np.ndarray
-    spl_db: np.ndarray
-    height_m: float
-    frequency_hz: float
-
-
-def field_plane_spl(
-    result: Result,
-    index: int,
-    *,
-    grid: int = 41,
-    margin_m: float = 0.1,
-    height_m: float | None = None,
-) -> FieldPlane:
-    """The sound pressure level at the analysis frequency ``index`` on a grid x grid plane
-    parallel to the drive, height_m above z = 0 (default: 50 mm above the belt's upper
-    edge), covering the spans' extent plus margin_m: one BEM solve of the whole belt
-    (the run's [acoustics] options), Kirchhoff-Helmholtz at the points."""
-    from beltcore import acoustics
-    from beltcore.belt_radiation import belt_mesh, face_velocity, radiation_options
-
-    options = radiation_options(result, source="report")
-    mesh = belt_mesh(result.spans, options.geometry)
-    f = float(result.analysis_frequencies_hz[index])
-    rows = [s.velocity_amplitude_m_per_s[index] for s in result.spans]
-    v = face_velocity(mesh, [s.position_m for s in result.spans], rows, options.width_phase_rad)
-    solver = acoustics.RadiationSolver(
-        mesh.vertices,
-        mesh.faces,
-        f,
-        rigid_plane_z_m=None if options.plane_gap_m is None else -options.plane_gap_m,
-    )
-    xy = mesh.vertices[:, :2]
-    x = np.linspace(xy[:, 0].min() - margin_m, xy[:, 0].max() + margin_m, grid)
-    y = np.linspace(xy[:, 1].min() - margin_m, xy[:, 1].max() + margin_m, grid)
-    z = options.geometry.width_m + 0.05 if height_m is None else height_m
-    gx, gy = np.meshgrid(x, y)
-    points = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)], axis=1)
-    p = solver.field_pressure(v, points).reshape(gx.shape)
-    rms = np.abs(p) / math.sqrt(2.0)
-    with np.errstate(divide="ignore"):
-        spl = 20.0 * np.log10(np.maximum(rms, 1e-30) / REFERENCE_PRESSURE_PA)
-    return FieldPlane(x, y, spl, z, f)
 
 
 # ---------------------------------------------------------------------------------------
@@ -754,8 +346,9 @@ def figure_sound_power(sound):
     return fig
 
 
-def figure_shape_and_field(result: Result, index: int, plane: FieldPlane):
+def figure_shape_and_field(result: Result, plane: FieldPlane):
     plt = _plt()
+    index = plane.frequency_index
     from matplotlib.collections import LineCollection
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11.0, 5.0))
@@ -903,93 +496,37 @@ font-size:12px}figure{margin:1em 0}figcaption{font-weight:bold}
 
 
 def write_report(
-    result: Result,
-    path: str | Path,
-    *,
-    config: DriveFile | None = None,
-    sound=None,
-    progress: Progress | None = None,
-    source: str = "report",
-    orders: int | None = None,
-    rerun_budget_s: float = 20.0,
+    run: Run, path: str | Path, advice: Advice, *, progress: Progress | None = None
 ) -> ReportFiles:
-    """Writes the HTML report of a result to ``path`` and its figures as PNG files to the
-    folder ``<stem>_figures`` beside it (both atomically). ``config``: the run's
-    configuration (default: parsed from ``result.config_toml``); ``sound``: the result's
-    ``belt_radiation.sound_power`` (computed if None); ``orders``: meshing orders in the
-    spectra, the resonance map and the advice (default max(3, acoustics.meshing_harmonics));
-    ``progress(stage, done, total)`` is called before each stage; the advised preloads
-    are simulated again to predict their sound power when that is estimated to take at
-    most ``rerun_budget_s`` (see :func:`rerun_advice`).
-    Raises ConfigError if the result carries no configuration or has no analysis
-    frequencies."""
-    from beltcore.belt_radiation import sound_power
-
+    """Writes the HTML report of a run and its advice to ``path`` and its figures as PNG
+    files to the folder ``<stem>_figures`` beside it (both atomically). The run needs its
+    sound power with the field plane (``pipeline.run(config, field_plane=True)``, or
+    ``pipeline.run_of_result``). ``progress(stage, done, total)`` is called before each
+    of its two stages, figures and page. Raises ConfigError if the run has no field
+    plane."""
     path = Path(path)
-    if config is None:
-        if not result.config_toml:
-            raise ConfigError(
-                source,
-                "config_toml",
-                "the result carries no configuration text; give the drive it ran "
-                "(beltcore report --config FILE, or config= in Python)",
-            )
-        config = parse_config(result.config_toml, source)
-    names = [p.name for p in config.pulley]
-    if result.pulley_names and names != list(result.pulley_names):
+    sound = run.sound
+    if sound is None or sound.field_plane is None:
         raise ConfigError(
-            source,
-            "config",
-            "is not the drive of the result: its pulleys are "
-            + ", ".join(names)
-            + "; the result's are "
-            + ", ".join(result.pulley_names),
+            run.source,
+            "report",
+            "needs the run's sound power and field plane (pipeline.run(..., field_plane=True))",
         )
-    if orders is None:
-        orders = max(3, config.acoustics.meshing_harmonics)
-    stages = [
-        "layout",
-        "sound power",
-        "field plane",
-        "resonance map",
-        "design advice",
-        "figures",
-        "page",
-    ]
-    done = 0
-
-    def stage(name: str) -> None:
-        nonlocal done
-        if progress is not None:
-            progress(name, done, len(stages))
-        done += 1
-
-    stage("layout")
-    layout = check_layout(config, source)
-    summary = summarize(result, layout)
-    index = _analysis_index(result, layout["meshing_frequency_hz"])
-    stage("sound power")
-    if sound is None:
-        sound = sound_power(result, source=source)
-    stage("field plane")
-    plane = field_plane_spl(result, index)
-    stage("resonance map")
-    cmap = campbell_map(config, orders=orders, source=source)
-    stage("design advice")
-    advice = design_advice(config, layout, orders=orders, source=source)
-    rerun_note = rerun_advice(config, result, sound, advice, budget_s=rerun_budget_s, source=source)
-    stage("figures")
+    result, layout = run.result, run.layout
+    if progress is not None:
+        progress("figures", 0, 2)
     figures = [
         figure_layout(result, layout),
         figure_contact(result, layout),
         figure_span_velocity(result, layout),
-        figure_spectra(result, layout, orders),
+        figure_spectra(result, layout, advice.orders),
         figure_sound_power(sound),
-        figure_shape_and_field(result, index, plane),
-        figure_campbell(cmap),
+        figure_shape_and_field(result, sound.field_plane),
+        figure_campbell(advice.campbell),
     ]
     pngs = [_png(f) for f in figures]
-    stage("page")
+    if progress is not None:
+        progress("page", 1, 2)
     folder = path.parent / f"{path.stem}_figures"
     folder.mkdir(parents=True, exist_ok=True)
     written = []
@@ -998,20 +535,8 @@ def write_report(
         with atomic_path(target) as tmp:
             tmp.write_bytes(data)
         written.append(target)
-    page = _page(
-        result,
-        config,
-        layout,
-        summary,
-        sound,
-        cmap,
-        advice,
-        rerun_note,
-        pngs,
-        plane,
-    )
-    write_text_atomically(path, page)
-    return ReportFiles(html=path, figures=written, advice=advice, campbell=cmap)
+    write_text_atomically(path, _page(run, advice, pngs))
+    return ReportFiles(html=path, figures=written, advice=advice.preloads, campbell=advice.campbell)
 
 
 def remove_report(path: str | Path) -> bool:
@@ -1104,7 +629,15 @@ def _advice_html(advice: list[dict], rerun_note: str) -> str:
     )
 
 
-def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs, plane) -> str:
+def _page(run: Run, advice: Advice, pngs: list[bytes]) -> str:
+    result, config, layout, summary, sound = (
+        run.result,
+        run.config,
+        run.layout,
+        run.summary,
+        run.sound,
+    )
+    cmap, plane = advice.campbell, sound.field_plane
     te = {t["name"]: t for t in transmission_error(result, layout)}
     loads = {p["name"]: p for p in peak_loads(result)}
     driver_rpm = next(p for p in layout["pulleys"] if p["name"] == layout["driver"])["speed_rpm"]
@@ -1305,7 +838,7 @@ def _page(result, config, layout, summary, sound, cmap, advice, rerun_note, pngs
         f"peak {float(np.max(plane.spl_db)):.1f} dB re 20 uPa at {plane.frequency_hz:.1f} Hz.</p>"
     )
     parts.append("<h2>Design advice</h2>")
-    parts.append(_advice_html(advice, rerun_note))
+    parts.append(_advice_html(advice.preloads, advice.rerun_note))
     parts.append("<h2>Solver statistics</h2>")
     parts.append(_table(["statistic", "value"], [[k, v] for k, v in summary["solver"].items()]))
     parts.append("<h2>Input configuration</h2>")

@@ -14,15 +14,9 @@ import pytest
 from drives import SMALL
 
 import beltcore
+from beltcore.advice import TARGET_SEPARATION, campbell_map, design_advice, with_preload
 from beltcore.cli import build_parser, run_writes_report
-from beltcore.report import (
-    FIGURES,
-    TARGET_SEPARATION,
-    campbell_map,
-    design_advice,
-    transmission_error,
-    with_preload,
-)
+from beltcore.report import FIGURES, transmission_error
 from beltcore.simulation import load_result
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -287,7 +281,7 @@ def test_init_writes_a_starter_that_loads_and_checks(cli, tmp_path):
 
 def test_report_of_a_result_without_configuration_text_names_it(small_config, tmp_path):
     from beltcore.errors import ConfigError
-    from beltcore.report import write_report
+    from beltcore.pipeline import run_of_result
     from beltcore.simulation import Result
 
     empty = Result(
@@ -300,7 +294,7 @@ def test_report_of_a_result_without_configuration_text_names_it(small_config, tm
         analysis_frequencies_hz=np.zeros(0),
     )
     with pytest.raises(ConfigError) as info:
-        write_report(empty, tmp_path / "r.html")
+        run_of_result(empty)
     assert str(info.value) == (
         "report: config_toml: the result carries no configuration text; give the drive it "
         "ran (beltcore report --config FILE, or config= in Python)"
@@ -318,17 +312,19 @@ def test_advised_preloads_are_re_run_when_cheap(small_report):
 
 
 def test_advice_is_not_re_run_beyond_the_budget(small_report, small_config):
-    from beltcore.report import rerun_advice
+    import dataclasses
 
-    result = load_result(small_report / "results.h5")
-    layout = beltcore.check_layout(small_config)
-    advice = design_advice(small_config, layout, orders=1)
+    from beltcore.advice import rerun_advice
+    from beltcore.pipeline import run_of_result
+
+    run = run_of_result(load_result(small_report / "results.h5"))
+    advice = design_advice(small_config, run.layout, orders=1)
 
     class Sound:
         bem_s = np.array([0.5])
 
-    result.solver["wall_s"] = 2.0
-    note = rerun_advice(small_config, result, Sound(), advice, budget_s=4.0)
+    run.result.solver["wall_s"] = 2.0
+    note = rerun_advice(dataclasses.replace(run, sound=Sound()), advice, budget_s=4.0)
     assert note == (
         "The sound power at the advised preloads was not re-run: 2 runs of about 2 s each "
         "exceed the re-run budget of 4 s."

@@ -1,0 +1,128 @@
+"""The pipeline runs each stage once: one layout stage per `beltcore run` (and per
+`beltcore report`), one boundary element solution per radiated frequency, the report's
+field plane from it; only the design advice runs the drive again."""
+
+from __future__ import annotations
+
+import collections
+
+import h5py
+import pytest
+from drives import TINY
+
+import beltcore
+import beltcore.advice
+from beltcore import _core
+
+# TINY with the span modes among the analysis frequencies: their frequencies come from the
+# layout report, so the layout stage runs before the spec is resolved.
+TINY_MODES = TINY + "\n[acoustics]\nspan_modes = 1\n"
+
+
+@pytest.fixture
+def stages(monkeypatch):
+    """Counts the layout stage's calls (outside the design advice and within it), the
+    simulations and the boundary element solutions (one assembly and factorisation each)
+    by frequency, while the CLI runs in this process."""
+    counts = collections.Counter()
+    where = ["run"]
+    analyze, simulate, solver = _core.analyze_layout, _core.simulate, _core.BemSolver
+
+    def counted_analyze(spec_json):
+        counts[f"layout in the {where[0]}"] += 1
+        return analyze(spec_json)
+
+    def counted_simulate(spec_json, progress=None):
+        counts[f"simulation in the {where[0]}"] += 1
+        return simulate(spec_json, progress)
+
+    class CountedSolver(solver):
+        def __init__(self, vertices, faces, frequency_hz, **options):
+            counts[f"BEM in the {where[0]} at {frequency_hz:.6g} Hz"] += 1
+            super().__init__(vertices, faces, frequency_hz, **options)
+
+    advise = beltcore.advice.advise
+
+    def counted_advise(*args, **kwargs):
+        where[0] = "advice"
+        try:
+            return advise(*args, **kwargs)
+        finally:
+            where[0] = "run"
+
+    monkeypatch.setattr(_core, "analyze_layout", counted_analyze)
+    monkeypatch.setattr(_core, "simulate", counted_simulate)
+    monkeypatch.setattr(_core, "BemSolver", CountedSolver)
+    monkeypatch.setattr(beltcore.advice, "advise", counted_advise)
+    return counts
+
+
+def _frequencies(path) -> list[float]:
+    with h5py.File(path, "r") as f:
+        return [float(v) for v in f["analysis_frequencies_hz"][()]]
+
+
+@pytest.mark.parametrize("text", [TINY, TINY_MODES], ids=["meshing", "span-modes"])
+def test_one_layout_stage_and_one_solution_per_frequency_in_a_run(cli, tmp_path, stages, text):
+    drive = tmp_path / "drive.toml"
+    drive.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    args = ("run", str(drive), "-o", str(out), "--no-report", "--quiet", "--summary-json")
+    assert cli(*args, str(out / "summary.json")).code == 0
+    frequencies = _frequencies(out / "results.h5")
+    assert len(frequencies) == (1 if text == TINY else 3)  # meshing; and a mode per span
+    expected = {"layout in the run": 1, "simulation in the run": 1}
+    expected |= {f"BEM in the run at {f:.6g} Hz": 1 for f in frequencies}
+    assert dict(stages) == expected
+
+
+def test_the_report_draws_the_field_plane_from_the_runs_solution(cli, tmp_path, stages):
+    drive = tmp_path / "drive.toml"
+    drive.write_text(TINY, encoding="utf-8")
+    out = tmp_path / "out"
+    args = ("run", str(drive), "-o", str(out), "--report", "--quiet", "--rerun-budget-s", "0")
+    assert cli(*args).code == 0
+    (frequency,) = _frequencies(out / "results.h5")
+    solution = f"BEM in the run at {frequency:.6g} Hz"
+    assert {key: n for key, n in stages.items() if "advice" not in key} == {
+        "layout in the run": 1,
+        "simulation in the run": 1,
+        solution: 1,
+    }
+    # The advice's resonance map and preload bisection run the layout stage at other
+    # speeds and preloads (41 speeds, then each crossing and each bisection step).
+    assert stages["layout in the advice"] > 41
+    assert "simulation in the advice" not in stages  # the budget of 0 s: no re-run
+    assert not [key for key in stages if key.startswith("BEM in the advice")]
+
+    # `beltcore report` of the saved results: its layout stage and solution, once each;
+    # within the default re-run budget the advice runs the drive again at each of the two
+    # advised preloads, each a whole pipeline run (its layout stage among the advice's).
+    stages.clear()
+    again = tmp_path / "again.html"
+    assert cli("report", str(out / "results.h5"), "-o", str(again), "--quiet").code == 0
+    assert {key: n for key, n in stages.items() if "advice" not in key} == {
+        "layout in the run": 1,
+        solution: 1,
+    }
+    assert stages["simulation in the advice"] == 2
+    assert stages[f"BEM in the advice at {frequency:.6g} Hz"] == 2
+
+
+def test_a_run_in_python_holds_every_stage(tmp_path):
+    config = beltcore.parse_config(TINY, "tiny.toml")
+    seen = []
+    saved = []
+    hooks = beltcore.pipeline.RunHooks(stage=seen.append, simulated=saved.append)
+    run = beltcore.run(config, source="tiny.toml", hooks=hooks, field_plane=True)
+    assert seen == ["layout", "simulation", "summary", "sound power"]
+    assert saved == [run.result]
+    assert run.layout == beltcore.check_layout(config)
+    assert run.summary["acoustics"] == run.sound.summary()
+    plane = run.sound.field_plane
+    assert plane.spl_db.shape == (41, 41)
+    assert plane.frequency_hz == run.result.analysis_frequencies_hz[plane.frequency_index]
+    assert plane.frequency_hz == pytest.approx(73.333333, rel=1e-6)  # 22 teeth at 200 r/min
+    quiet = beltcore.run(config, sound=False)
+    assert quiet.sound is None and "acoustics" not in quiet.summary
+    assert quiet.summary["spans"] == run.summary["spans"]  # the same run, bit for bit
