@@ -81,9 +81,9 @@ def resident_mb() -> float:
 def run_case(source: str, window_s: float, sets: list[str]) -> dict:
     """Child process: simulate `window_s` of the drive, report speed and peak memory."""
     import beltcore
+    from beltcore.cases import apply_values
     from beltcore.config import validate_config
     from beltcore.simulation import simulate
-    from beltcore.sweep import apply_values
 
     if "\n" in source:
         config = beltcore.parse_config(source, "<benchmark>")

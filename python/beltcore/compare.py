@@ -34,7 +34,6 @@ form one case and must agree on the keys). Other columns are an error.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -43,9 +42,20 @@ from typing import Any
 
 import numpy as np
 
+from beltcore import pipeline
+from beltcore.cases import (
+    apply_values,
+    base_data,
+    config_key,
+    markdown_table,
+    parse_key_value,
+    run_cases,
+    write_csv,
+)
 from beltcore.config import validate_config
 from beltcore.errors import ConfigError
-from beltcore.files import read_csv_rows
+from beltcore.files import read_csv_rows, write_text_atomically
+from beltcore.layout import check_layout
 
 SOUND_POWER = "sound power"
 SPECTRUM = "spectrum"
@@ -104,17 +114,6 @@ class MeasuredCase:
     rows: list[dict[str, Any]] = field(default_factory=list)
 
 
-def _config_key(column: str) -> bool:
-    return "." in column or "[" in column
-
-
-def _parse_key_value(text: str) -> Any:
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError:
-        return text
-
-
 def read_measurements(path: str | Path) -> tuple[str, list[MeasuredCase]]:
     """Reads a measurement CSV; returns its format and cases. ConfigError (file, line,
     column, rule, value) for a bad file."""
@@ -123,7 +122,7 @@ def read_measurements(path: str | Path) -> tuple[str, list[MeasuredCase]]:
     columns, raw_rows = read_csv_rows(path)
     if not columns:
         raise ConfigError(label, "", "is empty (needs a header row)")
-    data_columns = {c for c in columns if not _config_key(c) and c != "case"}
+    data_columns = {c for c in columns if not config_key(c) and c != "case"}
     kind = None
     for name, (required, optional) in _COLUMNS.items():
         if data_columns == required or (required <= data_columns <= required | optional):
@@ -164,7 +163,7 @@ def read_measurements(path: str | Path) -> tuple[str, list[MeasuredCase]]:
                 raise ConfigError(label, f"line {line}: {column}", "must be > 0", number)
             row[column] = number
         name = (raw.get("case") or "").strip() or "1"
-        keys = {c: _parse_key_value(raw[c]) for c in columns if _config_key(c) and raw.get(c)}
+        keys = {c: parse_key_value(raw[c]) for c in columns if config_key(c) and raw.get(c)}
         case = cases.setdefault(name, MeasuredCase(name, keys))
         if keys != case.keys:
             raise ConfigError(
@@ -185,8 +184,6 @@ def read_measurements(path: str | Path) -> tuple[str, list[MeasuredCase]]:
 
 
 def _case_config(base: dict[str, Any], case: MeasuredCase, source: str, overrides=None):
-    from beltcore.sweep import apply_values
-
     data = apply_values(base, {**case.keys, **(overrides or {})})
     return validate_config(data, f"{source} case {case.name}")
 
@@ -200,8 +197,6 @@ def compare_sound_power(
     cache_dir: Path | None = None,
 ) -> list[dict[str, Any]]:
     """Format (a): one row per case, simulated against measured sound power."""
-    from beltcore.sweep import run_cases
-
     records = run_cases(
         label, base, [c.keys for c in cases], outputs="simulation", cache_dir=cache_dir, jobs=jobs
     )
@@ -393,11 +388,6 @@ def compare(
 ) -> tuple[str, dict[str, list[dict[str, Any]]]]:
     """Compares a measurement file with the model of ``config_source``; writes the
     report tables (CSV and markdown) into ``out_dir``. Returns the format and tables."""
-    from beltcore.files import write_text_atomically
-    from beltcore.layout import check_layout
-    from beltcore.sweep import base_data, write_csv
-    from beltcore.validation.matrix import markdown_table
-
     kind, cases = read_measurements(measured_path)
     label, base = base_data(config_source)
     out = Path(out_dir)
@@ -422,8 +412,6 @@ def compare(
                 rows.append({"case": case.name, **r})
         tables["spectrum"] = rows
     else:
-        from beltcore.simulation import simulate
-
         rows = []
         for case in cases:
             extra = list(base.get("acoustics", {}).get("frequencies_hz", []))
@@ -431,10 +419,7 @@ def compare(
             config = _case_config(
                 base, case, label, {"acoustics.frequencies_hz": [*extra, frequency]}
             )
-            try:
-                result = simulate(config)
-            except RuntimeError as exc:
-                raise ConfigError(label, "simulation", f"the integrator failed: {exc}") from None
+            result = pipeline.run(config, source=label, sound=False).result
             phase = config.acoustics.width_phase_deg
             for r in compare_vibrometer(
                 result, case.rows, str(measured_path), width_phase_deg=phase

@@ -48,8 +48,10 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from beltcore.cases import base_data, config_key, parse_key_value, run_cases, write_csv
 from beltcore.errors import ConfigError
-from beltcore.files import read_csv_rows, read_toml_model
+from beltcore.files import read_csv_rows, read_toml_model, write_text_atomically
+from beltcore.layout import format_table
 
 
 class _Strict(BaseModel):
@@ -106,12 +108,10 @@ def load_identify(path: str | Path) -> tuple[IdentifyFile, Path]:
 
 def read_observations(path: Path) -> list[Observation]:
     """Reads the observations CSV; ConfigError naming file, line, column and value."""
-    from beltcore.compare import _config_key, _parse_key_value
-
     label = str(path)
     columns, raw_rows = read_csv_rows(path)
     required = {"output", "value", "uncertainty"}
-    other = {c for c in columns if not _config_key(c)} - required - {"set", "case"}
+    other = {c for c in columns if not config_key(c)} - required - {"set", "case"}
     if not required <= set(columns) or other:
         raise ConfigError(
             label,
@@ -142,7 +142,7 @@ def read_observations(path: Path) -> list[Observation]:
         output = (raw.get("output") or "").strip()
         if not output:
             raise ConfigError(label, f"line {line}: output", "must name a model output")
-        conditions = {c: _parse_key_value(raw[c]) for c in columns if _config_key(c) and raw.get(c)}
+        conditions = {c: parse_key_value(raw[c]) for c in columns if config_key(c) and raw.get(c)}
         out.append(
             Observation(line, conditions, output, numbers["value"], numbers["uncertainty"], which)
         )
@@ -157,8 +157,6 @@ def identify(spec_path: str | Path, out_dir: str | Path | None = None) -> dict[s
     ``holdout`` (rows, rms_normalised_residual), ``observations`` (each with its model
     value and residual), ``evaluations`` and the optimiser's ``status`` and ``message``."""
     from scipy.optimize import least_squares
-
-    from beltcore.sweep import base_data, run_cases
 
     spec, folder = load_identify(spec_path)
     label, base = base_data(spec.base, folder)
@@ -265,9 +263,6 @@ def identify(spec_path: str | Path, out_dir: str | Path | None = None) -> dict[s
         "message": str(fit.message),
     }
     if out_dir is not None:
-        from beltcore.files import write_text_atomically
-        from beltcore.sweep import write_csv
-
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         write_text_atomically(out / "identify.json", json.dumps(report, indent=2) + "\n")
@@ -279,8 +274,6 @@ def identify(spec_path: str | Path, out_dir: str | Path | None = None) -> dict[s
 
 
 def format_identify(report: dict[str, Any]) -> str:
-    from beltcore.layout import format_table
-
     lines = format_table(
         ["parameter", "initial", "fitted", "std_error", "low", "high"],
         [

@@ -11,9 +11,9 @@ import pytest
 from drives import TINY
 
 import beltcore
+from beltcore.cases import evaluate
 from beltcore.compare import compare_spectrum, level_difference_db, mac
 from beltcore.simulation import simulate
-from beltcore.sweep import evaluate
 from beltcore.validation import set_dotted
 
 

@@ -20,8 +20,8 @@ import pytest
 from drives import SMALL, TINY
 from test_cli import one_error_line
 
+from beltcore.cases import case_hash
 from beltcore.config import parse_config
-from beltcore.sweep import case_hash
 
 OLD_RESULTS = b"the results of an earlier run\n"
 CACHE_SWEEP = '[[parameter]]\nkey = "preload.tension_n"\nvalues = [150.0, 200.0, 250.0]\n'

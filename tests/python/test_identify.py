@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import beltcore
-from beltcore.sweep import layout_outputs
+from beltcore.cases import layout_outputs
 
 # No adjuster: the centre distance sets the tension, EA (path - belt) / belt.
 DRIVE = """

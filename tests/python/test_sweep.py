@@ -11,16 +11,10 @@ import textwrap
 import pytest
 from drives import TINY
 
+from beltcore.cases import apply_values, base_data, run_task
 from beltcore.config import validate_config
 from beltcore.errors import ConfigError
-from beltcore.sweep import (
-    apply_values,
-    base_data,
-    load_sweep,
-    run_sweep,
-    run_task,
-    sweep_cases,
-)
+from beltcore.sweep import load_sweep, run_sweep, sweep_cases
 
 # 4 preloads x 3 torques x 2 stiffnesses = 24 cases; 1e6 N is out of the slide's reach,
 # so its 6 cases fail at the layout stage.
@@ -305,7 +299,7 @@ def test_cases_scheduled_longest_first_by_simulated_time_and_teeth():
     # 2 + 2 revolutions at 2000 r/min of a 217-tooth belt: 0.12 s x 217 teeth; at
     # 1000 r/min twice that, so it is submitted first.
     from beltcore import load_config
-    from beltcore.sweep import _expected_cost
+    from beltcore.cases import _expected_cost
 
     data = load_config("paper-layout-3").model_dump(exclude_none=True)
     fast = validate_config(data)

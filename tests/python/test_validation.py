@@ -8,8 +8,8 @@ from importlib import resources
 
 import pytest
 
+from beltcore.cases import CaseRecord
 from beltcore.errors import ConfigError
-from beltcore.sweep import CaseRecord
 from beltcore.validation import case_config, load_paper_data
 from beltcore.validation.matrix import summary_rows, table6_rows, trend_rows
 

@@ -19,6 +19,7 @@ from typing import Any, Literal
 import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from beltcore.cases import set_dotted
 from beltcore.config import DriveFile, read_config_text, validate_config
 from beltcore.errors import ConfigError
 
@@ -276,34 +277,3 @@ def widened_settings(config: DriveFile, step_mm: float, variant: WidthVariant) -
         table, field = dotted.split(".")
         out[dotted] = getattr(getattr(config, table), field) * ratio
     return out
-
-
-def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    """Sets ``a.b.c`` (or ``pulley[2].teeth``) in a nested configuration mapping."""
-    parts = dotted.split(".")
-    node: Any = data
-    for i, part in enumerate(parts):
-        last = i == len(parts) - 1
-        name, index = part, None
-        if part.endswith("]") and "[" in part:
-            name, _, rest = part.partition("[")
-            try:
-                index = int(rest[:-1])
-            except ValueError:
-                raise ConfigError("", dotted, "an index must be an integer", rest[:-1]) from None
-        if index is None:
-            if last:
-                node[name] = value
-            else:
-                node = node.setdefault(name, {})
-            if not isinstance(node, dict) and not last:
-                raise ConfigError("", dotted, f"'{name}' is not a table")
-            continue
-        seq = node.get(name)
-        if not isinstance(seq, list) or not 0 <= index < len(seq):
-            count = len(seq) if isinstance(seq, list) else 0
-            raise ConfigError("", dotted, f"index out of range ({name} has {count} entries)", index)
-        if last:
-            seq[index] = value
-        else:
-            node = seq[index]

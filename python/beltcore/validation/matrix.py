@@ -27,15 +27,14 @@ layout's own radiation keys (the rigid plate beneath the paper's rig). The table
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from beltcore.cases import CaseRecord, format_cell, markdown_table, run_cases, write_csv
 from beltcore.errors import ConfigError
-from beltcore.sweep import CaseRecord, run_cases, write_csv
 from beltcore.validation import (
     PARAMETER_KEYS,
     Case,
@@ -87,14 +86,6 @@ def run_matrix(
 
 def _db(record: CaseRecord) -> float | None:
     return None if record.error else record.outputs.get("total_sound_power_db")
-
-
-def _fmt(value: Any, digits: int = 1) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return "" if not math.isfinite(value) else f"{value:.{digits}f}"
-    return str(value)
 
 
 def table6_rows(
@@ -223,8 +214,9 @@ def trend_rows(
                 "crank_speed_rpm": case.crank_speed_rpm,
                 "value_db": db,
                 "paper": "loudest where the meshing frequency meets a span mode",
-                "detail": f"smallest absolute separation of a span mode {_fmt(sep)} % "
-                f"(static tensions); at the running tensions {_fmt(offset, 2)} mode spacings",
+                "detail": f"smallest absolute separation of a span mode {format_cell(sep)} % "
+                "(static tensions); at the running tensions "
+                f"{format_cell(offset, 2)} mode spacings",
             }
         )
     for trend, column, what in (
@@ -249,7 +241,7 @@ def trend_rows(
                 "crank_speed_rpm": None,
                 "value_db": None,
                 "paper": "negative expected (louder nearer a mode)",
-                "detail": f"Spearman rank correlation, {what}: {_fmt(rho, 2)}",
+                "detail": f"Spearman rank correlation, {what}: {format_cell(rho, 2)}",
             }
         )
     return rows
@@ -277,7 +269,7 @@ def width_rows(
         value = None if db0 is None or db1 is None else (db1 - db0) * 10.0 / step_mm
         detail = (
             f"{WIDTH_VARIANTS[variant]}; {width_mm:g} -> {width_mm + step_mm:g} mm: "
-            f"{_fmt(db0, 2)} -> {_fmt(db1, 2)} dB"
+            f"{format_cell(db0, 2)} -> {format_cell(db1, 2)} dB"
         )
         if record.error:
             detail += f"; failed: {record.error}"
@@ -362,20 +354,6 @@ def sensitivity_rows(
     return rows
 
 
-def markdown_table(columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> str:
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for row in rows:
-        cells = []
-        for c in columns:
-            value = row.get(c)
-            digits = 3 if c in PARAMETER_KEYS else 1
-            if isinstance(value, float) and (c.endswith("_db") or c.endswith("_hz")):
-                digits = 1 if c != "uncertainty_db" else 0
-            cells.append(_fmt(value, digits).replace("|", "/"))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
 TABLE6_COLUMNS = [
     "case",
     "layout",
@@ -420,7 +398,9 @@ def write_table(out: Path, name: str, columns: Sequence[str], rows, title: str) 
     from beltcore.files import write_text_atomically
 
     write_csv(out / f"{name}.csv", columns, rows)
-    write_text_atomically(out / f"{name}.md", f"# {title}\n\n" + markdown_table(columns, rows))
+    write_text_atomically(
+        out / f"{name}.md", f"# {title}\n\n" + markdown_table(columns, rows, fine=PARAMETER_KEYS)
+    )
 
 
 WIDTH_CASES = ("L3-350N-2000rpm",)  # the loudest measured case (Table 6)
