@@ -412,12 +412,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(_format_summary(run.summary, source))
     if report:
-        bar, progress = _progress_bar(args.quiet, "report", unit="stage")
+        report_bar, report_progress = _progress_bar(args.quiet, "report", unit="stage")
         _write_report(
             run,
             out_dir / "report.html",
-            bar=bar,
-            progress=progress,
+            bar=report_bar,
+            progress=report_progress,
             rerun_budget_s=args.rerun_budget_s,
         )
     return 0
