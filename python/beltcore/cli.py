@@ -560,6 +560,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             progress=progress,
             width_case_names=width_names,
             width_step_mm=args.width_step_mm,
+            phases=args.phases,
         )
     finally:
         if bar is not None:
@@ -899,6 +900,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=10.0,
         help="belt width added for the width trend, mm (default 10)",
+    )
+    p.add_argument(
+        "--phases",
+        type=int,
+        default=1,
+        help="run each case at this many belt offsets evenly over a pitch (its initial "
+        "phase; default 1) and judge each difference against the spread of their levels",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar and no tables printed")
     p.set_defaults(func=cmd_validate)

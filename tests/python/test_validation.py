@@ -177,6 +177,49 @@ def test_validate_runs_a_case_for_real(cli, tmp_path):
     assert (out / "table6.csv").read_text().splitlines()[1].split(",")[12] == row["simulated_db"]
 
 
+def test_a_verdict_judges_the_difference_against_uncertainty_and_spread():
+    from beltcore.validation.matrix import verdict
+
+    assert verdict(2.5, 3.0, None) == "agrees: +2.5 dB within the uncertainty (3.0 dB)"
+    assert verdict(-3.5, 3.0, 1.0) == ("agrees: -3.5 dB within the uncertainty + spread (4.0 dB)")
+    assert verdict(6.2, 3.0, 0.4) == "above: +6.2 dB by 2.8 dB beyond the uncertainty + spread"
+    assert verdict(-1.0, None, 0.5) == "below: -1.0 dB by 0.5 dB beyond the spread"
+    assert verdict(1.0, None, None) == "above: +1.0 dB"
+    assert verdict(None, 3.0, 1.0) == ""
+
+
+def test_validate_phases_gives_each_case_its_spread_over_the_initial_phase(cli, tmp_path):
+    # The case again with its belt started half a pitch on: offset 0's run is the case's
+    # own (the same level as without --phases, to the digit), the other reaches the model
+    # (another level), and the spread is the span of the two.
+    rows = {}
+    for name, extra in (("one", []), ("two", ["--phases", "2"])):
+        out = tmp_path / name
+        args = ["validate", "--cases", "L3-350N-1000rpm", "-o", str(out), "--quiet", *extra]
+        result = cli(*args, "--settle-revolutions", "0", "--record-revolutions", "0.1")
+        assert result.code == 0, result.err
+        with (out / "table6.csv").open() as f:
+            rows[name] = next(iter(csv.DictReader(f)))
+    one, two = rows["one"], rows["two"]
+    assert one["phase_spread_db"] == "" and one["verdict"].startswith("above: ")
+    assert two["simulated_db"] == one["simulated_db"]
+    low, high = float(two["phase_min_db"]), float(two["phase_max_db"])
+    assert low <= float(two["simulated_db"]) <= high
+    assert float(two["phase_spread_db"]) == pytest.approx(high - low, abs=1e-12)
+    assert high - low > 0.0
+    difference = float(two["difference_db"])
+    margin = 3.0 + (high - low)
+    assert two["verdict"] == (
+        f"above: {difference:+.1f} dB by {difference - margin:.1f} dB beyond the "
+        "uncertainty + spread"
+        if difference > margin
+        else f"agrees: {difference:+.1f} dB within the uncertainty + spread ({margin:.1f} dB)"
+    )
+    result = cli("validate", "--cases", "L3-350N-1000rpm", "-o", str(tmp_path), "--phases", "0")
+    assert result.code == 2
+    assert result.err == "error: validate: --phases: must be an integer in 1..64 (got 0)\n"
+
+
 def test_validate_bad_input_is_one_line(cli, tmp_path):
     result = cli("validate", "--cases", "L4-150N-1000rpm", "-o", str(tmp_path), "--quiet")
     assert result.code == 2

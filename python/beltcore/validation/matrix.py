@@ -6,7 +6,12 @@ its sound power is the total the free spans radiate at the meshing frequency, wi
 layout's own radiation keys (the rigid plate beneath the paper's rig). The tables:
 
 - ``table6.csv/.md``: case, parameter set, simulated dB (ours), every measured value
-  with its uncertainty and source, our difference, the paper's own simulated dB;
+  with its uncertainty and source, our difference, the paper's own simulated dB; with
+  ``phases`` above 1, each case run again with its belt started at that many offsets
+  evenly over a pitch (``simulation.belt_offset_mm``, the drive's initial phase): the
+  lowest and highest level of that ensemble and their span, the case's run-to-run spread,
+  and a verdict that judges the difference from the measurement against the
+  measurement's uncertainty and the spread;
 - ``trends.csv/.md``: dB per doubling of speed for each layout and preload (least squares
   on log2 of the speed; the paper measured +4 to +6 dB), the effect of the preload at each
   layout and speed, and each case's smallest separation of a span mode from the meshing
@@ -88,14 +93,49 @@ def _db(record: CaseRecord) -> float | None:
     return None if record.error else record.outputs.get("total_sound_power_db")
 
 
+def _spread(ours: float | None, ensemble: Sequence[CaseRecord]) -> dict[str, Any]:
+    """The phase ensemble's columns: its lowest and highest level with offset 0's run
+    among them, their span (None without an ensemble or where a run failed)."""
+    levels = [_db(r) for r in ensemble]
+    if not ensemble or ours is None or any(v is None for v in levels):
+        return {"phase_min_db": None, "phase_max_db": None, "phase_spread_db": None}
+    low, high = min(ours, *levels), max(ours, *levels)
+    return {"phase_min_db": low, "phase_max_db": high, "phase_spread_db": high - low}
+
+
+def verdict(difference: float | None, uncertainty: float | None, spread: float | None) -> str:
+    """One line on a difference from a measurement (dB), judged against the measurement's
+    uncertainty and the run-to-run spread over the initial phase (dB, None: unknown)."""
+    if difference is None:
+        return ""
+    margin = (uncertainty or 0.0) + (spread or 0.0)
+    which = " + ".join(
+        name
+        for name, value in (("uncertainty", uncertainty), ("spread", spread))
+        if value is not None
+    )
+    if abs(difference) <= margin:
+        return f"agrees: {difference:+.1f} dB within the {which} ({margin:.1f} dB)"
+    side = "above" if difference > 0 else "below"
+    beyond = abs(difference) - margin
+    judged = f" by {beyond:.1f} dB beyond the {which}" if which else ""
+    return f"{side}: {difference:+.1f} dB{judged}"
+
+
 def table6_rows(
-    data: PaperData, runs: Sequence[tuple[Case, ParameterSet]], records: Sequence[CaseRecord]
+    data: PaperData,
+    runs: Sequence[tuple[Case, ParameterSet]],
+    records: Sequence[CaseRecord],
+    ensembles: Sequence[Sequence[CaseRecord]] | None = None,
 ) -> list[dict[str, Any]]:
     """The Table 6 analogue: one row per (case, measured value); a case the paper gives
-    no measurement for has one row with the measured columns empty."""
+    no measurement for has one row with the measured columns empty. ``ensembles``: per
+    run, the same case at the other belt offsets (the phase ensemble)."""
     rows = []
-    for (case, params), record in zip(runs, records, strict=True):
+    ensembles = ensembles or [[] for _ in runs]
+    for (case, params), record, ensemble in zip(runs, records, ensembles, strict=True):
         ours = _db(record)
+        spread = _spread(ours, ensemble)
         paper_sim = params.simulated_db if _same_case(params, case) else None
         base = {
             "case": case.name,
@@ -106,8 +146,9 @@ def table6_rows(
             **params.values(),
             "meshing_frequency_hz": record.outputs.get("meshing_frequency_hz"),
             "simulated_db": ours,
+            **spread,
             "paper_simulated_db": paper_sim,
-            "error": record.error or "",
+            "error": record.error or next((r.error for r in ensemble if r.error), ""),
         }
         measured = data.measurements_for(case)
         if not measured:
@@ -118,17 +159,20 @@ def table6_rows(
                     "uncertainty_db": None,
                     "measured_source": "",
                     "difference_db": None,
+                    "verdict": "",
                     "paper_difference_db": None,
                 }
             )
         for m in measured:
+            difference = None if ours is None else ours - m.sound_power_db
             rows.append(
                 {
                     **base,
                     "measured_db": m.sound_power_db,
                     "uncertainty_db": m.uncertainty_db,
                     "measured_source": m.source,
-                    "difference_db": None if ours is None else ours - m.sound_power_db,
+                    "difference_db": difference,
+                    "verdict": verdict(difference, m.uncertainty_db, spread["phase_spread_db"]),
                     "paper_difference_db": None
                     if paper_sim is None
                     else paper_sim - m.sound_power_db,
@@ -363,10 +407,14 @@ TABLE6_COLUMNS = [
     *PARAMETER_KEYS,
     "meshing_frequency_hz",
     "simulated_db",
+    "phase_min_db",
+    "phase_max_db",
+    "phase_spread_db",
     "measured_db",
     "uncertainty_db",
     "measured_source",
     "difference_db",
+    "verdict",
     "paper_simulated_db",
     "paper_difference_db",
     "error",
@@ -404,6 +452,7 @@ def write_table(out: Path, name: str, columns: Sequence[str], rows, title: str) 
 
 
 WIDTH_CASES = ("L3-350N-2000rpm",)  # the loudest measured case (Table 6)
+MAX_PHASES = 64  # belt offsets per case in the phase ensemble
 
 
 def validate(
@@ -419,6 +468,7 @@ def validate(
     progress: Callable[[int, int], None] | None = None,
     width_case_names: Sequence[str] | None = None,
     width_step_mm: float = 10.0,
+    phases: int = 1,
 ) -> dict[str, list[dict[str, Any]]]:
     """Runs the matrix (or the named cases), writes the tables into ``out_dir`` and
     returns their rows by table name. ``settings`` (dotted configuration keys) apply to
@@ -429,7 +479,13 @@ def validate(
     ``WIDTH_CASES`` among the cases run; each must be among them) with the belt
     ``width_step_mm`` wider in two ways (:func:`beltcore.validation.widened_settings`):
     the radiating strip alone (the case's own simulation, radiated again) and the whole
-    section (a run of its own)."""
+    section (a run of its own).
+
+    ``phases`` above 1 runs each case again at ``phases - 1`` more belt offsets evenly
+    over a pitch (``simulation.belt_offset_mm``; offset 0 is the case's own run), for
+    table6's phase ensemble columns and verdict."""
+    if not (isinstance(phases, int) and 1 <= phases <= MAX_PHASES):
+        raise ConfigError("validate", "--phases", f"must be an integer in 1..{MAX_PHASES}", phases)
     data = load_paper_data()
     cases = [data.case(n) for n in case_names] if case_names else data.cases()
     fixed = data.parameter(parameter_set) if parameter_set else None
@@ -472,24 +528,33 @@ def validate(
             width_runs.append((case, variant, config.belt.width_mm))
             width_params.append((case, params))
             width_settings.append(widened_settings(config, width_step_mm, variant))
+    phase_runs: list[tuple[Case, ParameterSet]] = []
+    phase_settings: list[dict[str, Any]] = []
+    for case, params in runs:
+        pitch = case_config(case, params, overrides=overrides).belt.pitch_mm
+        for k in range(1, phases):
+            phase_runs.append((case, params))
+            phase_settings.append({"simulation.belt_offset_mm": k * pitch / phases})
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     records = run_matrix(
         data,
-        [*runs, *width_params, *sens_runs],
+        [*runs, *width_params, *sens_runs, *phase_runs],
         overrides=overrides,
         jobs=jobs,
         cache_dir=out / "cache",
         progress=progress,
-        run_settings=[{}] * len(runs) + width_settings + [{}] * len(sens_runs),
+        run_settings=[{}] * len(runs) + width_settings + [{}] * len(sens_runs) + phase_settings,
     )
-    n_main, n_width = len(runs), len(width_runs)
+    n_main, n_width, n_sens = len(runs), len(width_runs), len(sens_runs)
     main = records[:n_main]
     wide = records[n_main : n_main + n_width]
-    sens = records[n_main + n_width :]
+    sens = records[n_main + n_width : n_main + n_width + n_sens]
+    rest = records[n_main + n_width + n_sens :]
+    ensembles = [rest[i * (phases - 1) : (i + 1) * (phases - 1)] for i in range(n_main)]
     base = {case.key(): record for (case, _), record in zip(runs, main, strict=True)}
     tables = {
-        "table6": table6_rows(data, runs, main),
+        "table6": table6_rows(data, runs, main, ensembles),
         "trends": trend_rows(runs, main) + width_rows(base, width_runs, wide, width_step_mm),
     }
     tables["summary"] = summary_rows(tables["table6"])
