@@ -11,7 +11,11 @@
 #include <pybind11/stl.h>
 
 #include <chrono>
+#include <complex>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <type_traits>
+#include <variant>
 
 #include "beltcore/acoustics/mesh_shapes.hpp"
 #include "beltcore/acoustics/radiation_solver.hpp"
@@ -19,6 +23,7 @@
 #include "beltcore/common/error.hpp"
 #include "beltcore/geometry/layout_json.hpp"
 #include "beltcore/geometry/string_modes.hpp"
+#include "beltcore/pipeline/result_datasets.hpp"
 #include "beltcore/pipeline/run.hpp"
 #include "beltcore/spec/model_spec.hpp"
 
@@ -48,6 +53,73 @@ py::array_t<typename M::Scalar> to_array(M&& data) {
   const auto rows = static_cast<py::ssize_t>(owner->rows());
   const auto cols = static_cast<py::ssize_t>(owner->cols());
   return py::array_t<Scalar>({rows, cols}, {s, s * rows}, owner->data(), free_when_done);
+}
+
+// A dataset's shape for numpy.
+std::vector<py::ssize_t> shape(const char* axes, const beltcore::ResultSizes& sizes) {
+  const std::vector<std::size_t> shape = beltcore::dataset_shape(axes, sizes);
+  return {shape.begin(), shape.end()};
+}
+
+// A span's dataset as numpy: a point or vector (2), a real array, complex amplitudes (the
+// table's shape without its trailing axis of two, real and imaginary, of the file).
+py::array_t<double> span_array(Eigen::Vector2d&& v, const std::vector<py::ssize_t>& shape) {
+  return to_array(std::vector<double>{v.x(), v.y()}, shape);
+}
+py::array_t<double> span_array(std::vector<double>&& values,
+                               const std::vector<py::ssize_t>& shape) {
+  return to_array(std::move(values), shape);
+}
+py::array_t<std::complex<double>> span_array(std::vector<std::complex<double>>&& values,
+                                             std::vector<py::ssize_t> shape) {
+  shape.pop_back();
+  return to_array(std::move(values), shape);
+}
+
+// The numpy element type of a dataset's member.
+template <typename Owner, typename T>
+const char* dtype(std::vector<T> Owner::*) {
+  return std::is_same_v<T, double>                 ? "float64"
+         : std::is_same_v<T, std::int8_t>          ? "int8"
+         : std::is_same_v<T, std::int32_t>         ? "int32"
+         : std::is_same_v<T, std::complex<double>> ? "complex128"
+                                                   : "unknown";
+}
+const char* dtype(Eigen::Vector2d beltcore::SpanProbes::*) { return "float64"; }
+
+// The results' datasets (result_datasets.hpp) for the Python package and its docs: name,
+// path in the results file, kind ("result": the time march's, "frequencies", "span": each
+// span group's), axes, unit, element type, description, optional.
+py::list result_datasets() {
+  py::list out;
+  auto add = [&](const char* kind, const std::string& path, const char* name, const char* axes,
+                 const char* unit, const char* type, const char* description, bool optional) {
+    py::list axis_names;
+    std::stringstream list(axes);
+    for (std::string axis; std::getline(list >> std::ws, axis, ',');) axis_names.append(axis);
+    py::dict d;
+    d["name"] = name;
+    d["path"] = path;
+    d["kind"] = kind;
+    d["axes"] = py::tuple(axis_names);
+    d["unit"] = unit;
+    d["dtype"] = type;
+    d["description"] = description;
+    d["optional"] = optional;
+    out.append(d);
+  };
+  const auto type_of = [](auto member) { return dtype(member); };
+  for (const beltcore::ResultDataset& set : beltcore::kResultDatasets) {
+    add("result", set.name, set.name, set.axes, set.unit, std::visit(type_of, set.member),
+        set.description, set.optional);
+  }
+  const beltcore::FrequencyDataset& f = beltcore::kFrequencyDataset;
+  add("frequencies", f.name, f.name, f.axes, f.unit, "float64", f.description, false);
+  for (const beltcore::SpanDataset& set : beltcore::kSpanDatasets) {
+    add("span", std::string("spans/<i>/") + set.name, set.name, set.axes, set.unit,
+        std::visit(type_of, set.member), set.description, false);
+  }
+  return out;
 }
 
 py::dict stats_dict(const beltcore::IntegratorStats& s) {
@@ -131,6 +203,10 @@ PYBIND11_MODULE(_core, m) {
       },
       "Versions of beltcore and the libraries it was built against.");
 
+  m.def("result_datasets", &result_datasets,
+        "The results' datasets: a list of dicts (name, path, kind, axes, unit, dtype, "
+        "description, optional), in the order they are written.");
+
   m.def(
       "normalize_spec",
       [](const std::string& spec_json) {
@@ -184,30 +260,16 @@ PYBIND11_MODULE(_core, m) {
         beltcore::SimulationResult& r = run.result;
         const beltcore::BeltModel* model = run.model.get();
         std::vector<beltcore::SpanProbes>& spans = run.spans;
-        const py::ssize_t S = static_cast<py::ssize_t>(r.time_s.size());
-        const py::ssize_t N = r.teeth, P = r.pulleys;
+        const std::size_t F = model->spec.acoustics.analysis_frequencies_hz.size();
+        beltcore::ResultSizes sizes = beltcore::result_sizes(r, F);
         py::dict d;
-        d["time_s"] = to_array(std::move(r.time_s), {S});
-        d["tooth_state"] = to_array(std::move(r.tooth_state), {S, N, 6});
-        d["contact_force_n"] = to_array(std::move(r.contact_force_n), {S, N, 4});
-        d["contact_pulley"] = to_array(std::move(r.contact_pulley), {S, N, 4});
-        d["contact_force_peak_n"] = to_array(std::move(r.contact_force_peak_n), {S, N});
-        d["contact_peak_pulley"] = to_array(std::move(r.contact_peak_pulley), {S, N});
-        d["contact_force_elastic_peak_n"] =
-            to_array(std::move(r.contact_force_elastic_peak_n), {N, P});
-        d["cord_force_n"] = to_array(std::move(r.cord_force_n), {S, N});
-        d["pulley_angle_rad"] = to_array(std::move(r.pulley_angle_rad), {S, P});
-        d["pulley_speed_rad_per_s"] = to_array(std::move(r.pulley_speed_rad_per_s), {S, P});
-        d["pulley_torque_n_m"] = to_array(std::move(r.pulley_torque_n_m), {S, P});
-        d["hub_force_n"] = to_array(std::move(r.hub_force_n), {S, P, 2});
-        d["energy_j"] = to_array(std::move(r.energy_j), {S});
-        const py::ssize_t E = static_cast<py::ssize_t>(r.onset_time_s.size());
-        d["onset_time_s"] = to_array(std::move(r.onset_time_s), {E});
-        d["onset_tooth"] = to_array(std::move(r.onset_tooth), {E});
-        d["onset_pulley"] = to_array(std::move(r.onset_pulley), {E});
-        d["onset_point"] = to_array(std::move(r.onset_point), {E});
-        d["onset_strike"] = to_array(std::move(r.onset_strike), {E});
-        d["onset_speed_m_per_s"] = to_array(std::move(r.onset_speed_m_per_s), {E});
+        for (const beltcore::ResultDataset& set : beltcore::kResultDatasets) {
+          std::visit(
+              [&](auto member) {
+                d[set.name] = to_array(std::move(r.*member), shape(set.axes, sizes));
+              },
+              set.member);
+        }
         py::dict stats = stats_dict(r.stats);
         stats["static_relaxation_iterations"] = r.static_relaxation_iterations;
         stats["static_relaxation_residual"] = r.static_relaxation_residual;
@@ -216,25 +278,20 @@ PYBIND11_MODULE(_core, m) {
         d["stats"] = stats;
         d["settle_s"] = r.settle_s;
         d["static_tension_n"] = model->static_tension_n;
-        const py::ssize_t F =
-            static_cast<py::ssize_t>(model->spec.acoustics.analysis_frequencies_hz.size());
         py::list span_list;
         for (beltcore::SpanProbes& s : spans) {
-          const py::ssize_t Q = s.probes();
+          sizes.probes = static_cast<std::size_t>(s.probes());
           py::dict sd;
           sd["from_pulley"] = s.from;
           sd["to_pulley"] = s.to;
-          sd["start_m"] = to_array(std::vector<double>{s.start_m.x(), s.start_m.y()}, {2});
-          sd["end_m"] = to_array(std::vector<double>{s.end_m.x(), s.end_m.y()}, {2});
-          sd["normal"] = to_array(std::vector<double>{s.normal.x(), s.normal.y()}, {2});
           sd["length_m"] = s.length_m;
-          sd["position_m"] = to_array(std::move(s.position_m), {Q});
-          sd["point_m"] = to_array(std::move(s.point_m), {Q, 2});
-          sd["displacement_m"] = to_array(std::move(s.displacement_m), {S, Q});
-          sd["velocity_m_per_s"] = to_array(std::move(s.velocity_m_per_s), {S, Q});
-          sd["displacement_amplitude_m"] = to_array(std::move(s.displacement_amplitude_m), {F, Q});
-          sd["velocity_amplitude_m_per_s"] =
-              to_array(std::move(s.velocity_amplitude_m_per_s), {F, Q});
+          for (const beltcore::SpanDataset& set : beltcore::kSpanDatasets) {
+            std::visit(
+                [&](auto member) {
+                  sd[set.name] = span_array(std::move(s.*member), shape(set.axes, sizes));
+                },
+                set.member);
+          }
           span_list.append(sd);
         }
         d["spans"] = span_list;

@@ -58,7 +58,7 @@ beltcore_module(sampling
 
 # The stages of a simulation in order, one call (run()): the bindings and the executable.
 beltcore_module(pipeline
-  SOURCES src/pipeline/run.cpp
+  SOURCES src/pipeline/run.cpp src/pipeline/result_datasets.cpp
   DEPS beltcore_sampling)
 
 # Boundary element acoustics: math only (no belt model). OpenMP for the assembly; the
@@ -86,7 +86,7 @@ if(BELTCORE_BUILD_APP)
   find_package(HDF5 REQUIRED COMPONENTS C)
   beltcore_module(io
     SOURCES src/io/results_h5.cpp
-    DEPS beltcore_sampling)
+    DEPS beltcore_pipeline)
   target_link_libraries(beltcore_io PRIVATE hdf5::hdf5)
   add_executable(beltcore-sim app/beltcore_sim.cpp)
   target_link_libraries(beltcore-sim PRIVATE beltcore_io beltcore_pipeline)

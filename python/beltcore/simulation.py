@@ -1,47 +1,10 @@
 """Dynamics from Python: run the C++ engine on a configuration, keep and save its results.
 
-The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units:
-
-- ``time_s`` (samples): sample times, an exact uniform grid after the settling revolutions;
-- ``tooth_state`` (samples, teeth, 6): centre of mass x, y (m), rotation (rad),
-  vx, vy (m/s), omega (rad/s) of every belt element;
-- ``contact_force_n`` (samples, teeth, 4): normal contact force on each tooth by kind,
-  flank, tip, land, back (N); ``contact_pulley`` (same shape): the pulley each acts with,
-  -1 for none;
-- ``contact_force_peak_n`` (samples, teeth): the largest total normal contact force on
-  each tooth since the previous sample (at the first, its value there), over every state
-  the integration accepted (each step's end and each restart), so that the engagement
-  impacts of a few microseconds count between the samples too (N);
-  ``contact_peak_pulley`` (same shape): the pulley that peak acted with, -1 for none
-  (files written before these existed: filled from the samples on loading);
-- ``contact_force_elastic_peak_n`` (teeth, pulleys): the largest elastic normal force
-  (the contact springs' part -k g, without the dampers') of each pulley on each tooth
-  over the same states, over the whole record (N): the load the tooth's deformation
-  carries, which the damper's spike c v at an onset does not enter (files written before
-  it have none);
-- ``onset_time_s``, ``onset_tooth``, ``onset_pulley``, ``onset_point``, ``onset_strike``,
-  ``onset_speed_m_per_s`` (onsets): every contact point that came into contact from the
-  first sample on, in time order, at its event: the time (s), the tooth and pulley
-  indices, the point (an index into the ``onset_points`` attribute's names), 1 if it is
-  a strike (no other point of that tooth touched that pulley just before: an engagement,
-  or the return after a rebound; 0 for a further point touching), and the closing speed
-  -dgap/dt (m/s, >= 0: the impact speed of the paper's eq. 1) (files written before
-  these existed have none);
-- ``cord_force_n`` (samples, teeth): cord tension at the joint after each tooth (N);
-- ``pulley_angle_rad``, ``pulley_speed_rad_per_s``, ``pulley_torque_n_m`` (samples,
-  pulleys): rotation, speed and the belt's torque on each pulley (N m);
-- ``hub_force_n`` (samples, pulleys, 2): the belt's force on each hub, x and y (N);
-- ``energy_j`` (samples): kinetic energy of the bodies plus elastic energy of the cord,
-  bending and contact springs (J);
-- ``analysis_frequencies_hz`` (frequencies): the ``[acoustics]`` frequencies;
-- ``spans/<i>`` (one group per free span, in belt order; attributes ``from``, ``to``
-  (pulley names), ``length_m``): the span's static line ``start_m``, ``end_m`` (2) and
-  ``normal`` (2, unit, toward the belt's tooth side); probe ``position_m`` (probes, from
-  the start) and ``point_m`` (probes, 2); ``displacement_m`` and ``velocity_m_per_s``
-  (samples, probes): the pitch line's transverse displacement from the static line and
-  the normal velocity of the belt material at each probe; ``displacement_amplitude_m``
-  and ``velocity_amplitude_m_per_s`` (frequencies, probes, 2): complex amplitudes X
-  (real, imaginary) with x(t) ~ mean + Re(X exp(i 2 pi f t)), fitted over whole periods.
+The HDF5 results file (``Result.save``, ``load_result``) holds, in SI units, the datasets
+that ``DATASETS`` describes (name, path, axes, unit, dtype, description; from the engine's
+table, ``beltcore._core.result_datasets()``; docs/results.md lists them). Arrays are numpy
+arrays with those shapes; a span's complex amplitudes are complex here, stored in the file
+with a trailing axis of two (real, imaginary).
 
 Attributes: ``config_toml`` (the configuration as given), ``acoustics_json`` (its
 ``[acoustics]`` table with defaults filled in), ``model_spec_json`` (the
@@ -64,46 +27,20 @@ from beltcore.config import DriveFile, parse_config, read_config_text, resolve_s
 from beltcore.errors import from_core
 from beltcore.files import atomic_path
 
-ARRAYS = (
-    "time_s",
-    "tooth_state",
-    "contact_force_n",
-    "contact_pulley",
-    "contact_force_peak_n",
-    "contact_peak_pulley",
-    "cord_force_n",
-    "pulley_angle_rad",
-    "pulley_speed_rad_per_s",
-    "pulley_torque_n_m",
-    "hub_force_n",
-    "energy_j",
-)
+# The results file's datasets, from the engine's table (cpp/include/beltcore/pipeline/
+# result_datasets.hpp): the time march's record (the optional ones absent from files of
+# earlier versions: loaded when present; the onset record's rows are onsets, not samples),
+# and each span group's.
+DATASETS = tuple(_core.result_datasets())
+ARRAYS = tuple(d["name"] for d in DATASETS if d["kind"] == "result" and not d["optional"])
+OPTIONAL_ARRAYS = tuple(d["name"] for d in DATASETS if d["kind"] == "result" and d["optional"])
 CONTACT_KINDS = ("flank", "tip", "land", "back")
-# The onset record (rows: onsets, not samples) and its contact points' names, the
-# engine's (ContactPoint).
-ONSET_ARRAYS = (
-    "onset_time_s",
-    "onset_tooth",
-    "onset_pulley",
-    "onset_point",
-    "onset_strike",
-    "onset_speed_m_per_s",
-)
-# Arrays that files from earlier versions lack: loaded when present.
-OPTIONAL_ARRAYS = ("contact_force_elastic_peak_n", *ONSET_ARRAYS)
+# The onset record's contact points' names, the engine's (ContactPoint).
 ONSET_POINTS = _core.CONTACT_POINTS
-SPAN_ARRAYS = (
-    "start_m",
-    "end_m",
-    "normal",
-    "position_m",
-    "point_m",
-    "displacement_m",
-    "velocity_m_per_s",
-    "displacement_amplitude_m",
-    "velocity_amplitude_m_per_s",
+SPAN_ARRAYS = tuple(d["name"] for d in DATASETS if d["kind"] == "span")
+COMPLEX_SPAN_ARRAYS = tuple(
+    d["name"] for d in DATASETS if d["kind"] == "span" and d["dtype"] == "complex128"
 )
-COMPLEX_SPAN_ARRAYS = ("displacement_amplitude_m", "velocity_amplitude_m_per_s")
 # The results file's filters, as the C++ writer's (cpp/src/io/results_h5.cpp): byte
 # shuffle, then deflate at level 1 (smaller and faster than deflate 4 alone on these data).
 COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}

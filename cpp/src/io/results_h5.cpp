@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <variant>
 #include <vector>
 
 #include "beltcore/common/build_info.hpp"
+#include "beltcore/pipeline/result_datasets.hpp"
 
 namespace beltcore {
 
@@ -33,9 +35,19 @@ hid_t check_id(hid_t id, const char* what) {
 // filters, with h5py's chunk shapes.
 constexpr hsize_t kChunkBytes = hsize_t{1} << 20;
 
+// The HDF5 type of a dataset's elements.
+hid_t native_type(double) { return H5T_NATIVE_DOUBLE; }
+hid_t native_type(std::int8_t) { return H5T_NATIVE_INT8; }
+hid_t native_type(std::int32_t) { return H5T_NATIVE_INT32; }
+
+std::vector<hsize_t> hdf5_shape(const char* axes, const ResultSizes& sizes) {
+  const std::vector<std::size_t> shape = dataset_shape(axes, sizes);
+  return {shape.begin(), shape.end()};
+}
+
 template <typename T>
-void dataset(hid_t file, const char* name, hid_t type, const std::vector<T>& data,
-             std::vector<hsize_t> shape) {
+void dataset(hid_t file, const char* name, const std::vector<T>& data, std::vector<hsize_t> shape) {
+  const hid_t type = native_type(T{});
   hsize_t count = 1;
   for (hsize_t d : shape) count *= d;
   if (count != data.size()) throw std::runtime_error(std::string("HDF5: bad shape of ") + name);
@@ -81,19 +93,21 @@ void double_attribute(hid_t file, const char* name, double value) {
   H5Sclose(space);
 }
 
-// Complex values as a trailing axis of two (real, imaginary), as the Python writer does.
-std::vector<double> split_complex(const std::vector<std::complex<double>>& values) {
+// A span's member as written: a point's or vector's two components, a real array, or
+// complex values with a trailing axis of two (real, imaginary), as the Python writer does.
+std::vector<double> span_values(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
+const std::vector<double>& span_values(const std::vector<double>& values) { return values; }
+std::vector<double> span_values(const std::vector<std::complex<double>>& values) {
   std::vector<double> out;
   out.reserve(2 * values.size());
   for (const auto& v : values) out.insert(out.end(), {v.real(), v.imag()});
   return out;
 }
 
-void write_spans(hid_t file, const std::vector<SpanProbes>& spans, const SimulationResult& r,
+void write_spans(hid_t file, const std::vector<SpanProbes>& spans, ResultSizes sizes,
                  const std::vector<double>& frequencies,
                  const std::vector<std::string>& pulley_names) {
-  const hsize_t S = r.time_s.size(), F = frequencies.size();
-  dataset(file, "analysis_frequencies_hz", H5T_NATIVE_DOUBLE, frequencies, {F});
+  dataset(file, kFrequencyDataset.name, frequencies, hdf5_shape(kFrequencyDataset.axes, sizes));
   const hid_t group =
       check_id(H5Gcreate2(file, "spans", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "spans");
   for (std::size_t i = 0; i < spans.size(); ++i) {
@@ -101,22 +115,17 @@ void write_spans(hid_t file, const std::vector<SpanProbes>& spans, const Simulat
     const std::string name = std::to_string(i);
     const hid_t g = check_id(H5Gcreate2(group, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                              "span group");
-    const hsize_t Q = static_cast<hsize_t>(s.probes());
+    sizes.probes = static_cast<std::size_t>(s.probes());
     string_attribute(g, "from", pulley_names.at(s.from));
     string_attribute(g, "to", pulley_names.at(s.to));
     double_attribute(g, "length_m", s.length_m);
-    dataset(g, "start_m", H5T_NATIVE_DOUBLE, std::vector<double>{s.start_m.x(), s.start_m.y()},
-            {2});
-    dataset(g, "end_m", H5T_NATIVE_DOUBLE, std::vector<double>{s.end_m.x(), s.end_m.y()}, {2});
-    dataset(g, "normal", H5T_NATIVE_DOUBLE, std::vector<double>{s.normal.x(), s.normal.y()}, {2});
-    dataset(g, "position_m", H5T_NATIVE_DOUBLE, s.position_m, {Q});
-    dataset(g, "point_m", H5T_NATIVE_DOUBLE, s.point_m, {Q, 2});
-    dataset(g, "displacement_m", H5T_NATIVE_DOUBLE, s.displacement_m, {S, Q});
-    dataset(g, "velocity_m_per_s", H5T_NATIVE_DOUBLE, s.velocity_m_per_s, {S, Q});
-    dataset(g, "displacement_amplitude_m", H5T_NATIVE_DOUBLE,
-            split_complex(s.displacement_amplitude_m), {F, Q, 2});
-    dataset(g, "velocity_amplitude_m_per_s", H5T_NATIVE_DOUBLE,
-            split_complex(s.velocity_amplitude_m_per_s), {F, Q, 2});
+    for (const SpanDataset& d : kSpanDatasets) {
+      std::visit(
+          [&](auto member) {
+            dataset(g, d.name, span_values(s.*member), hdf5_shape(d.axes, sizes));
+          },
+          d.member);
+    }
     H5Gclose(g);
   }
   H5Gclose(group);
@@ -130,7 +139,6 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
                       const std::vector<std::string>& pulley_names, const std::string& spec_json,
                       const std::string& config_toml, double static_tension_n) {
   const std::string tmp = path + ".tmp";
-  const hsize_t S = r.time_s.size(), N = r.teeth, P = r.pulleys;
   const IntegratorStats& s = r.stats;
   const nlohmann::json solver = {
       {"steps", s.steps},
@@ -153,27 +161,11 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
   const hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file < 0) throw std::runtime_error("cannot create " + tmp);
   try {
-    dataset(file, "time_s", H5T_NATIVE_DOUBLE, r.time_s, {S});
-    dataset(file, "tooth_state", H5T_NATIVE_DOUBLE, r.tooth_state, {S, N, 6});
-    dataset(file, "contact_force_n", H5T_NATIVE_DOUBLE, r.contact_force_n, {S, N, 4});
-    dataset(file, "contact_pulley", H5T_NATIVE_INT8, r.contact_pulley, {S, N, 4});
-    dataset(file, "contact_force_peak_n", H5T_NATIVE_DOUBLE, r.contact_force_peak_n, {S, N});
-    dataset(file, "contact_peak_pulley", H5T_NATIVE_INT8, r.contact_peak_pulley, {S, N});
-    dataset(file, "contact_force_elastic_peak_n", H5T_NATIVE_DOUBLE, r.contact_force_elastic_peak_n,
-            {N, P});
-    dataset(file, "cord_force_n", H5T_NATIVE_DOUBLE, r.cord_force_n, {S, N});
-    dataset(file, "pulley_angle_rad", H5T_NATIVE_DOUBLE, r.pulley_angle_rad, {S, P});
-    dataset(file, "pulley_speed_rad_per_s", H5T_NATIVE_DOUBLE, r.pulley_speed_rad_per_s, {S, P});
-    dataset(file, "pulley_torque_n_m", H5T_NATIVE_DOUBLE, r.pulley_torque_n_m, {S, P});
-    dataset(file, "hub_force_n", H5T_NATIVE_DOUBLE, r.hub_force_n, {S, P, 2});
-    dataset(file, "energy_j", H5T_NATIVE_DOUBLE, r.energy_j, {S});
-    const hsize_t E = r.onset_time_s.size();
-    dataset(file, "onset_time_s", H5T_NATIVE_DOUBLE, r.onset_time_s, {E});
-    dataset(file, "onset_tooth", H5T_NATIVE_INT32, r.onset_tooth, {E});
-    dataset(file, "onset_pulley", H5T_NATIVE_INT8, r.onset_pulley, {E});
-    dataset(file, "onset_point", H5T_NATIVE_INT8, r.onset_point, {E});
-    dataset(file, "onset_strike", H5T_NATIVE_INT8, r.onset_strike, {E});
-    dataset(file, "onset_speed_m_per_s", H5T_NATIVE_DOUBLE, r.onset_speed_m_per_s, {E});
+    const ResultSizes sizes = result_sizes(r, analysis_frequencies_hz.size());
+    for (const ResultDataset& d : kResultDatasets) {
+      std::visit([&](auto member) { dataset(file, d.name, r.*member, hdf5_shape(d.axes, sizes)); },
+                 d.member);
+    }
     string_attribute(file, "config_toml", config_toml);
     string_attribute(file, "model_spec_json", spec_json);
     string_attribute(file, "solver_json", solver.dump());
@@ -185,7 +177,7 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     for (const char* name : kContactPointNames)
       points += (points.empty() ? "" : ",") + std::string(name);
     string_attribute(file, "onset_points", points);
-    write_spans(file, spans, r, analysis_frequencies_hz, pulley_names);
+    write_spans(file, spans, sizes, analysis_frequencies_hz, pulley_names);
   } catch (...) {
     H5Fclose(file);
     std::remove(tmp.c_str());
