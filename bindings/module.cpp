@@ -122,6 +122,32 @@ py::list result_datasets() {
   return out;
 }
 
+// The contact parameters (model_spec.hpp, kContactParameters) for the configuration: the
+// spec's key, the configuration's key, its unit in SI and default, its bounds as pydantic
+// names them in the spec's unit ("gt" or "ge" 0; "le" or "lt" max; the force height's
+// upper bound on the tooth is checked by the spec), and its description.
+py::list contact_parameters() {
+  py::list out;
+  for (const beltcore::ContactParameter& p : beltcore::kContactParameters) {
+    using beltcore::ContactRule;
+    const bool positive =
+        p.rule == ContactRule::kPositiveAtMost || p.rule == ContactRule::kQuarterTurnAboveZero;
+    const bool below =
+        p.rule == ContactRule::kQuarterTurnFromZero || p.rule == ContactRule::kQuarterTurnAboveZero;
+    py::dict d;
+    d["key"] = p.key;
+    d["config_key"] = p.config_key;
+    d["config_unit"] = p.config_unit;
+    d["default"] = p.config_default;
+    d["lower"] = positive ? "gt" : "ge";
+    d["upper"] = below ? "lt" : "le";
+    d["max"] = p.max;
+    d["description"] = p.description;
+    out.append(d);
+  }
+  return out;
+}
+
 py::dict stats_dict(const beltcore::IntegratorStats& s) {
   py::dict d;
   d["steps"] = s.steps;
@@ -203,6 +229,9 @@ PYBIND11_MODULE(_core, m) {
       },
       "Versions of beltcore and the libraries it was built against.");
 
+  m.def("contact_parameters", &contact_parameters,
+        "The contact parameters: a list of dicts (key, config_key, config_unit, default, "
+        "lower, upper, max, description), in the spec's order.");
   m.def("result_datasets", &result_datasets,
         "The results' datasets: a list of dicts (name, path, kind, axes, unit, dtype, "
         "description, optional), in the order they are written.");

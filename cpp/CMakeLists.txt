@@ -42,7 +42,7 @@ beltcore_module(integrator
 
 beltcore_module(dynamics
   SOURCES src/dynamics/multibody.cpp src/dynamics/tooth_contact.cpp
-  DEPS beltcore_integrator)
+  DEPS beltcore_integrator beltcore_spec)
 
 beltcore_module(model
   SOURCES src/model/chain_placement.cpp src/model/belt_model.cpp

@@ -365,108 +365,35 @@ class PreloadConfig(_Strict):
     )
 
 
+# The [contact] keys' defaults, bounds and descriptions are the engine's, from its table of
+# the contact parameters (cpp/include/beltcore/spec/model_spec.hpp, kContactParameters):
+# each key's bounds are the spec's, in the key's unit.
+_CONTACT_PARAMETERS = {p["config_key"]: p for p in _core.contact_parameters()}
+
+
+def _contact_field(key: str) -> Any:
+    p = _CONTACT_PARAMETERS[key]
+    upper = float(f"{p['max'] / p['config_unit']:.12g}")  # 0.1 m is 100 mm, as _in_unit
+    return Field(p["default"], description=p["description"], **{p["lower"]: 0, p["upper"]: upper})
+
+
 class ContactConfig(_Strict):
     """``[contact]``: contact force laws (paper Tables 4-6) and groove geometry."""
 
-    flank_stiffness_n_per_m: float = Field(
-        5.0e5,
-        gt=0,
-        le=MAX_STIFFNESS,
-        description="Belt tooth flank vs groove flank, N/m. Estimate (tooth shear "
-        "stiffness, physics reference).",
-    )
-    flank_damping_ns_per_m: float = Field(
-        50.0, ge=0, le=MAX_DAMPING, description="Flank contact damping, N s/m. Estimate."
-    )
-    radial_stiffness_n_per_m: float = Field(
-        1.0e6,
-        gt=0,
-        le=MAX_STIFFNESS,
-        description="Belt land on pulley tooth tip and tooth tip on groove bottom, "
-        "N/m per contact point of the paper's element (two land points a pitch; the "
-        "land-resolved belt shares them out to its segments by length, so that a pitch "
-        "seats as deep at any resolution). Estimate.",
-    )
-    radial_damping_ns_per_mm: float = Field(
-        1.0,
-        ge=0,
-        le=MAX_DAMPING,
-        description="Paper's radial damping, N s/mm, per contact point as the radial "
-        "stiffness. Paper Table 6: 1.0.",
-    )
-    back_stiffness_n_per_m: float = Field(
-        1.0e6,
-        gt=0,
-        le=MAX_STIFFNESS,
-        description="Belt back on idlers (and teeth on plain pulleys), N/m per "
-        "contact point of the paper's element (two back points a pitch; the land-resolved "
-        "belt shares them out to its links by length). Estimate.",
-    )
-    back_damping_ns_per_mm: float = Field(
-        0.49,
-        ge=0,
-        le=MAX_DAMPING,
-        description="Paper's back damping, N s/mm, per contact point as the back "
-        "stiffness. Paper Table 6: 0.49.",
-    )
-    friction_coefficient: float = Field(
-        0.3,
-        ge=0,
-        le=_in_unit("max_friction_coefficient"),
-        description="Coulomb friction, nylon facing on steel (catalogue 0.2-0.4); sticking "
-        "contacts hold elastically with the contact's own stiffness, without creep.",
-    )
-    stick_damping_ns_per_mm: float = Field(
-        0.1,
-        ge=0,
-        le=MAX_DAMPING,
-        description="Tangential damping of a sticking contact, N s/mm. Estimate: about critical "
-        "for one tooth on the stick spring (2 sqrt(k m) = 0.09 N s/mm at 1e6 N/m, 2 g). Higher "
-        "values make sticking teeth chatter between stick and slip under small vibrations.",
-    )
-    damping_ramp_mm: float = Field(
-        0.01,
-        ge=0,
-        le=MAX_SECTION_MM,
-        description="Penetration over which the contact damping ramps in from zero, mm, as "
-        "in ADAMS' IMPACT function (the code the paper used): the damping coefficient is "
-        "STEP(x, 0, 0, d, c), a cubic from 0 at contact to its full value at this "
-        "penetration, so the contact force is continuous at onset and the integrator need "
-        "not restart there. 0 is the paper's linear spring-damper, whose force jumps at "
-        "onset. Over the paper's 18 test cases 0.01 takes 28 % fewer steps than 0 and 12 % "
-        "less engine time; against a run with every tolerance ten times tighter the levels "
-        "lie within 0.27 dB (RMS 0.12), where 0 lies within 0.33 dB (RMS 0.20).",
-    )
-    point_of_applied_force_mm: float = Field(
-        1.44,
-        ge=0,
-        le=MAX_SECTION_MM,
-        description="Height of the flank force above the land, mm. Paper: 1.44.",
-    )
-    angle_of_applied_force_rad: float = Field(
-        0.175,
-        ge=0,
-        lt=1.5707963,
-        description="Inclination of the flank force from the "
-        "circumferential direction, rad. Paper: 0.175.",
-    )
-    flank_angle_deg: float = Field(
-        20.0,
-        gt=0,
-        lt=90,
-        description="Inclination of the groove flanks from the radial direction, deg "
-        "(trapezoidal grooves: 40 deg included). Estimate. It sets how a seated tooth's flank "
-        "gap closes as the tooth rises; the paper's angle of applied force sets the force.",
-    )
-    backlash_mm: float = Field(
-        0.2,
-        ge=0,
-        le=MAX_SECTION_MM,
-        description="Normal flank clearance of a seated tooth, both flanks together, mm. Estimate.",
-    )
-    tip_clearance_mm: float = Field(
-        0.2, ge=0, le=MAX_SECTION_MM, description="Groove depth minus tooth height, mm. Estimate."
-    )
+    flank_stiffness_n_per_m: float = _contact_field("flank_stiffness_n_per_m")
+    flank_damping_ns_per_m: float = _contact_field("flank_damping_ns_per_m")
+    radial_stiffness_n_per_m: float = _contact_field("radial_stiffness_n_per_m")
+    radial_damping_ns_per_mm: float = _contact_field("radial_damping_ns_per_mm")
+    back_stiffness_n_per_m: float = _contact_field("back_stiffness_n_per_m")
+    back_damping_ns_per_mm: float = _contact_field("back_damping_ns_per_mm")
+    friction_coefficient: float = _contact_field("friction_coefficient")
+    stick_damping_ns_per_mm: float = _contact_field("stick_damping_ns_per_mm")
+    damping_ramp_mm: float = _contact_field("damping_ramp_mm")
+    point_of_applied_force_mm: float = _contact_field("point_of_applied_force_mm")
+    angle_of_applied_force_rad: float = _contact_field("angle_of_applied_force_rad")
+    flank_angle_deg: float = _contact_field("flank_angle_deg")
+    backlash_mm: float = _contact_field("backlash_mm")
+    tip_clearance_mm: float = _contact_field("tip_clearance_mm")
 
 
 class SimulationConfig(_Strict):

@@ -549,22 +549,9 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
   const PulleySpec& drv = spec.pulleys[m.driver];
   m.driver_speed_rad_per_s = *drv.drive_speed_rad_per_s;
   std::vector<PulleyContactGeometry> geometry;
-  Chords chords;                     // the paper's chain
-  std::vector<double> pitch_chords;  // the land-resolved belt's links, one pitch
-  const ContactSpec& c = spec.contact;
-  ContactLaw law;
-  law.flank_stiffness_n_per_m = c.flank_stiffness_n_per_m;
-  law.flank_damping_n_s_per_m = c.flank_damping_n_s_per_m;
-  law.radial_stiffness_n_per_m = c.radial_stiffness_n_per_m;
-  law.radial_damping_n_s_per_m = c.radial_damping_n_s_per_m;
-  law.back_stiffness_n_per_m = c.back_stiffness_n_per_m;
-  law.back_damping_n_s_per_m = c.back_damping_n_s_per_m;
-  law.friction_coefficient = c.friction_coefficient;
-  law.stick_damping_n_s_per_m = c.stick_damping_n_s_per_m;
-  law.damping_ramp_m = c.damping_ramp_m;
-  law.force_height_m = c.force_height_m;
-  law.force_angle_rad = c.force_angle_rad;
-  law.flank_angle_rad = c.flank_angle_rad;
+  Chords chords;                         // the paper's chain
+  std::vector<double> pitch_chords;      // the land-resolved belt's links, one pitch
+  const ContactLaw& law = spec.contact;  // the force laws, the groove geometry apart
 
   // The chain's circles, chords and the pulleys' contact geometry for pulley centres and a
   // tension; the closure error of the chain on those circles.

@@ -486,37 +486,34 @@ void validate(const ModelSpec& spec) {
   }
 
   const ContactSpec& c = spec.contact;
-  require_positive_at_most("contact.flank_stiffness_n_per_m", c.flank_stiffness_n_per_m,
-                           kMaxStiffness);
-  require_non_negative_at_most("contact.flank_damping_n_s_per_m", c.flank_damping_n_s_per_m,
-                               kMaxDampingNSPerM);
-  require_positive_at_most("contact.radial_stiffness_n_per_m", c.radial_stiffness_n_per_m,
-                           kMaxStiffness);
-  require_non_negative_at_most("contact.radial_damping_n_s_per_m", c.radial_damping_n_s_per_m,
-                               kMaxDampingNSPerM);
-  require_positive_at_most("contact.back_stiffness_n_per_m", c.back_stiffness_n_per_m,
-                           kMaxStiffness);
-  require_non_negative_at_most("contact.back_damping_n_s_per_m", c.back_damping_n_s_per_m,
-                               kMaxDampingNSPerM);
-  require_non_negative_at_most("contact.friction_coefficient", c.friction_coefficient,
-                               kMaxFrictionCoefficient);
-  require_non_negative_at_most("contact.stick_damping_n_s_per_m", c.stick_damping_n_s_per_m,
-                               kMaxDampingNSPerM);
-  require_non_negative_at_most("contact.damping_ramp_m", c.damping_ramp_m, kMaxSectionM);
-  if (!(c.force_height_m >= 0.0 && c.force_height_m <= belt.tooth_height_m)) {
-    throw InputError("contact.force_height_m", "must lie on the tooth (0 to belt.tooth_height_m)",
-                     format_number(c.force_height_m));
+  for (const ContactParameter& p : kContactParameters) {
+    const std::string key = std::string("contact.") + p.key;
+    const double value = c.*p.member;
+    switch (p.rule) {
+      case ContactRule::kPositiveAtMost:
+        require_positive_at_most(key, value, p.max);
+        break;
+      case ContactRule::kNonNegativeAtMost:
+        require_non_negative_at_most(key, value, p.max);
+        break;
+      case ContactRule::kOnTooth:
+        if (!(value >= 0.0 && value <= belt.tooth_height_m)) {
+          throw InputError(key, "must lie on the tooth (0 to belt.tooth_height_m)",
+                           format_number(value));
+        }
+        break;
+      case ContactRule::kQuarterTurnFromZero:
+        if (!(value >= 0.0 && value < p.max)) {
+          throw InputError(key, "must be in [0, pi/2)", format_number(value));
+        }
+        break;
+      case ContactRule::kQuarterTurnAboveZero:
+        if (!(value > 0.0 && value < p.max)) {
+          throw InputError(key, "must be in (0, pi/2)", format_number(value));
+        }
+        break;
+    }
   }
-  if (!(c.force_angle_rad >= 0.0 && c.force_angle_rad < 0.5 * M_PI)) {
-    throw InputError("contact.force_angle_rad", "must be in [0, pi/2)",
-                     format_number(c.force_angle_rad));
-  }
-  if (!(c.flank_angle_rad > 0.0 && c.flank_angle_rad < 0.5 * M_PI)) {
-    throw InputError("contact.flank_angle_rad", "must be in (0, pi/2)",
-                     format_number(c.flank_angle_rad));
-  }
-  require_non_negative_at_most("contact.backlash_m", c.backlash_m, kMaxSectionM);
-  require_non_negative_at_most("contact.tip_clearance_m", c.tip_clearance_m, kMaxSectionM);
   const SimulationSpec& sim = spec.simulation;
   require_positive_at_most("acoustics.probe_spacing_m", spec.acoustics.probe_spacing_m,
                            kMaxLengthM);
@@ -645,20 +642,7 @@ ModelSpec spec_from_json(const json& root) {
 
   ObjectReader contact(top.at("contact"), "contact");
   ContactSpec& c = spec.contact;
-  c.flank_stiffness_n_per_m = contact.number("flank_stiffness_n_per_m");
-  c.flank_damping_n_s_per_m = contact.number("flank_damping_n_s_per_m");
-  c.radial_stiffness_n_per_m = contact.number("radial_stiffness_n_per_m");
-  c.radial_damping_n_s_per_m = contact.number("radial_damping_n_s_per_m");
-  c.back_stiffness_n_per_m = contact.number("back_stiffness_n_per_m");
-  c.back_damping_n_s_per_m = contact.number("back_damping_n_s_per_m");
-  c.friction_coefficient = contact.number("friction_coefficient");
-  c.stick_damping_n_s_per_m = contact.number("stick_damping_n_s_per_m");
-  c.damping_ramp_m = contact.number("damping_ramp_m");
-  c.force_height_m = contact.number("force_height_m");
-  c.force_angle_rad = contact.number("force_angle_rad");
-  c.flank_angle_rad = contact.number("flank_angle_rad");
-  c.backlash_m = contact.number("backlash_m");
-  c.tip_clearance_m = contact.number("tip_clearance_m");
+  for (const ContactParameter& p : kContactParameters) c.*p.member = contact.number(p.key);
   contact.finish();
 
   ObjectReader simulation(top.at("simulation"), "simulation");
@@ -744,20 +728,8 @@ json spec_to_json(const ModelSpec& spec) {
   }
   const ContactSpec& c = spec.contact;
   const SimulationSpec& sim = spec.simulation;
-  json contact = {{"flank_stiffness_n_per_m", c.flank_stiffness_n_per_m},
-                  {"flank_damping_n_s_per_m", c.flank_damping_n_s_per_m},
-                  {"radial_stiffness_n_per_m", c.radial_stiffness_n_per_m},
-                  {"radial_damping_n_s_per_m", c.radial_damping_n_s_per_m},
-                  {"back_stiffness_n_per_m", c.back_stiffness_n_per_m},
-                  {"back_damping_n_s_per_m", c.back_damping_n_s_per_m},
-                  {"friction_coefficient", c.friction_coefficient},
-                  {"stick_damping_n_s_per_m", c.stick_damping_n_s_per_m},
-                  {"damping_ramp_m", c.damping_ramp_m},
-                  {"force_height_m", c.force_height_m},
-                  {"force_angle_rad", c.force_angle_rad},
-                  {"flank_angle_rad", c.flank_angle_rad},
-                  {"backlash_m", c.backlash_m},
-                  {"tip_clearance_m", c.tip_clearance_m}};
+  json contact = json::object();
+  for (const ContactParameter& p : kContactParameters) contact[p.key] = c.*p.member;
   json simulation = {{"settle_revolutions", sim.settle_revolutions},
                      {"record_revolutions", sim.record_revolutions},
                      {"sample_rate_hz", sim.sample_rate_hz},

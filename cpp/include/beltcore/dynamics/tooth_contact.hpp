@@ -46,6 +46,7 @@
 #include <array>
 
 #include "beltcore/dynamics/multibody.hpp"
+#include "beltcore/spec/model_spec.hpp"  // ContactLaw
 
 namespace beltcore {
 
@@ -80,22 +81,6 @@ struct PulleyContactGeometry {
   /// toothed: the element carries the land points (the paper's model); false for the
   /// tooth of the land-resolved belt, whose land segments carry them (kLand).
   bool tooth_lands = true;
-};
-
-/// Force laws (SI).
-struct ContactLaw {
-  double flank_stiffness_n_per_m = 0.0;
-  double flank_damping_n_s_per_m = 0.0;
-  double radial_stiffness_n_per_m = 0.0;  ///< land and tip
-  double radial_damping_n_s_per_m = 0.0;
-  double back_stiffness_n_per_m = 0.0;  ///< back and plain-pulley contacts
-  double back_damping_n_s_per_m = 0.0;
-  double friction_coefficient = 0.0;
-  double stick_damping_n_s_per_m = 0.0;  ///< tangential damping while sticking
-  double damping_ramp_m = 0.0;           ///< penetration over which the damping ramps in (0: none)
-  double force_height_m = 0.0;           ///< paper's point of applied force, above the land
-  double force_angle_rad = 0.0;          ///< paper's angle of applied force
-  double flank_angle_rad = 0.0;          ///< groove flank inclination (gap geometry)
 };
 
 /// Contact point kinds, for outputs.

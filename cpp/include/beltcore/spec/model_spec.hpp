@@ -8,6 +8,7 @@
 /// Units are SI throughout and named in each field.
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -142,14 +143,16 @@ struct PreloadSpec {
   std::string adjust;      ///< pulley moved to reach tension_n; empty: geometry decides
 };
 
-/// Contact force laws and groove geometry. JSON object "contact".
-struct ContactSpec {
-  double flank_stiffness_n_per_m = 0.0;  ///< belt tooth flank vs groove flank
-  double flank_damping_n_s_per_m = 0.0;
-  double radial_stiffness_n_per_m = 0.0;  ///< belt land on pulley tip, tooth tip on groove bottom
-  double radial_damping_n_s_per_m = 0.0;  ///< paper: "radial damping"
-  double back_stiffness_n_per_m = 0.0;    ///< belt back on idlers; teeth on plain pulleys
-  double back_damping_n_s_per_m = 0.0;    ///< paper: "back damping"
+/// Contact force laws (SI), as the contact elements take them (dynamics/tooth_contact.hpp):
+/// the spec's contact parameters but the groove geometry's.
+struct ContactLaw {
+  double flank_stiffness_n_per_m = 0.0;  ///< belt tooth flank vs groove flank, N/m
+  double flank_damping_n_s_per_m = 0.0;  ///< N s/m
+  /// Belt land on pulley tip, tooth tip on groove bottom, per contact point, N/m
+  double radial_stiffness_n_per_m = 0.0;
+  double radial_damping_n_s_per_m = 0.0;  ///< paper: "radial damping", N s/m
+  double back_stiffness_n_per_m = 0.0;    ///< belt back on idlers; teeth on plain pulleys, N/m
+  double back_damping_n_s_per_m = 0.0;    ///< paper: "back damping", N s/m
   double friction_coefficient = 0.0;      ///< Coulomb, all contacts
   /// Tangential damping of a sticking contact (its spring has the normal stiffness), N s/m
   double stick_damping_n_s_per_m = 0.0;
@@ -159,9 +162,107 @@ struct ContactSpec {
   double force_height_m = 0.0;   ///< paper: "point of applied force", above the land, m
   double force_angle_rad = 0.0;  ///< paper: "angle of applied force", rad
   double flank_angle_rad = 0.0;  ///< groove flank inclination from radial, rad (gap geometry)
+};
+
+/// Contact force laws and groove geometry. JSON object "contact": the keys of
+/// kContactParameters.
+struct ContactSpec : ContactLaw {
   double backlash_m = 0.0;       ///< normal flank clearance of a seated tooth, both sides, m
   double tip_clearance_m = 0.0;  ///< groove depth minus tooth height, m
 };
+
+/// The range validate() holds a contact parameter to.
+enum class ContactRule {
+  kPositiveAtMost,        ///< (0, max]
+  kNonNegativeAtMost,     ///< [0, max]
+  kOnTooth,               ///< [0, belt.tooth_height_m]; max bounds the configuration's key
+  kQuarterTurnFromZero,   ///< [0, pi/2) (max: pi/2)
+  kQuarterTurnAboveZero,  ///< (0, pi/2) (max: pi/2)
+};
+
+/// One contact parameter, described once: the spec's JSON key (SI, its unit in its name),
+/// the member holding it, its range, and the configuration's [contact] key (its unit in
+/// its name) with that unit in SI, its default (in that unit) and its description. The
+/// configuration (python/beltcore/config.py, ContactConfig) takes its defaults, bounds and
+/// descriptions from here (beltcore._core.contact_parameters()).
+struct ContactParameter {
+  const char* key;
+  double ContactSpec::*member;
+  ContactRule rule;
+  double max;  ///< upper bound, SI
+  const char* config_key;
+  /// The configuration's unit in SI: a value v of config_key resolves to v times this
+  /// (degrees: math.radians(v)).
+  double config_unit;
+  double config_default;  ///< in the configuration's unit
+  const char* description;
+};
+
+/// The contact parameters, in the order validate() checks them.
+inline constexpr std::array<ContactParameter, 14> kContactParameters{{
+    {"flank_stiffness_n_per_m", &ContactSpec::flank_stiffness_n_per_m, ContactRule::kPositiveAtMost,
+     kMaxStiffness, "flank_stiffness_n_per_m", 1.0, 5.0e5,
+     "Belt tooth flank vs groove flank, N/m. Estimate (tooth shear stiffness, physics "
+     "reference)."},
+    {"flank_damping_n_s_per_m", &ContactSpec::flank_damping_n_s_per_m,
+     ContactRule::kNonNegativeAtMost, kMaxDampingNSPerM, "flank_damping_ns_per_m", 1.0, 50.0,
+     "Flank contact damping, N s/m. Estimate."},
+    {"radial_stiffness_n_per_m", &ContactSpec::radial_stiffness_n_per_m,
+     ContactRule::kPositiveAtMost, kMaxStiffness, "radial_stiffness_n_per_m", 1.0, 1.0e6,
+     "Belt land on pulley tooth tip and tooth tip on groove bottom, N/m per contact point of "
+     "the paper's element (two land points a pitch; the land-resolved belt shares them out "
+     "to its segments by length, so that a pitch seats as deep at any resolution). "
+     "Estimate."},
+    {"radial_damping_n_s_per_m", &ContactSpec::radial_damping_n_s_per_m,
+     ContactRule::kNonNegativeAtMost, kMaxDampingNSPerM, "radial_damping_ns_per_mm", 1e3, 1.0,
+     "Paper's radial damping, N s/mm, per contact point as the radial stiffness. Paper "
+     "Table 6: 1.0."},
+    {"back_stiffness_n_per_m", &ContactSpec::back_stiffness_n_per_m, ContactRule::kPositiveAtMost,
+     kMaxStiffness, "back_stiffness_n_per_m", 1.0, 1.0e6,
+     "Belt back on idlers (and teeth on plain pulleys), N/m per contact point of the "
+     "paper's element (two back points a pitch; the land-resolved belt shares them out to "
+     "its links by length). Estimate."},
+    {"back_damping_n_s_per_m", &ContactSpec::back_damping_n_s_per_m,
+     ContactRule::kNonNegativeAtMost, kMaxDampingNSPerM, "back_damping_ns_per_mm", 1e3, 0.49,
+     "Paper's back damping, N s/mm, per contact point as the back stiffness. Paper Table "
+     "6: 0.49."},
+    {"friction_coefficient", &ContactSpec::friction_coefficient, ContactRule::kNonNegativeAtMost,
+     kMaxFrictionCoefficient, "friction_coefficient", 1.0, 0.3,
+     "Coulomb friction, nylon facing on steel (catalogue 0.2-0.4); sticking contacts hold "
+     "elastically with the contact's own stiffness, without creep."},
+    {"stick_damping_n_s_per_m", &ContactSpec::stick_damping_n_s_per_m,
+     ContactRule::kNonNegativeAtMost, kMaxDampingNSPerM, "stick_damping_ns_per_mm", 1e3, 0.1,
+     "Tangential damping of a sticking contact, N s/mm. Estimate: about critical for one "
+     "tooth on the stick spring (2 sqrt(k m) = 0.09 N s/mm at 1e6 N/m, 2 g). Higher values "
+     "make sticking teeth chatter between stick and slip under small vibrations."},
+    {"damping_ramp_m", &ContactSpec::damping_ramp_m, ContactRule::kNonNegativeAtMost, kMaxSectionM,
+     "damping_ramp_mm", 1e-3, 0.01,
+     "Penetration over which the contact damping ramps in from zero, mm, as in ADAMS' "
+     "IMPACT function (the code the paper used): the damping coefficient is STEP(x, 0, 0, "
+     "d, c), a cubic from 0 at contact to its full value at this penetration, so the "
+     "contact force is continuous at onset and the integrator need not restart there. 0 is "
+     "the paper's linear spring-damper, whose force jumps at onset. Over the paper's 18 "
+     "test cases 0.01 takes 28 % fewer steps than 0 and 12 % less engine time; against a "
+     "run with every tolerance ten times tighter the levels lie within 0.27 dB (RMS 0.12), "
+     "where 0 lies within 0.33 dB (RMS 0.20)."},
+    {"force_height_m", &ContactSpec::force_height_m, ContactRule::kOnTooth, kMaxSectionM,
+     "point_of_applied_force_mm", 1e-3, 1.44,
+     "Height of the flank force above the land, mm. Paper: 1.44."},
+    {"force_angle_rad", &ContactSpec::force_angle_rad, ContactRule::kQuarterTurnFromZero,
+     0.5 * M_PI, "angle_of_applied_force_rad", 1.0, 0.175,
+     "Inclination of the flank force from the circumferential direction, rad. Paper: "
+     "0.175."},
+    {"flank_angle_rad", &ContactSpec::flank_angle_rad, ContactRule::kQuarterTurnAboveZero,
+     0.5 * M_PI, "flank_angle_deg", M_PI / 180.0, 20.0,
+     "Inclination of the groove flanks from the radial direction, deg (trapezoidal "
+     "grooves: 40 deg included). Estimate. It sets how a seated tooth's flank gap closes as "
+     "the tooth rises; the paper's angle of applied force sets the force."},
+    {"backlash_m", &ContactSpec::backlash_m, ContactRule::kNonNegativeAtMost, kMaxSectionM,
+     "backlash_mm", 1e-3, 0.2,
+     "Normal flank clearance of a seated tooth, both flanks together, mm. Estimate."},
+    {"tip_clearance_m", &ContactSpec::tip_clearance_m, ContactRule::kNonNegativeAtMost,
+     kMaxSectionM, "tip_clearance_mm", 1e-3, 0.2, "Groove depth minus tooth height, mm. Estimate."},
+}};
 
 /// Longest integration step a spec may ask for, s: the contact roots the integrator watches are
 /// chosen afresh this often (kRootRefreshInterval of dynamics/multibody.hpp).
