@@ -211,6 +211,7 @@ PYBIND11_MODULE(_core, m) {
   limits["max_phase_rad"] = beltcore::kMaxPhaseRad;
   limits["max_memory_limit_mb"] = beltcore::kMaxMemoryLimitMb;
   limits["max_step_limit"] = beltcore::kMaxStepLimitCount;
+  limits["max_step_s"] = beltcore::kMaxStepLimit;
   limits["default_memory_limit_mb"] = beltcore::kDefaultMemoryLimitMb;
   limits["default_step_limit"] = beltcore::kDefaultStepLimit;
   limits["span_modes"] = beltcore::kSpanModes;

@@ -71,7 +71,7 @@ inline SimulationSpec default_simulation() {
   s.absolute_tolerance_m = 1e-8;
   s.velocity_tolerance_m_per_s = 1e-4;
   s.max_order = 2;
-  s.max_step_s = 50e-6;
+  s.max_step_s = kMaxStepLimit;
   s.jacobian_cj_change = 0.5;
   s.min_step_growth = 1.5;
   return s;

@@ -10,9 +10,6 @@
 
 namespace beltcore {
 
-static_assert(kMaxStepLimit == kRootRefreshInterval,
-              "a spec's longest step must not exceed the watched roots' refresh interval");
-
 const ToothPulleyContact& BeltModel::contact(int i, int j) const {
   return static_cast<const ToothPulleyContact&>(
       *system->elements()[tooth_contact[i * pulleys + j]]);

@@ -23,6 +23,7 @@
 
 #include "beltcore/dynamics/planar.hpp"
 #include "beltcore/integrator/dae_system.hpp"
+#include "beltcore/spec/model_spec.hpp"  // kMaxStepLimit
 
 namespace beltcore {
 
@@ -161,8 +162,9 @@ class ForceElementT : public ForceElement {
   }
 };
 
-/// Longest time between two refreshes of the watched roots, s (MultibodySystem).
-inline constexpr double kRootRefreshInterval = 50e-6;
+/// Longest time between two refreshes of the watched roots, s (MultibodySystem): the
+/// spec's longest step (kMaxStepLimit), so that no step carries a contact unwatched.
+inline constexpr double kRootRefreshInterval = kMaxStepLimit;
 
 /// The assembled system. Bodies and elements are fixed after construction (frozen
 /// model); the state lives in the integrator's vectors.

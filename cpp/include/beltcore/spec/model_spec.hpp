@@ -264,8 +264,10 @@ inline constexpr std::array<ContactParameter, 14> kContactParameters{{
      kMaxSectionM, "tip_clearance_mm", 1e-3, 0.2, "Groove depth minus tooth height, mm. Estimate."},
 }};
 
-/// Longest integration step a spec may ask for, s: the contact roots the integrator watches are
-/// chosen afresh this often (kRootRefreshInterval of dynamics/multibody.hpp).
+/// Longest integration step a spec may ask for, s, defined here alone: the contact roots the
+/// integrator watches are chosen afresh this often (kRootRefreshInterval of
+/// dynamics/multibody.hpp is this), and the configuration's simulation.max_step_us is held
+/// to it (beltcore._core.SPEC_LIMITS["max_step_s"]).
 inline constexpr double kMaxStepLimit = 50e-6;
 
 /// Integration and output. JSON object "simulation".
