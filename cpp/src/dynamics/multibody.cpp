@@ -51,31 +51,31 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
   for (std::size_t e = 0; e < elements_.size(); ++e) dormant_[e] = elements_[e]->dormant();
   list_awake();
   const int zero = static_cast<int>(6 * bodies_.size());
-  prescribed_state_.assign(6 * bodies_.size() + 1, 0.0);
+  work_.prescribed_state.assign(6 * bodies_.size() + 1, 0.0);
   for (int c = 0; c < static_cast<int>(index_.size()); ++c) {
     if (index_[c] < 0) prescribed_.push_back(c);
   }
   gather_map_.resize(elements_.size());
   flat_map_.resize(elements_.size());
   force_map_.resize(elements_.size());
-  force_sums_.assign(free_count_ + 1, 0.0);
-  flat_.assign(2 * free_count_ + prescribed_state_.size(), 0.0);
+  work_.force_sums.assign(free_count_ + 1, 0.0);
+  work_.flat.assign(2 * free_count_ + work_.prescribed_state.size(), 0.0);
   jacobian_blocks_.resize(elements_.size());
   rotation_map_.resize(elements_.size());
-  // Each body's angle in flat_ (the missing body's: the trailing zero).
+  // Each body's angle in the flat array (the missing body's: the trailing zero).
   for (std::size_t b = 0; b <= bodies_.size(); ++b) {
     const int i = b < bodies_.size() ? index_[3 * b + 2] : -1;
     angle_flat_.push_back(b == bodies_.size() ? 2 * free_count_ + zero
                           : i >= 0            ? i
                                               : 2 * free_count_ + static_cast<int>(6 * b + 2));
   }
-  rotation_flat_.assign(2 * angle_flat_.size(), 0.0);
-  rotation_flat_[2 * bodies_.size()] = 1.0;  // the missing body's angle 0, for every pass
+  work_.rotation_flat.assign(2 * angle_flat_.size(), 0.0);
+  work_.rotation_flat[2 * bodies_.size()] = 1.0;  // the missing body's angle 0, for every pass
   // No reference yet (NaN angles): the first rotation of each body is the library's.
-  reference_angle_.assign(angle_flat_.size(), std::numeric_limits<double>::quiet_NaN());
-  reference_cos_.assign(angle_flat_.size(), 1.0);
-  reference_sin_.assign(angle_flat_.size(), 0.0);
-  angles_.assign(angle_flat_.size(), 0.0);
+  work_.reference_angle.assign(angle_flat_.size(), std::numeric_limits<double>::quiet_NaN());
+  work_.reference_cos.assign(angle_flat_.size(), 1.0);
+  work_.reference_sin.assign(angle_flat_.size(), 0.0);
+  work_.angles.assign(angle_flat_.size(), 0.0);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int ends[2] = {elements_[e]->body_a(), elements_[e]->body_b()};
     for (int j = 0; j < 12; ++j) {
@@ -122,7 +122,7 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
     jacobian_offsets_[e + 1] =
         jacobian_offsets_[e] + jacobian_blocks_[e].row_count * jacobian_blocks_[e].column_count;
   }
-  differentiated_.assign(elements_.size(), 1);
+  work_.differentiated.assign(elements_.size(), 1);
 }
 
 void MultibodySystem::watch_all_roots() {
@@ -160,7 +160,7 @@ MultibodySystem::RootChange MultibodySystem::assign_roots(double t, const double
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const ForceElement& element = *elements_[e];
     if (element.root_count() == 0 || !element.windowed_roots()) continue;
-    gather_coordinates(static_cast<int>(e), t, y, z);
+    gather_coordinates(work_, static_cast<int>(e), t, y, z);
     const bool watch = element.watch_roots(z, horizon_s);
     if (watch && root_offset_[e] < 0) wanted.push_back(static_cast<int>(e));
     if (!watch && root_offset_[e] >= 0) {
@@ -189,7 +189,7 @@ MultibodySystem::RootChange MultibodySystem::assign_roots(double t, const double
     if (change == RootChange::kNone) change = RootChange::kReassigned;
     if (!check) continue;
     // A newly watched element must not have crossed a root unseen.
-    gather(e, t, y, z);
+    gather(work_, e, t, y, z);
     elements_[e]->roots(t, z, g.data());
     for (int i = 0; i < elements_[e]->root_count(); ++i) {
       BELTCORE_DEMAND(g[i] > 0.0, "a contact changed mode while its roots were not watched (t = " +
@@ -199,40 +199,44 @@ MultibodySystem::RootChange MultibodySystem::assign_roots(double t, const double
   return change;
 }
 
-void MultibodySystem::evaluate_prescribed(double t) const {
+void MultibodySystem::evaluate_prescribed(MultibodyWorkspace& w, double t) const {
   // Prescribed coordinates are evaluated once per time for all bodies (every element
   // reads them; the motion laws are std::functions with trigonometry inside).
   for (const int c : prescribed_) {
     const int b = c / 3, k = c % 3;
-    prescribed_state_[6 * b + k] = bodies_[b].prescribed[k].value(t);
-    prescribed_state_[6 * b + 3 + k] = bodies_[b].prescribed[k].rate(t);
+    w.prescribed_state[6 * b + k] = bodies_[b].prescribed[k].value(t);
+    w.prescribed_state[6 * b + 3 + k] = bodies_[b].prescribed[k].rate(t);
   }
-  prescribed_time_ = t;
-  prescribed_valid_ = true;
+  w.prescribed_time = t;
+  w.prescribed_valid = true;
 }
 
-void MultibodySystem::body_state(int body, double t, const double* y, double* q, double* u) const {
-  update_prescribed(t);
+void MultibodySystem::body_state(int body, double t, const double* y, double* q, double* u) {
+  update_prescribed(work_, t);
   const int n = free_count_;
   for (int k = 0; k < 3; ++k) {
     const int i = index_[3 * body + k];
-    q[k] = i >= 0 ? y[i] : prescribed_state_[6 * body + k];
-    u[k] = i >= 0 ? y[n + i] : prescribed_state_[6 * body + 3 + k];
+    q[k] = i >= 0 ? y[i] : work_.prescribed_state[6 * body + k];
+    u[k] = i >= 0 ? y[n + i] : work_.prescribed_state[6 * body + 3 + k];
   }
 }
 
-void MultibodySystem::gather(int element, double t, const double* y, double* z) const {
-  gather_coordinates(element, t, y, z);
+void MultibodySystem::gather(MultibodyWorkspace& w, int element, double t, const double* y,
+                             double* z) const {
+  gather_coordinates(w, element, t, y, z);
   const std::array<int, 2>& at = rotation_map_[element];  // 2 x each body (or the missing)
-  rotate_body(at[0] / 2, z[2]);
-  rotate_body(at[1] / 2, z[8]);
-  rotations_of(element, z);
+  rotate_body(w, at[0] / 2, z[2]);
+  rotate_body(w, at[1] / 2, z[8]);
+  rotations_of(w, element, z);
 }
 
-void MultibodySystem::gather_coordinates(int element, double t, const double* y, double* z) const {
-  update_prescribed(t);
+void MultibodySystem::gather_coordinates(MultibodyWorkspace& w, int element, double t,
+                                         const double* y, double* z) const {
+  update_prescribed(w, t);
   const std::array<int, 12>& from = gather_map_[element];
-  for (int j = 0; j < 12; ++j) z[j] = from[j] >= 0 ? y[from[j]] : prescribed_state_[-1 - from[j]];
+  for (int j = 0; j < 12; ++j) {
+    z[j] = from[j] >= 0 ? y[from[j]] : w.prescribed_state[-1 - from[j]];
+  }
 }
 
 ResidualStatus MultibodySystem::residual(double t, const double* y, const double* yp, double* r) {
@@ -248,7 +252,8 @@ ResidualStatus MultibodySystem::residual(double t, const double* y, const double
 }
 
 template <typename Sink>
-void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&& sink) const {
+void MultibodySystem::visit_jacobian(MultibodyWorkspace& w, double t, double cj, const double* y,
+                                     Sink&& sink) const {
   const int n = free_count_;
   // dF/dy + cj dF/dy' of the kinematic and inertial rows.
   for (int i = 0; i < n; ++i) {
@@ -267,10 +272,10 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
     const std::array<int, 12>& from = gather_map_[e];
     bool live = false;
     if (y != nullptr && !dormant_[e]) {
-      gather_coordinates(static_cast<int>(e), t, y, z);
+      gather_coordinates(w, static_cast<int>(e), t, y, z);
       live = !element.inert(z);
     }
-    if (y != nullptr) differentiated_[e] = live ? 1 : 0;
+    if (y != nullptr) w.differentiated[e] = live ? 1 : 0;
     if (live) {
       for (int j = 0; j < 12; ++j) {
         z_ad[j].value() = z[j];
@@ -292,13 +297,13 @@ void MultibodySystem::visit_jacobian(double t, double cj, const double* y, Sink&
 
 void MultibodySystem::jacobian(double t, double cj, const double* y, const double* /*yp*/,
                                std::vector<Eigen::Triplet<double>>& out) {
-  visit_jacobian(t, cj, y, [&](int r, int c, double v) { out.emplace_back(r, c, v); });
+  visit_jacobian(work_, t, cj, y, [&](int r, int c, double v) { out.emplace_back(r, c, v); });
 }
 
 bool MultibodySystem::jacobian_structure(std::vector<int>& rows, std::vector<int>& columns) {
   rows.clear();
   columns.clear();
-  visit_jacobian(0.0, 0.0, nullptr, [&](int r, int c, double) {
+  visit_jacobian(work_, 0.0, 0.0, nullptr, [&](int r, int c, double) {
     rows.push_back(r);
     columns.push_back(c);
   });
@@ -308,14 +313,14 @@ bool MultibodySystem::jacobian_structure(std::vector<int>& rows, std::vector<int
 void MultibodySystem::jacobian_values(double t, double cj, const double* y, const double* /*yp*/,
                                       double* values) {
   std::size_t k = 0;
-  visit_jacobian(t, cj, y, [&](int, int, double v) { values[k++] = v; });
+  visit_jacobian(work_, t, cj, y, [&](int, int, double v) { values[k++] = v; });
 }
 
 void MultibodySystem::jacobian_zero_runs(std::vector<std::pair<int, int>>& runs) const {
   runs.clear();
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const int begin = jacobian_offsets_[e], end = jacobian_offsets_[e + 1];
-    if (differentiated_[e] || begin == end) continue;
+    if (work_.differentiated[e] || begin == end) continue;
     if (!runs.empty() && runs.back().second == begin) {
       runs.back().second = end;
     } else {
@@ -327,7 +332,7 @@ void MultibodySystem::jacobian_zero_runs(std::vector<std::pair<int, int>>& runs)
 bool MultibodySystem::jacobian_cj_coefficients(double* coefficients) {
   // dF/dy' = [[I, 0], [0, M]]: the entries visit_jacobian writes as cj and cj m.
   std::size_t k = 0;
-  visit_jacobian(0.0, 1.0, nullptr,
+  visit_jacobian(work_, 0.0, 1.0, nullptr,
                  [&](int r, int c, double v) { coefficients[k++] = r == c ? v : 0.0; });
   return true;
 }
@@ -358,39 +363,39 @@ void MultibodySystem::list_watched() {
   }
 }
 
-bool MultibodySystem::rereference(std::size_t b, double angle) const {
+bool MultibodySystem::rereference(MultibodyWorkspace& w, std::size_t b, double angle) const {
   // Teeth turn at most about 1/64 rad in ten steps (a tooth on the crank at 2000 r/min),
   // so the library is called rarely.
-  if (std::abs(angle - reference_angle_[b]) <= planar::kTurnSeriesAngle) return false;
+  if (std::abs(angle - w.reference_angle[b]) <= planar::kTurnSeriesAngle) return false;
   // Beyond the series (or no reference yet: NaN): the library's value, the new reference.
-  reference_angle_[b] = angle;
-  reference_cos_[b] = std::cos(angle);
-  reference_sin_[b] = std::sin(angle);
+  w.reference_angle[b] = angle;
+  w.reference_cos[b] = std::cos(angle);
+  w.reference_sin[b] = std::sin(angle);
   return true;
 }
 
-void MultibodySystem::rotate_body(std::size_t b, double angle) const {
-  if (rereference(b, angle)) {
-    rotation_flat_[2 * b] = reference_cos_[b];
-    rotation_flat_[2 * b + 1] = reference_sin_[b];
+void MultibodySystem::rotate_body(MultibodyWorkspace& w, std::size_t b, double angle) const {
+  if (rereference(w, b, angle)) {
+    w.rotation_flat[2 * b] = w.reference_cos[b];
+    w.rotation_flat[2 * b + 1] = w.reference_sin[b];
     return;
   }
   const planar::Rotation<double> r =
-      planar::turned_by({reference_cos_[b], reference_sin_[b]}, angle - reference_angle_[b]);
-  rotation_flat_[2 * b] = r.c;
-  rotation_flat_[2 * b + 1] = r.s;
+      planar::turned_by({w.reference_cos[b], w.reference_sin[b]}, angle - w.reference_angle[b]);
+  w.rotation_flat[2 * b] = r.c;
+  w.rotation_flat[2 * b + 1] = r.s;
 }
 
-void MultibodySystem::rotate_bodies() const {
-  const std::size_t count = angles_.size();
+void MultibodySystem::rotate_bodies(MultibodyWorkspace& w) const {
+  const std::size_t count = w.angles.size();
   // New references where the series would not do, then the series for all (from a
   // reference just set, d = 0: its exact cosine and sine).
-  for (std::size_t b = 0; b < count; ++b) rereference(b, angles_[b]);
-  const double* angle = angles_.data();
-  const double* a0 = reference_angle_.data();
-  const double* c0 = reference_cos_.data();
-  const double* s0 = reference_sin_.data();
-  double* cs = rotation_flat_.data();
+  for (std::size_t b = 0; b < count; ++b) rereference(w, b, w.angles[b]);
+  const double* angle = w.angles.data();
+  const double* a0 = w.reference_angle.data();
+  const double* c0 = w.reference_cos.data();
+  const double* s0 = w.reference_sin.data();
+  double* cs = w.rotation_flat.data();
   for (std::size_t b = 0; b < count; ++b) {
     const planar::Rotation<double> r = planar::turned_by({c0[b], s0[b]}, angle[b] - a0[b]);
     cs[2 * b] = r.c;
@@ -403,14 +408,14 @@ void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, dou
   // Free pool slots (and the unused ends of blocks) hold a constant positive value.
   std::fill(g + fixed_roots_, g + root_total_, 1.0);
   // The rotation of each body of a watched element once.
-  update_prescribed(t);
+  update_prescribed(work_, t);
   for (const int b : watched_bodies_) {
     const int i = index_[3 * b + 2];
-    rotate_body(b, i >= 0 ? y[i] : prescribed_state_[6 * b + 2]);
+    rotate_body(work_, b, i >= 0 ? y[i] : work_.prescribed_state[6 * b + 2]);
   }
   for (const int e : watched_elements_) {
-    gather_coordinates(e, t, y, z);
-    rotations_of(static_cast<int>(e), z);
+    gather_coordinates(work_, e, t, y, z);
+    rotations_of(work_, static_cast<int>(e), z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }
 }
@@ -423,7 +428,7 @@ void MultibodySystem::roots_of(double t, const double* y, const double* /*yp*/,
     const int e = slot_owner_[slot];
     if (e < 0 || e == last) continue;
     last = e;
-    gather(e, t, y, z);
+    gather(work_, e, t, y, z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }
 }
@@ -438,7 +443,7 @@ void MultibodySystem::roots_after_event(double t, const double* y, const double*
     if (std::none_of(mine, mine + elements_[e]->root_count(), [](int f) { return f != 0; })) {
       continue;
     }
-    gather(e, t, y, z);
+    gather(work_, e, t, y, z);
     elements_[e]->roots(t, z, g + root_offset_[e]);
   }
 }
@@ -459,7 +464,7 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
     bool any = false;
     for (int i = 0; i < count; ++i) any |= mine[i] != 0;
     if (!any) continue;
-    gather(e, t, y, z);
+    gather(work_, e, t, y, z);
     changed |= elements_[e]->update_modes(t, mine, z);
     if (onset_listener_) {
       constexpr int kCapacity = 8;
@@ -486,7 +491,7 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
   double z[kElementInputs];
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     if (elements_[e]->root_count() == 0) continue;
-    gather(static_cast<int>(e), t, y, z);
+    gather(work_, static_cast<int>(e), t, y, z);
     elements_[e]->initialise_modes(t, z);
     dormant_[e] = elements_[e]->dormant();
   }
@@ -503,7 +508,7 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
   list_watched();
 }
 
-double MultibodySystem::kinetic_energy(double t, const double* y) const {
+double MultibodySystem::kinetic_energy(double t, const double* y) {
   double energy = 0.0;
   for (std::size_t b = 0; b < bodies_.size(); ++b) {
     double q[3], u[3];
@@ -514,18 +519,18 @@ double MultibodySystem::kinetic_energy(double t, const double* y) const {
   return energy;
 }
 
-double MultibodySystem::potential_energy(double t, const double* y) const {
+double MultibodySystem::potential_energy(double t, const double* y) {
   double energy = 0.0;
   double z[kElementInputs];
   // (A dormant element has no force and stores no energy: a contact out of touch.)
   for (const int e : awake_) {
-    gather(e, t, y, z);
+    gather(work_, e, t, y, z);
     energy += elements_[e]->potential_energy(z);
   }
   return energy;
 }
 
-std::vector<double> MultibodySystem::consistent_derivatives(double t, const double* y) const {
+std::vector<double> MultibodySystem::consistent_derivatives(double t, const double* y) {
   const int n = free_count_;
   std::vector<double> yp(2 * n);
   generalized_forces(t, y, yp.data() + n);
@@ -536,27 +541,28 @@ std::vector<double> MultibodySystem::consistent_derivatives(double t, const doub
   return yp;
 }
 
-void MultibodySystem::generalized_forces(double t, const double* y, double* f_total) const {
-  std::fill(force_sums_.begin(), force_sums_.end(), 0.0);
-  update_prescribed(t);
+void MultibodySystem::generalized_forces(double t, const double* y, double* f_total) {
+  MultibodyWorkspace& w = work_;
+  std::fill(w.force_sums.begin(), w.force_sums.end(), 0.0);
+  update_prescribed(w, t);
   const int n2 = 2 * free_count_;
-  std::copy(y, y + n2, flat_.begin());
-  std::copy(prescribed_state_.begin(), prescribed_state_.end(), flat_.begin() + n2);
+  std::copy(y, y + n2, w.flat.begin());
+  std::copy(w.prescribed_state.begin(), w.prescribed_state.end(), w.flat.begin() + n2);
   // Every body's rotation once (each tooth's joints and contacts share it).
-  for (std::size_t b = 0; b < angle_flat_.size(); ++b) angles_[b] = flat_[angle_flat_[b]];
-  rotate_bodies();
+  for (std::size_t b = 0; b < angle_flat_.size(); ++b) w.angles[b] = w.flat[angle_flat_[b]];
+  rotate_bodies(w);
   double z[kElementInputs];
   double f[6];
   for (const int e : awake_) {
     const std::array<int, 12>& from = flat_map_[e];
-    for (int j = 0; j < 12; ++j) z[j] = flat_[from[j]];
-    rotations_of(static_cast<int>(e), z);
+    for (int j = 0; j < 12; ++j) z[j] = w.flat[from[j]];
+    rotations_of(w, static_cast<int>(e), z);
     if (elements_[e]->inert(z)) continue;
     elements_[e]->forces(t, z, f);
     const std::array<int, 6>& to = force_map_[e];
-    for (int o = 0; o < 6; ++o) force_sums_[to[o]] += f[o];
+    for (int o = 0; o < 6; ++o) w.force_sums[to[o]] += f[o];
   }
-  std::copy(force_sums_.begin(), force_sums_.begin() + free_count_, f_total);
+  std::copy(w.force_sums.begin(), w.force_sums.begin() + free_count_, f_total);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -166,8 +166,34 @@ class ForceElementT : public ForceElement {
 /// spec's longest step (kMaxStepLimit), so that no step carries a contact unwatched.
 inline constexpr double kRootRefreshInterval = kMaxStepLimit;
 
+/// What a MultibodySystem's evaluations write as they go, kept apart from the system's
+/// constant data (as MuJoCo keeps mjData beside mjModel): the prescribed coordinates at the
+/// last time asked, generalized_forces' gathered inputs and force sums, each body's cosine
+/// and sine with the reference they were turned from, and which elements the last Jacobian
+/// differentiated. The system's const helpers write only a workspace passed to them.
+struct MultibodyWorkspace {
+  // The prescribed coordinates and rates at prescribed_time: 6 per body (q then u, zero
+  // where free) and a trailing 0.0 (the missing body b of an element).
+  std::vector<double> prescribed_state;
+  double prescribed_time = 0.0;
+  bool prescribed_valid = false;
+  // generalized_forces' inputs in one array, y (2 n) then prescribed_state, and its sums
+  // (n + 1: a last, discarded entry for forces on prescribed coordinates).
+  std::vector<double> flat;
+  std::vector<double> force_sums;
+  // The cosine and sine of each body's angle (then of 0, for a missing body b), and the
+  // reference each was turned from: the angle, cosine and sine the math library last gave
+  // (per body); angles: every body's angle for a pass over all of them.
+  std::vector<double> rotation_flat;
+  std::vector<double> reference_angle, reference_cos, reference_sin, angles;
+  // (elements) whether the last Jacobian with a state differentiated each element (a block
+  // not differentiated is zero).
+  std::vector<char> differentiated;
+};
+
 /// The assembled system. Bodies and elements are fixed after construction (frozen
-/// model); the state lives in the integrator's vectors.
+/// model); the state lives in the integrator's vectors, the evaluations' scratch in a
+/// MultibodyWorkspace, the modes in the elements and the watched roots' pool here.
 class MultibodySystem : public DaeSystem {
  public:
   MultibodySystem(std::vector<Body> bodies, std::vector<std::unique_ptr<ForceElement>> elements);
@@ -212,8 +238,8 @@ class MultibodySystem : public DaeSystem {
   /// The elements (for reading forces and modes in outputs).
   const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
   /// Gathers the element's inputs z (kElementInputs) for state y at time t.
-  void element_inputs(int element, double t, const double* y, double* z) const {
-    gather(element, t, y, z);
+  void element_inputs(int element, double t, const double* y, double* z) {
+    gather(work_, element, t, y, z);
   }
 
   /// Number of free coordinates n.
@@ -223,24 +249,27 @@ class MultibodySystem : public DaeSystem {
   const std::vector<Body>& bodies() const { return bodies_; }
 
   /// Coordinates and velocities of body b at time t for the state y (3 each).
-  void body_state(int body, double t, const double* y, double* q, double* u) const;
+  void body_state(int body, double t, const double* y, double* q, double* u);
 
   /// Kinetic energy of the free motion, J.
-  double kinetic_energy(double t, const double* y) const;
+  double kinetic_energy(double t, const double* y);
   /// Potential energy in the elements, J.
-  double potential_energy(double t, const double* y) const;
+  double potential_energy(double t, const double* y);
   /// Derivatives consistent with state y at time t: y' = [u ; M^-1 f(t, q, u)] (2 n),
   /// with the elements' current modes.
-  std::vector<double> consistent_derivatives(double t, const double* y) const;
+  std::vector<double> consistent_derivatives(double t, const double* y);
   /// The elements not dormant under the current modes, in order.
   const std::vector<int>& awake_elements() const { return awake_; }
   /// Total generalized force on every free coordinate (length n), for diagnostics.
-  void generalized_forces(double t, const double* y, double* f) const;
+  void generalized_forces(double t, const double* y, double* f);
 
  private:
-  void gather(int element, double t, const double* y, double* z) const;
+  // The helpers below are const: they read the system's constant data and write only the
+  // workspace w they are given (work_, from the non-const methods).
+  void gather(MultibodyWorkspace& w, int element, double t, const double* y, double* z) const;
   // The first 12 inputs only (for inert() and watch_roots(), which read no rotation).
-  void gather_coordinates(int element, double t, const double* y, double* z) const;
+  void gather_coordinates(MultibodyWorkspace& w, int element, double t, const double* y,
+                          double* z) const;
   RootChange refresh_roots(double t, const double* y, double horizon_s, bool check);
   // refresh_roots' work: (re)assigns pool blocks to the elements to watch.
   RootChange assign_roots(double t, const double* y, double horizon_s, bool check);
@@ -249,7 +278,8 @@ class MultibodySystem : public DaeSystem {
   // Visits the Jacobian entries in their fixed order: sink(row, column, value). With
   // y == nullptr only the structure is wanted (values 0).
   template <typename Sink>
-  void visit_jacobian(double t, double cj, const double* y, Sink&& sink) const;
+  void visit_jacobian(MultibodyWorkspace& w, double t, double cj, const double* y,
+                      Sink&& sink) const;
 
   std::vector<Body> bodies_;
   std::vector<std::unique_ptr<ForceElement>> elements_;
@@ -263,49 +293,40 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> slot_owner_;        // (root_count()) element of each slot, -1 free
   int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
   double root_refresh_interval_s_ = 0.0;
-  // Cache of the prescribed coordinates and rates at the last time asked: 6 per body
-  // (q then u, zero where free) and a trailing 0.0 (the missing body b of an element).
-  void update_prescribed(double t) const {
-    if (!prescribed_valid_ || t != prescribed_time_) evaluate_prescribed(t);
+  // The prescribed coordinates and rates at t into w (once per time asked).
+  void update_prescribed(MultibodyWorkspace& w, double t) const {
+    if (!w.prescribed_valid || t != w.prescribed_time) evaluate_prescribed(w, t);
   }
-  void evaluate_prescribed(double t) const;
+  void evaluate_prescribed(MultibodyWorkspace& w, double t) const;
   std::vector<int> prescribed_;  // 3 b + k of every prescribed coordinate
-  mutable std::vector<double> prescribed_state_;
-  mutable double prescribed_time_ = 0.0;
-  mutable bool prescribed_valid_ = false;
   // Where each element's 12 inputs come from: >= 0 an index into y, < 0 the entry
-  // -1 - value of prescribed_state_.
+  // -1 - value of the workspace's prescribed_state.
   std::vector<std::array<int, 12>> gather_map_;
-  // generalized_forces' inputs in one array, y (2 n) then prescribed_state_, and each
-  // element's inputs as places in it: a gather without a branch per input.
+  // Each element's inputs as places in the workspace's flat array (y, then the prescribed
+  // state): a gather without a branch per input.
   std::vector<std::array<int, 12>> flat_map_;
-  mutable std::vector<double> flat_;
   // Where each of an element's 6 forces adds in generalized_forces' sums: the free
   // coordinate, or n (a last, discarded entry) for a prescribed one or a missing body.
   std::vector<std::array<int, 6>> force_map_;
-  mutable std::vector<double> force_sums_;
   // The rotations of generalized_forces (every body) and roots (the watched elements'
-  // bodies): the cosine and sine of each body's angle (then of 0, for a missing body b);
-  // the place of each body's angle in flat_; each element's two bodies' places in them.
+  // bodies): the place of each body's angle in the flat array; each element's two bodies'
+  // places in the workspace's rotation_flat.
   std::vector<int> angle_flat_;
-  mutable std::vector<double> rotation_flat_;
   std::vector<std::array<int, 2>> rotation_map_;
-  // Body b's cosine and sine at `angle` into rotation_flat_, from the reference kept for
-  // it: the angle, cosine and sine the math library last gave (reference_angle_, _cos_,
-  // _sin_, per body), rotated by the difference's power series while that stays small.
-  void rotate_body(std::size_t b, double angle) const;
+  // Body b's cosine and sine at `angle` into w.rotation_flat, from the reference kept for
+  // it, rotated by the difference's power series while that stays small.
+  void rotate_body(MultibodyWorkspace& w, std::size_t b, double angle) const;
   // A new reference for body b at `angle` if the series would not reach it; true if so.
-  bool rereference(std::size_t b, double angle) const;
-  // The same for every body, at the angles in angles_ (per body).
-  void rotate_bodies() const;
-  mutable std::vector<double> reference_angle_, reference_cos_, reference_sin_, angles_;
-  // An element's z[12..15] from rotation_flat_ (filled for its bodies).
-  void rotations_of(int element, double* z) const {
+  bool rereference(MultibodyWorkspace& w, std::size_t b, double angle) const;
+  // The same for every body, at the angles in w.angles (per body).
+  void rotate_bodies(MultibodyWorkspace& w) const;
+  // An element's z[12..15] from w.rotation_flat (filled for its bodies).
+  void rotations_of(const MultibodyWorkspace& w, int element, double* z) const {
     const std::array<int, 2>& at = rotation_map_[element];
-    z[12] = rotation_flat_[at[0]];
-    z[13] = rotation_flat_[at[0] + 1];
-    z[14] = rotation_flat_[at[1]];
-    z[15] = rotation_flat_[at[1] + 1];
+    z[12] = w.rotation_flat[at[0]];
+    z[13] = w.rotation_flat[at[0] + 1];
+    z[14] = w.rotation_flat[at[1]];
+    z[15] = w.rotation_flat[at[1] + 1];
   }
   // Each element's block of the Jacobian: the forces (0..5) on free coordinates and the
   // inputs (0..11) that are free; visit_jacobian's order, rows outer.
@@ -315,10 +336,8 @@ class MultibodySystem : public DaeSystem {
     int row_count = 0, column_count = 0;
   };
   std::vector<JacobianBlock> jacobian_blocks_;
-  // Where each element's block starts in the entries (elements + 1), and whether the
-  // last Jacobian with a state differentiated it (a block not differentiated is zero).
+  // Where each element's block starts in the entries (elements + 1).
   std::vector<int> jacobian_offsets_;
-  mutable std::vector<char> differentiated_;
   // Each element's dormant(), kept where modes change (construction, initialise_modes,
   // handle_event): the force loops skip dormant elements without asking each of them;
   // the others in order (awake_), listed again when a flag changes.
@@ -328,6 +347,7 @@ class MultibodySystem : public DaeSystem {
   void list_awake();
   int free_count_ = 0;
   int root_total_ = 0;
+  MultibodyWorkspace work_;  // the evaluations' scratch
 };
 
 /// Isotropic zero-length spring-damper between a point of body a and a point of body b
