@@ -35,15 +35,15 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
                         e->body_b() < body_count,
                     "element body index out of range");
     if (e->root_count() > 0 && e->windowed_roots()) {
-      root_offset_.push_back(-1);  // a block of the pool while watched
-      block_size_ = std::max(block_size_, e->root_count());
+      pool_.offset.push_back(-1);  // a block of the pool while watched
+      pool_.block_size = std::max(pool_.block_size, e->root_count());
     } else {
-      root_offset_.push_back(fixed_roots_);
-      fixed_roots_ += e->root_count();
+      pool_.offset.push_back(pool_.fixed);
+      pool_.fixed += e->root_count();
     }
   }
-  root_total_ = fixed_roots_;
-  if (block_size_ > 0) root_refresh_interval_s_ = kRootRefreshInterval;
+  pool_.total = pool_.fixed;
+  if (pool_.block_size > 0) root_refresh_interval_s_ = kRootRefreshInterval;
   list_watched();
   // Each element's inputs: a free coordinate's place in y, or a prescribed one's in the
   // cache (a missing body b reads the cache's trailing zero).
@@ -126,14 +126,14 @@ MultibodySystem::MultibodySystem(std::vector<Body> bodies,
 }
 
 void MultibodySystem::watch_all_roots() {
-  fixed_roots_ = 0;
+  pool_.fixed = 0;
   for (std::size_t e = 0; e < elements_.size(); ++e) {
-    root_offset_[e] = fixed_roots_;
-    fixed_roots_ += elements_[e]->root_count();
+    pool_.offset[e] = pool_.fixed;
+    pool_.fixed += elements_[e]->root_count();
   }
-  root_total_ = fixed_roots_;
-  block_size_ = watched_ = 0;
-  free_blocks_.clear();
+  pool_.total = pool_.fixed;
+  pool_.block_size = pool_.watched = 0;
+  pool_.free_blocks.clear();
   root_refresh_interval_s_ = 0.0;
   list_watched();
 }
@@ -145,7 +145,7 @@ MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const doubl
 
 MultibodySystem::RootChange MultibodySystem::refresh_roots(double t, const double* y,
                                                            double horizon_s, bool check) {
-  if (block_size_ == 0) return RootChange::kNone;
+  if (pool_.block_size == 0) return RootChange::kNone;
   const RootChange change = assign_roots(t, y, horizon_s, check);
   if (change != RootChange::kNone) list_watched();
   return change;
@@ -162,30 +162,30 @@ MultibodySystem::RootChange MultibodySystem::assign_roots(double t, const double
     if (element.root_count() == 0 || !element.windowed_roots()) continue;
     gather_coordinates(work_, static_cast<int>(e), t, y, z);
     const bool watch = element.watch_roots(z, horizon_s);
-    if (watch && root_offset_[e] < 0) wanted.push_back(static_cast<int>(e));
-    if (!watch && root_offset_[e] >= 0) {
-      free_blocks_.push_back(root_offset_[e]);
-      root_offset_[e] = -1;
-      --watched_;
+    if (watch && pool_.offset[e] < 0) wanted.push_back(static_cast<int>(e));
+    if (!watch && pool_.offset[e] >= 0) {
+      pool_.free_blocks.push_back(pool_.offset[e]);
+      pool_.offset[e] = -1;
+      --pool_.watched;
       reassigned = true;
     }
   }
   RootChange change = reassigned ? RootChange::kReassigned : RootChange::kNone;
-  if (wanted.size() > free_blocks_.size()) {
+  if (wanted.size() > pool_.free_blocks.size()) {
     // Grow the pool by half as much again as is watched now (blocks keep their places).
-    const int blocks = (root_total_ - fixed_roots_) / block_size_;
-    const int needed = watched_ + static_cast<int>(wanted.size());
+    const int blocks = (pool_.total - pool_.fixed) / pool_.block_size;
+    const int needed = pool_.watched + static_cast<int>(wanted.size());
     const int grown = std::max(blocks + 8, needed + needed / 2 + 8);
     for (int b = grown - 1; b >= blocks; --b)
-      free_blocks_.push_back(fixed_roots_ + b * block_size_);
-    root_total_ = fixed_roots_ + grown * block_size_;
+      pool_.free_blocks.push_back(pool_.fixed + b * pool_.block_size);
+    pool_.total = pool_.fixed + grown * pool_.block_size;
     change = RootChange::kResized;
   }
-  std::vector<double> g(block_size_);
+  std::vector<double> g(pool_.block_size);
   for (int e : wanted) {
-    root_offset_[e] = free_blocks_.back();
-    free_blocks_.pop_back();
-    ++watched_;
+    pool_.offset[e] = pool_.free_blocks.back();
+    pool_.free_blocks.pop_back();
+    ++pool_.watched;
     if (change == RootChange::kNone) change = RootChange::kReassigned;
     if (!check) continue;
     // A newly watched element must not have crossed a root unseen.
@@ -346,18 +346,18 @@ void MultibodySystem::differential_ids(double* id) const {
 }
 
 void MultibodySystem::list_watched() {
-  watched_elements_.clear();
-  watched_bodies_.clear();
-  slot_owner_.assign(root_total_, -1);
+  pool_.elements.clear();
+  pool_.bodies.clear();
+  pool_.slot_owner.assign(pool_.total, -1);
   std::vector<char> listed(bodies_.size(), 0);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (elements_[e]->root_count() > 0 && root_offset_[e] >= 0) {
-      watched_elements_.push_back(static_cast<int>(e));
+    if (elements_[e]->root_count() > 0 && pool_.offset[e] >= 0) {
+      pool_.elements.push_back(static_cast<int>(e));
       for (const int b : {elements_[e]->body_a(), elements_[e]->body_b()}) {
-        if (b >= 0 && !listed[b]) watched_bodies_.push_back(b);
+        if (b >= 0 && !listed[b]) pool_.bodies.push_back(b);
         if (b >= 0) listed[b] = 1;
       }
-      std::fill_n(slot_owner_.begin() + root_offset_[e], elements_[e]->root_count(),
+      std::fill_n(pool_.slot_owner.begin() + pool_.offset[e], elements_[e]->root_count(),
                   static_cast<int>(e));
     }
   }
@@ -406,17 +406,17 @@ void MultibodySystem::rotate_bodies(MultibodyWorkspace& w) const {
 void MultibodySystem::roots(double t, const double* y, const double* /*yp*/, double* g) {
   double z[kElementInputs];
   // Free pool slots (and the unused ends of blocks) hold a constant positive value.
-  std::fill(g + fixed_roots_, g + root_total_, 1.0);
+  std::fill(g + pool_.fixed, g + pool_.total, 1.0);
   // The rotation of each body of a watched element once.
   update_prescribed(work_, t);
-  for (const int b : watched_bodies_) {
+  for (const int b : pool_.bodies) {
     const int i = index_[3 * b + 2];
     rotate_body(work_, b, i >= 0 ? y[i] : work_.prescribed_state[6 * b + 2]);
   }
-  for (const int e : watched_elements_) {
+  for (const int e : pool_.elements) {
     gather_coordinates(work_, e, t, y, z);
     rotations_of(work_, static_cast<int>(e), z);
-    elements_[e]->roots(t, z, g + root_offset_[e]);
+    elements_[e]->roots(t, z, g + pool_.offset[e]);
   }
 }
 
@@ -425,11 +425,11 @@ void MultibodySystem::roots_of(double t, const double* y, const double* /*yp*/,
   double z[kElementInputs];
   int last = -1;  // an element's slots are adjacent: evaluate it once for all of them
   for (const int slot : slots) {
-    const int e = slot_owner_[slot];
+    const int e = pool_.slot_owner[slot];
     if (e < 0 || e == last) continue;
     last = e;
     gather(work_, e, t, y, z);
-    elements_[e]->roots(t, z, g + root_offset_[e]);
+    elements_[e]->roots(t, z, g + pool_.offset[e]);
   }
 }
 
@@ -438,19 +438,19 @@ void MultibodySystem::roots_after_event(double t, const double* y, const double*
   // An event changes the modes of the elements with a root found only (handle_event), and
   // an element's roots depend on its own modes alone.
   double z[kElementInputs];
-  for (const int e : watched_elements_) {
-    const int* mine = found + root_offset_[e];
+  for (const int e : pool_.elements) {
+    const int* mine = found + pool_.offset[e];
     if (std::none_of(mine, mine + elements_[e]->root_count(), [](int f) { return f != 0; })) {
       continue;
     }
     gather(work_, e, t, y, z);
-    elements_[e]->roots(t, z, g + root_offset_[e]);
+    elements_[e]->roots(t, z, g + pool_.offset[e]);
   }
 }
 
 void MultibodySystem::root_directions(int* direction) const {
-  std::fill(direction + fixed_roots_, direction + root_total_, 0);
-  for (const int e : watched_elements_) elements_[e]->root_directions(direction + root_offset_[e]);
+  std::fill(direction + pool_.fixed, direction + pool_.total, 0);
+  for (const int e : pool_.elements) elements_[e]->root_directions(direction + pool_.offset[e]);
 }
 
 bool MultibodySystem::handle_event(double t, const int* found, double* y, double* /*yp*/) {
@@ -458,9 +458,9 @@ bool MultibodySystem::handle_event(double t, const int* found, double* y, double
   // restarts IDA on the new (smooth) force law.
   bool changed = false, flags_changed = false;
   double z[kElementInputs];
-  for (const int e : watched_elements_) {
+  for (const int e : pool_.elements) {
     const int count = elements_[e]->root_count();
-    const int* mine = found + root_offset_[e];
+    const int* mine = found + pool_.offset[e];
     bool any = false;
     for (int i = 0; i < count; ++i) any |= mine[i] != 0;
     if (!any) continue;
@@ -496,14 +496,14 @@ void MultibodySystem::initialise_modes(double t, const double* y) {
     dormant_[e] = elements_[e]->dormant();
   }
   list_awake();
-  if (block_size_ == 0) return;  // every root watched all the time
+  if (pool_.block_size == 0) return;  // every root watched all the time
   // Watch afresh: the roots of the elements near their partners now.
   for (std::size_t e = 0; e < elements_.size(); ++e) {
-    if (elements_[e]->root_count() > 0 && elements_[e]->windowed_roots()) root_offset_[e] = -1;
+    if (elements_[e]->root_count() > 0 && elements_[e]->windowed_roots()) pool_.offset[e] = -1;
   }
-  free_blocks_.clear();
-  watched_ = 0;
-  root_total_ = fixed_roots_;
+  pool_.free_blocks.clear();
+  pool_.watched = 0;
+  pool_.total = pool_.fixed;
   assign_roots(t, y, 0.0, false);
   list_watched();
 }

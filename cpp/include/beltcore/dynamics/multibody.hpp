@@ -209,7 +209,7 @@ class MultibodySystem : public DaeSystem {
   void jacobian_zero_runs(std::vector<std::pair<int, int>>& runs) const override;
   bool jacobian_cj_coefficients(double* coefficients) override;
   void differential_ids(double* id) const override;
-  int root_count() const override { return root_total_; }
+  int root_count() const override { return pool_.total; }
   void roots(double t, const double* y, const double* yp, double* g) override;
   void roots_of(double t, const double* y, const double* yp, const std::vector<int>& slots,
                 double* g) override;
@@ -223,7 +223,7 @@ class MultibodySystem : public DaeSystem {
   /// element taking a block of it while watched); grows the pool when it is full.
   RootChange refresh_roots(double t, const double* y, double horizon_s) override;
   /// Watched windowed elements, for diagnostics.
-  int watched_count() const { return watched_; }
+  int watched_count() const { return pool_.watched; }
   /// Watches every root all the time (no pool, no refreshes): the reference the
   /// windowed roots must reproduce.
   void watch_all_roots();
@@ -273,7 +273,7 @@ class MultibodySystem : public DaeSystem {
   RootChange refresh_roots(double t, const double* y, double horizon_s, bool check);
   // refresh_roots' work: (re)assigns pool blocks to the elements to watch.
   RootChange assign_roots(double t, const double* y, double horizon_s, bool check);
-  // Lists the elements whose roots are watched now (after any change of root_offset_).
+  // Lists the elements whose roots are watched now (after any change of pool_.offset).
   void list_watched();
   // Visits the Jacobian entries in their fixed order: sink(row, column, value). With
   // y == nullptr only the structure is wanted (values 0).
@@ -285,13 +285,21 @@ class MultibodySystem : public DaeSystem {
   std::vector<std::unique_ptr<ForceElement>> elements_;
   std::vector<int> index_;    // (3 x bodies) free index or -1
   std::vector<double> mass_;  // (n) mass or inertia of each free coordinate
-  // Roots: fixed elements' slots first, then the pool of blocks for windowed elements.
-  std::vector<int> root_offset_;       // (elements) first root of each element, -1 unwatched
-  std::vector<int> free_blocks_;       // offsets of the pool's free blocks
-  std::vector<int> watched_elements_;  // elements with roots in slots now, in order
-  std::vector<int> watched_bodies_;    // their bodies, each once
-  std::vector<int> slot_owner_;        // (root_count()) element of each slot, -1 free
-  int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
+  // The roots' slots: the fixed elements' first, then a pool of blocks that the windowed
+  // elements take while watched (refresh_roots). Unlike the constant data above, it
+  // changes during a run, with the elements' modes.
+  struct RootPool {
+    std::vector<int> offset;       // (elements) first root of each element, -1 unwatched
+    std::vector<int> free_blocks;  // offsets of the pool's free blocks
+    std::vector<int> elements;     // elements with roots in slots now, in order
+    std::vector<int> bodies;       // their bodies, each once
+    std::vector<int> slot_owner;   // (total) element of each slot, -1 free
+    int fixed = 0;                 // slots of the fixed elements
+    int block_size = 0;            // slots of a block (0: no windowed element)
+    int watched = 0;               // windowed elements watched now
+    int total = 0;                 // slots in all: root_count()
+  };
+  RootPool pool_;
   double root_refresh_interval_s_ = 0.0;
   // The prescribed coordinates and rates at t into w (once per time asked).
   void update_prescribed(MultibodyWorkspace& w, double t) const {
@@ -346,7 +354,6 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> awake_;
   void list_awake();
   int free_count_ = 0;
-  int root_total_ = 0;
   MultibodyWorkspace work_;  // the evaluations' scratch
 };
 
