@@ -41,7 +41,8 @@ beltcore_module(integrator
        SUNDIALS::nvecserial)
 
 beltcore_module(dynamics
-  SOURCES src/dynamics/multibody.cpp src/dynamics/tooth_contact.cpp
+  SOURCES src/dynamics/multibody.cpp src/dynamics/force_elements.cpp
+          src/dynamics/tooth_contact.cpp
   DEPS beltcore_integrator beltcore_spec)
 
 beltcore_module(model

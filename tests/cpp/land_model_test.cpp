@@ -7,6 +7,7 @@
 #include <complex>
 #include <string>
 
+#include "beltcore/dynamics/force_elements.hpp"
 #include "beltcore/march/simulate.hpp"
 #include "beltcore/model/belt_model.hpp"
 #include "beltcore/sampling/span_probes.hpp"

@@ -1,6 +1,7 @@
 // Planar multibody DAE: Jacobian against finite differences of the residual, and a
 // pinned chain of rigid links against its closed-form transverse modes and energy.
 #include "beltcore/dynamics/multibody.hpp"
+#include "beltcore/dynamics/force_elements.hpp"
 
 #include <gtest/gtest.h>
 

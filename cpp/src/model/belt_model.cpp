@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "beltcore/common/error.hpp"
+#include "beltcore/dynamics/force_elements.hpp"
 #include "beltcore/dynamics/planar.hpp"
 #include "beltcore/geometry/tooth_section.hpp"
 #include "beltcore/integrator/chain_factor.hpp"
