@@ -148,23 +148,6 @@ py::list contact_parameters() {
   return out;
 }
 
-py::dict stats_dict(const beltcore::IntegratorStats& s) {
-  py::dict d;
-  d["steps"] = s.steps;
-  d["residual_evaluations"] = s.residual_evaluations;
-  d["jacobian_evaluations"] = s.jacobian_evaluations;
-  d["jacobian_reuses"] = s.jacobian_reuses;
-  d["chain_factorisations"] = s.chain_factorisations;
-  d["error_test_failures"] = s.error_test_failures;
-  d["nonlinear_convergence_failures"] = s.nonlinear_convergence_failures;
-  d["nonlinear_iterations"] = s.nonlinear_iterations;
-  d["events"] = s.events;
-  d["reinitialisations"] = s.reinitialisations;
-  d["last_step_s"] = s.last_step_s;
-  d["wall_s"] = s.wall_s;
-  return d;
-}
-
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -189,6 +172,9 @@ PYBIND11_MODULE(_core, m) {
   py::tuple points(beltcore::kContactPointNames.size());
   for (std::size_t i = 0; i < points.size(); ++i) points[i] = beltcore::kContactPointNames[i];
   m.attr("CONTACT_POINTS") = points;  // the onset record's point names, in the engine's order
+  py::tuple kinds(beltcore::kContactKindNames.size());
+  for (std::size_t i = 0; i < kinds.size(); ++i) kinds[i] = beltcore::kContactKindNames[i];
+  m.attr("CONTACT_KINDS") = kinds;  // contact_force_n's kinds (its last axis), in order
 
   // The spec's bounds (model_spec.hpp), SI, for the configuration's own in the user's units.
   py::dict limits;
@@ -300,11 +286,9 @@ PYBIND11_MODULE(_core, m) {
               },
               set.member);
         }
-        py::dict stats = stats_dict(r.stats);
-        stats["static_relaxation_iterations"] = r.static_relaxation_iterations;
-        stats["static_relaxation_residual"] = r.static_relaxation_residual;
-        stats["static_relaxation_converged"] = r.static_relaxation_converged;
-        stats["preload_steps"] = r.preload_steps;
+        py::dict stats;
+        beltcore::visit_solver_statistics(
+            r, [&](const char* name, auto value) { stats[name] = value; });
         d["stats"] = stats;
         d["settle_s"] = r.settle_s;
         d["static_tension_n"] = model->static_tension_n;

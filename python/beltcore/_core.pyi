@@ -13,6 +13,7 @@ class InputError(ValueError):
 class IntegrationError(RuntimeError): ...
 
 CONTACT_POINTS: tuple[str, ...]
+CONTACT_KINDS: tuple[str, ...]
 SPEC_LIMITS: dict[str, float]
 
 def build_info() -> dict[str, str]: ...

@@ -34,8 +34,9 @@ from beltcore.files import atomic_path
 DATASETS = tuple(_core.result_datasets())
 ARRAYS = tuple(d["name"] for d in DATASETS if d["kind"] == "result" and not d["optional"])
 OPTIONAL_ARRAYS = tuple(d["name"] for d in DATASETS if d["kind"] == "result" and d["optional"])
-CONTACT_KINDS = ("flank", "tip", "land", "back")
-# The onset record's contact points' names, the engine's (ContactPoint).
+# contact_force_n's kinds (its last axis) and the onset record's contact points' names, the
+# engine's (ContactOutput, ContactPoint).
+CONTACT_KINDS = _core.CONTACT_KINDS
 ONSET_POINTS = _core.CONTACT_POINTS
 SPAN_ARRAYS = tuple(d["name"] for d in DATASETS if d["kind"] == "span")
 COMPLEX_SPAN_ARRAYS = tuple(

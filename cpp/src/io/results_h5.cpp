@@ -93,6 +93,14 @@ void double_attribute(hid_t file, const char* name, double value) {
   H5Sclose(space);
 }
 
+// Names joined by commas, as the attributes list them.
+template <std::size_t N>
+std::string comma_separated(const std::array<const char*, N>& names) {
+  std::string text;
+  for (const char* name : names) text += (text.empty() ? "" : ",") + std::string(name);
+  return text;
+}
+
 // A span's member as written: a point's or vector's two components, a real array, or
 // complex values with a trailing axis of two (real, imaginary), as the Python writer does.
 std::vector<double> span_values(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
@@ -139,24 +147,8 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
                       const std::vector<std::string>& pulley_names, const std::string& spec_json,
                       const std::string& config_toml, double static_tension_n) {
   const std::string tmp = path + ".tmp";
-  const IntegratorStats& s = r.stats;
-  const nlohmann::json solver = {
-      {"steps", s.steps},
-      {"residual_evaluations", s.residual_evaluations},
-      {"jacobian_evaluations", s.jacobian_evaluations},
-      {"jacobian_reuses", s.jacobian_reuses},
-      {"chain_factorisations", s.chain_factorisations},
-      {"error_test_failures", s.error_test_failures},
-      {"nonlinear_convergence_failures", s.nonlinear_convergence_failures},
-      {"nonlinear_iterations", s.nonlinear_iterations},
-      {"events", s.events},
-      {"reinitialisations", s.reinitialisations},
-      {"last_step_s", s.last_step_s},
-      {"wall_s", s.wall_s},
-      {"static_relaxation_iterations", r.static_relaxation_iterations},
-      {"static_relaxation_residual", r.static_relaxation_residual},
-      {"static_relaxation_converged", r.static_relaxation_converged},
-      {"preload_steps", r.preload_steps}};
+  nlohmann::json solver = nlohmann::json::object();
+  visit_solver_statistics(r, [&](const char* name, auto value) { solver[name] = value; });
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not prints
   const hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file < 0) throw std::runtime_error("cannot create " + tmp);
@@ -172,11 +164,8 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
     double_attribute(file, "settle_s", r.settle_s);
     double_attribute(file, "static_tension_n", static_tension_n);
     string_attribute(file, "beltcore_version", build_info().beltcore_version);
-    string_attribute(file, "contact_kinds", "flank,tip,land,back");
-    std::string points;
-    for (const char* name : kContactPointNames)
-      points += (points.empty() ? "" : ",") + std::string(name);
-    string_attribute(file, "onset_points", points);
+    string_attribute(file, "contact_kinds", comma_separated(kContactKindNames));
+    string_attribute(file, "onset_points", comma_separated(kContactPointNames));
     write_spans(file, spans, sizes, analysis_frequencies_hz, pulley_names);
   } catch (...) {
     H5Fclose(file);

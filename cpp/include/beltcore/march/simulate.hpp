@@ -3,6 +3,7 @@
 /// an exact uniform grid after the settling revolutions. Arrays are row-major with the shapes given
 /// (samples first).
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -14,6 +15,9 @@ namespace beltcore {
 
 /// Contact kinds reported per tooth.
 enum ContactOutput { kFlank = 0, kTip = 1, kLand = 2, kBack = 3, kContactKinds = 4 };
+/// Their names in outputs (the results file's attribute contact_kinds), in the enum's order.
+inline constexpr std::array<const char*, kContactKinds> kContactKindNames = {"flank", "tip", "land",
+                                                                             "back"};
 
 /// Sampled results (SI).
 struct SimulationResult {

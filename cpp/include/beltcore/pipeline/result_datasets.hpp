@@ -151,6 +151,30 @@ inline const std::array<SpanDataset, 9> kSpanDatasets{{
      "complex amplitude of the velocity, likewise", &SpanProbes::velocity_amplitude_m_per_s},
 }};
 
+/// Calls visit(name, value) for each of a run's solver statistics, in order: the
+/// integrator's (IntegratorStats), then the static stage's (SimulationResult). The results
+/// file's attribute solver_json and beltcore._core.simulate's "stats" hold them.
+template <typename Visit>
+void visit_solver_statistics(const SimulationResult& r, Visit&& visit) {
+  const IntegratorStats& s = r.stats;
+  visit("steps", s.steps);
+  visit("residual_evaluations", s.residual_evaluations);
+  visit("jacobian_evaluations", s.jacobian_evaluations);
+  visit("jacobian_reuses", s.jacobian_reuses);
+  visit("chain_factorisations", s.chain_factorisations);
+  visit("error_test_failures", s.error_test_failures);
+  visit("nonlinear_convergence_failures", s.nonlinear_convergence_failures);
+  visit("nonlinear_iterations", s.nonlinear_iterations);
+  visit("events", s.events);
+  visit("reinitialisations", s.reinitialisations);
+  visit("last_step_s", s.last_step_s);
+  visit("wall_s", s.wall_s);
+  visit("static_relaxation_iterations", r.static_relaxation_iterations);
+  visit("static_relaxation_residual", r.static_relaxation_residual);
+  visit("static_relaxation_converged", r.static_relaxation_converged);
+  visit("preload_steps", r.preload_steps);
+}
+
 /// The lengths of a run's axes.
 struct ResultSizes {
   std::size_t samples = 0, teeth = 0, pulleys = 0, onsets = 0, frequencies = 0, probes = 0;
