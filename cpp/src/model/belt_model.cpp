@@ -515,160 +515,221 @@ void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>&
   }
 }
 
-std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
-  auto model = std::make_unique<BeltModel>();
-  BeltModel& m = *model;
-  m.spec = spec;
-  m.layout = analyze_layout(spec);
-  const BeltSpec& belt = spec.belt;
-  m.teeth = belt.teeth;
-  m.pulleys = static_cast<int>(spec.pulleys.size());
-  m.driver = m.layout.driver;
-  const int N = m.teeth, P = m.pulleys;
+namespace {
 
-  // The chain's links: their sections and contact geometry (the paper's: the element).
-  const bool land = belt.model == BeltModelKind::kLand;
-  m.links = link_sections(belt);
-  m.links_per_pitch = static_cast<int>(m.links.size());
-  const int L = m.links_per_pitch;
-  m.link_geometry = link_geometries(belt);
-  m.element = m.link_geometry[0];
+// One assembly (assemble()): the spec, the model being filled in, and what its steps share
+// (the chain's sizes, each pulley's meshing teeth, the chain's chords and the pulleys'
+// contact geometry at the last placement, the static state). assemble() calls the steps in
+// order: the constructor (the layout stage, the links, the pulleys' senses), static_stage
+// (the chain placed on the path and relaxed at the preload, the adjuster moved to it) and
+// dynamic_system (the system with its loads, from the static state, the belt moving).
+class Assembly {
+ public:
+  Assembly(const ModelSpec& spec, BeltModel& m)
+      : spec_(spec), belt_(spec.belt), m_(m), land_(spec.belt.model == BeltModelKind::kLand) {
+    m.spec = spec;
+    m.layout = analyze_layout(spec);
+    m.teeth = belt_.teeth;
+    m.pulleys = static_cast<int>(spec.pulleys.size());
+    m.driver = m.layout.driver;
+    N_ = m.teeth;
+    P_ = m.pulleys;
+    // The chain's links: their sections and contact geometry (the paper's: the element).
+    m.links = link_sections(belt_);
+    m.links_per_pitch = static_cast<int>(m.links.size());
+    L_ = m.links_per_pitch;
+    NL_ = N_ * L_;
+    m.link_geometry = link_geometries(belt_);
+    m.element = m.link_geometry[0];
+    // The pulleys' centres from the layout, their senses and meshing teeth.
+    for (const PulleyLayout& p : m.layout.pulleys) centers_.push_back(p.center_m);
+    mesh_teeth_.assign(P_, 0);
+    for (int j = 0; j < P_; ++j) {
+      const PulleySpec& p = spec.pulleys[j];
+      m.pulley_sense.push_back(p.side == PulleySide::kTeeth ? 1 : -1);
+      if (p.toothed() && p.side == PulleySide::kTeeth) mesh_teeth_[j] = p.teeth;
+    }
+    const PulleySpec& drv = spec.pulleys[m.driver];
+    m.driver_speed_rad_per_s = *drv.drive_speed_rad_per_s;
+  }
 
   // Chain placement on the solved path, consistent with the contact geometry: the chord
-  // carries the static tension, each fulcrum circle sits where its contacts carry it.
-  std::vector<Eigen::Vector2d> centers;
-  for (const PulleyLayout& p : m.layout.pulleys) centers.push_back(p.center_m);
-  std::vector<int> mesh_teeth(P, 0);
-  for (int j = 0; j < P; ++j) {
-    const PulleySpec& p = spec.pulleys[j];
-    m.pulley_sense.push_back(p.side == PulleySide::kTeeth ? 1 : -1);
-    if (p.toothed() && p.side == PulleySide::kTeeth) mesh_teeth[j] = p.teeth;
+  // carries the static tension, each fulcrum circle sits where its contacts carry it; then
+  // the static equilibrium at the preload, by the adjuster or at the fixed centres.
+  void static_stage() {
+    centers_now_ = centers_;
+    if (m_.layout.adjustment) {
+      adjust_preload();
+    } else {
+      // Fixed centres: the tension closes the polygon, then the chain relaxes.
+      double tension = m_.layout.preload_tension_n;
+      auto closure = [&](double t) { return closure_of(chain_circles(centers_, t)); };
+      tension = secant_root(closure, tension, tension + 1.0, 1e-13);
+      m_.static_tension_n = static_tension(centers_now_, tension);
+    }
+    m_.centers_m = centers_now_;
   }
-  const PulleySpec& drv = spec.pulleys[m.driver];
-  m.driver_speed_rad_per_s = *drv.drive_speed_rad_per_s;
-  std::vector<PulleyContactGeometry> geometry;
-  Chords chords;                         // the paper's chain
-  std::vector<double> pitch_chords;      // the land-resolved belt's links, one pitch
-  const ContactLaw& law = spec.contact;  // the force laws, the groove geometry apart
 
+  // The dynamic system, started from the static equilibrium with the belt moving at the
+  // fulcrums' speed along the spans: one chord per tooth passing a toothed driver, else R w.
+  void dynamic_system() {
+    const double chord = m_.placement.chords.span;
+    m_.chain_speed_m_per_s =
+        mesh_teeth_[m_.driver] > 0
+            ? m_.driver_speed_rad_per_s * mesh_teeth_[m_.driver] * chord / (2.0 * M_PI)
+            : m_.driver_speed_rad_per_s * m_.placement.circles[m_.driver].radius;
+    m_.system = build_system(centers_now_, true);
+    MultibodySystem& sys = *m_.system;
+    const int n = sys.free_count();
+    m_.y0 = placed_state(sys, m_.chain_speed_m_per_s);
+    for (int i = 0; i < n; ++i) m_.y0[i] = static_y_[i];
+    sys.initialise_modes(0.0, m_.y0.data());
+    m_.yp0 = sys.consistent_derivatives(0.0, m_.y0.data());
+  }
+
+ private:
   // The chain's circles, chords and the pulleys' contact geometry for pulley centres and a
-  // tension; the closure error of the chain on those circles.
-  auto chain_circles = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
-    return land ? land_chain_geometry(spec, m.layout, at, tension, &pitch_chords, &geometry)
-                : chain_geometry(spec, m.layout, at, tension, &chords, &geometry);
-  };
-  auto closure_of = [&](const std::vector<PathCircle>& circles) {
-    return land ? link_closure_error(circles, pitch_chords, N) : closure_error(circles, chords, N);
-  };
-  const int NL = N * L;
+  // tension.
+  std::vector<PathCircle> chain_circles(const std::vector<Eigen::Vector2d>& at, double tension) {
+    return land_ ? land_chain_geometry(spec_, m_.layout, at, tension, &pitch_chords_, &geometry_)
+                 : chain_geometry(spec_, m_.layout, at, tension, &chords_, &geometry_);
+  }
+  // The closure error of the chain on those circles.
+  double closure_of(const std::vector<PathCircle>& circles) const {
+    return land_ ? link_closure_error(circles, pitch_chords_, N_)
+                 : closure_error(circles, chords_, N_);
+  }
+
   // Polygon placement for pulley centres and a tension; sets the pulley phases so that a
   // groove of each meshing pulley faces a tooth on it.
-  auto place = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
+  void place(const std::vector<Eigen::Vector2d>& at, double tension) {
     const auto circles = chain_circles(at, tension);
-    m.placement = land ? place_links(circles, pitch_chords, N) : place_chain(circles, chords, N);
-    m.pulley_phase_rad.assign(P, 0.0);
-    for (int j = 0; j < P; ++j) {
-      if (mesh_teeth[j] == 0) continue;
-      // The stretched elements subtend a little more than a groove each: the grooves face
-      // the wrapped elements' middles on average, so that the drift is shared out from
-      // the middle of the wrap towards both ends.
-      const double groove = 2.0 * M_PI / mesh_teeth[j];
-      const double rf = m.placement.circles[j].radius;
-      bool first = true;
-      double reference = 0.0, offset = 0.0;
-      int wrapped = 0;
-      for (int i = 0; i < N; ++i) {
-        const Eigen::Vector2d fa = m.placement.fulcrums[i * L];
-        const Eigen::Vector2d fb = m.placement.fulcrums[(i * L + 1) % NL];
-        if (std::abs((fa - at[j]).norm() - rf) > 1e-9 ||
-            std::abs((fb - at[j]).norm() - rf) > 1e-9) {
-          continue;
-        }
-        const Eigen::Vector2d mid = 0.5 * (fa + fb) - at[j];
-        const double angle = std::atan2(mid.y(), mid.x());
-        if (first) reference = angle, first = false;
-        offset += std::remainder(angle - reference, groove);
-        ++wrapped;
-      }
-      if (wrapped > 0) m.pulley_phase_rad[j] = reference + offset / wrapped;
+    m_.placement =
+        land_ ? place_links(circles, pitch_chords_, N_) : place_chain(circles, chords_, N_);
+    m_.pulley_phase_rad.assign(P_, 0.0);
+    for (int j = 0; j < P_; ++j) {
+      if (mesh_teeth_[j] > 0) m_.pulley_phase_rad[j] = groove_phase(j, at[j]);
     }
-  };
+  }
+
+  // The phase of meshing pulley j (centre at) that faces its grooves to the wrapped
+  // elements. The stretched elements subtend a little more than a groove each: the grooves
+  // face the wrapped elements' middles on average, so that the drift is shared out from
+  // the middle of the wrap towards both ends.
+  double groove_phase(int j, const Eigen::Vector2d& at) const {
+    const double groove = 2.0 * M_PI / mesh_teeth_[j];
+    const double rf = m_.placement.circles[j].radius;
+    bool first = true;
+    double reference = 0.0, offset = 0.0;
+    int wrapped = 0;
+    for (int i = 0; i < N_; ++i) {
+      const Eigen::Vector2d fa = m_.placement.fulcrums[i * L_];
+      const Eigen::Vector2d fb = m_.placement.fulcrums[(i * L_ + 1) % NL_];
+      if (std::abs((fa - at).norm() - rf) > 1e-9 || std::abs((fb - at).norm() - rf) > 1e-9) {
+        continue;
+      }
+      const Eigen::Vector2d mid = 0.5 * (fa + fb) - at;
+      const double angle = std::atan2(mid.y(), mid.x());
+      if (first) reference = angle, first = false;
+      offset += std::remainder(angle - reference, groove);
+      ++wrapped;
+    }
+    return wrapped > 0 ? reference + offset / wrapped : 0.0;
+  }
 
   // The multibody system for pulley centres `at`: the static one (installation: no
   // loads, the driver held) or the dynamic one.
-  auto build_system = [&](const std::vector<Eigen::Vector2d>& at, bool with_loads) {
-    std::vector<Body> bodies(N * L + P);
-    for (int k = 0; k < NL; ++k) {
-      const int i = k / L, s = k % L;
+  std::unique_ptr<MultibodySystem> build_system(const std::vector<Eigen::Vector2d>& at,
+                                                bool with_loads) {
+    std::vector<std::unique_ptr<ForceElement>> elements;
+    m_.first_joint = 0;
+    m_.first_bending = NL_;
+    add_cord_elements(belt_, m_.link_geometry, NL_, true, elements);
+    add_contacts(elements);
+    m_.first_load = static_cast<int>(elements.size());
+    if (with_loads) add_loads(elements);
+    return std::make_unique<MultibodySystem>(bodies(at, with_loads), std::move(elements));
+  }
+
+  // The links, then the pulleys (centres prescribed at `at`; a driver's rotation held, or
+  // driven with loads).
+  std::vector<Body> bodies(const std::vector<Eigen::Vector2d>& at, bool with_loads) const {
+    std::vector<Body> bodies(NL_ + P_);
+    for (int k = 0; k < NL_; ++k) {
+      const int i = k / L_, s = k % L_;
       Body& body = bodies[k];
       body.name = "tooth" + std::to_string(i) + (s == 0 ? "" : "." + std::to_string(s));
-      body.mass_kg = m.links[s].mass_kg;
-      body.inertia_kg_m2 = m.links[s].inertia_kg_m2;
+      body.mass_kg = m_.links[s].mass_kg;
+      body.inertia_kg_m2 = m_.links[s].inertia_kg_m2;
     }
-    for (int j = 0; j < P; ++j) {
-      const PulleySpec& p = spec.pulleys[j];
-      Body& body = bodies[m.pulley_body(j)];
+    for (int j = 0; j < P_; ++j) {
+      const PulleySpec& p = spec_.pulleys[j];
+      Body& body = bodies[m_.pulley_body(j)];
       body.name = p.name;
       body.mass_kg = 1.0;  // centre prescribed: the mass does not enter
       body.inertia_kg_m2 = p.inertia_kg_m2;
       body.prescribed[0] = PrescribedMotion::constant(at[j].x());
       body.prescribed[1] = PrescribedMotion::constant(at[j].y());
       if (p.drive_speed_rad_per_s) {
-        body.prescribed[2] = with_loads ? drive_motion(m.pulley_phase_rad[j], m.pulley_sense[j],
+        body.prescribed[2] = with_loads ? drive_motion(m_.pulley_phase_rad[j], m_.pulley_sense[j],
                                                        *p.drive_speed_rad_per_s, p.drive_harmonics)
-                                        : PrescribedMotion::constant(m.pulley_phase_rad[j]);
+                                        : PrescribedMotion::constant(m_.pulley_phase_rad[j]);
       }
     }
-    std::vector<std::unique_ptr<ForceElement>> elements;
-    m.first_joint = 0;
-    m.first_bending = NL;
-    add_cord_elements(belt, m.link_geometry, NL, true, elements);
-    // Contacts: every link with every pulley it can touch (a land segment meets a toothed
-    // pulley's tip land and a back pulley; a plain pulley on the teeth side only the tips).
-    m.first_contact = 2 * NL;
-    m.contact_link.clear();
-    m.contact_pulley.clear();
-    m.tooth_contact.assign(static_cast<std::size_t>(N) * P, -1);
-    for (int k = 0; k < NL; ++k) {
-      const int s = k % L;
-      for (int j = 0; j < P; ++j) {
-        PulleyContactGeometry g = geometry[j];
+    return bodies;
+  }
+
+  // Contacts: every link with every pulley it can touch (a land segment meets a toothed
+  // pulley's tip land and a back pulley; a plain pulley on the teeth side only the tips).
+  void add_contacts(std::vector<std::unique_ptr<ForceElement>>& elements) {
+    const ContactLaw& law = spec_.contact;  // the force laws, the groove geometry apart
+    m_.first_contact = 2 * NL_;
+    m_.contact_link.clear();
+    m_.contact_pulley.clear();
+    m_.tooth_contact.assign(static_cast<std::size_t>(N_) * P_, -1);
+    for (int k = 0; k < NL_; ++k) {
+      const int s = k % L_;
+      for (int j = 0; j < P_; ++j) {
+        PulleyContactGeometry g = geometry_[j];
         if (s > 0) {
           if (g.kind == ContactKind::kPlainTeeth) continue;
           if (g.kind == ContactKind::kToothedTeeth) g.kind = ContactKind::kLand;
         }
-        if (s == 0) m.tooth_contact[(k / L) * P + j] = static_cast<int>(elements.size());
-        m.contact_link.push_back(k);
-        m.contact_pulley.push_back(j);
-        elements.push_back(std::make_unique<ToothPulleyContact>(
-            k, m.pulley_body(j), m.link_geometry[s], g, link_contact_law(law, m.links, s, g.kind)));
+        if (s == 0) m_.tooth_contact[(k / L_) * P_ + j] = static_cast<int>(elements.size());
+        m_.contact_link.push_back(k);
+        m_.contact_pulley.push_back(j);
+        elements.push_back(
+            std::make_unique<ToothPulleyContact>(k, m_.pulley_body(j), m_.link_geometry[s], g,
+                                                 link_contact_law(law, m_.links, s, g.kind)));
       }
     }
-    m.first_load = static_cast<int>(elements.size());
-    for (int j = 0; with_loads && j < P; ++j) {
-      const PulleySpec& p = spec.pulleys[j];
+  }
+
+  // The load torques of the pulleys not driven.
+  void add_loads(std::vector<std::unique_ptr<ForceElement>>& elements) const {
+    for (int j = 0; j < P_; ++j) {
+      const PulleySpec& p = spec_.pulleys[j];
       if (p.drive_speed_rad_per_s || (p.load_torque_n_m == 0.0 && p.load_harmonics.empty())) {
         continue;
       }
       elements.push_back(std::make_unique<AppliedTorque>(
-          m.pulley_body(j),
-          load_law(m.pulley_phase_rad[j], m.pulley_sense[j], p.load_torque_n_m, p.load_harmonics)));
+          m_.pulley_body(j), load_law(m_.pulley_phase_rad[j], m_.pulley_sense[j], p.load_torque_n_m,
+                                      p.load_harmonics)));
     }
-    return std::make_unique<MultibodySystem>(std::move(bodies), std::move(elements));
-  };
+  }
 
   // Positions of the placed polygon; velocities for a chain speed along the path.
-  auto placed_state = [&](const MultibodySystem& sys, double chain_speed) {
+  std::vector<double> placed_state(const MultibodySystem& sys, double chain_speed) const {
     const int n = sys.free_count();
     std::vector<double> y(2 * n, 0.0);
     double theta_previous = 0.0;
-    for (int k = 0; k < NL; ++k) {
-      const ElementGeometry& g = m.link_geometry[k % L];
+    for (int k = 0; k < NL_; ++k) {
+      const ElementGeometry& g = m_.link_geometry[k % L_];
       const double cy = g.centroid_offset_m;
-      const Eigen::Vector2d fa = m.placement.fulcrums[k];
-      const Eigen::Vector2d fb = m.placement.fulcrums[(k + 1) % NL];
-      const Eigen::Vector2d va = chain_speed * m.placement.tangents[k];
-      const Eigen::Vector2d vb = chain_speed * m.placement.tangents[(k + 1) % NL];
+      const Eigen::Vector2d fa = m_.placement.fulcrums[k];
+      const Eigen::Vector2d fb = m_.placement.fulcrums[(k + 1) % NL_];
+      const Eigen::Vector2d va = chain_speed * m_.placement.tangents[k];
+      const Eigen::Vector2d vb = chain_speed * m_.placement.tangents[(k + 1) % NL_];
       const double length = (fb - fa).norm();
       const Eigen::Vector2d t = (fb - fa) / length;
       double theta = std::atan2(t.y(), t.x());
@@ -689,27 +750,26 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
         y[n + sys.free_index(body, d)] = u[d];
       }
     }
-    for (int j = 0; j < P; ++j) {
-      const int idx = sys.free_index(m.pulley_body(j), 2);
+    for (int j = 0; j < P_; ++j) {
+      const int idx = sys.free_index(m_.pulley_body(j), 2);
       if (idx < 0) continue;
-      const PulleySpec& p = spec.pulleys[j];
+      const PulleySpec& p = spec_.pulleys[j];
       // A meshing pulley turns one groove per chord passing; a plain one rolls.
-      const double rate = mesh_teeth[j] > 0
-                              ? chain_speed * 2.0 * M_PI / (p.teeth * m.placement.chords.span)
-                              : chain_speed / m.placement.circles[j].radius;
-      y[idx] = m.pulley_phase_rad[j];
-      y[n + idx] = m.pulley_sense[j] * rate;
+      const double rate = mesh_teeth_[j] > 0
+                              ? chain_speed * 2.0 * M_PI / (p.teeth * m_.placement.chords.span)
+                              : chain_speed / m_.placement.circles[j].radius;
+      y[idx] = m_.pulley_phase_rad[j];
+      y[n + idx] = m_.pulley_sense[j] * rate;
     }
     return y;
-  };
+  }
 
   // Static equilibrium (no loads, at rest) from the placed polygon: its mean span
   // tension is the installation tension of the chain model.
-  std::vector<double> static_y;
-  auto static_tension = [&](const std::vector<Eigen::Vector2d>& at, double tension) {
+  double static_tension(const std::vector<Eigen::Vector2d>& at, double tension) {
     place(at, tension);
     auto sys = build_system(at, false);
-    static_y = placed_state(*sys, 0.0);
+    static_y_ = placed_state(*sys, 0.0);
     // A belt run in after installation: its tension evens out round the loop. Each
     // relaxation anchors the sticking points afresh with no tangential force, so
     // relaxing again releases what friction held in the last; the rounds end when the
@@ -717,30 +777,28 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     // a free idler's turning have no stiffness inside the backlash, and Newton wanders).
     double tension_now = 0.0;
     for (int round = 0; round < kSettleRounds; ++round) {
-      m.static_relaxation = relax_to_equilibrium(*sys, static_y, NL, P, belt.pitch_m, land);
-      const double next = mean_span_tension(*sys, static_y, at, m.placement);
+      m_.static_relaxation = relax_to_equilibrium(*sys, static_y_, NL_, P_, belt_.pitch_m, land_);
+      const double next = mean_span_tension(*sys, static_y_, at, m_.placement);
       const bool settled = std::abs(next - tension_now) <= kSettleTolerance * next;
       tension_now = next;
-      m.settle_rounds = round + 1;
+      m_.settle_rounds = round + 1;
       if (settled) break;
     }
     return tension_now;
-  };
+  }
 
-  std::vector<Eigen::Vector2d> centers_now = centers;
-  double tension = m.layout.preload_tension_n;
-  if (m.layout.adjustment) {
-    // Move the adjuster until the static span tension of the chain equals the preload.
-    const PreloadAdjustment& adj = *m.layout.adjustment;
-    const PulleySpec& p = spec.pulleys[adj.pulley];
-    tension = spec.preload.tension_n;
+  // Moves the adjuster until the static span tension of the chain equals the preload.
+  void adjust_preload() {
+    const PreloadAdjustment& adj = *m_.layout.adjustment;
+    const PulleySpec& p = spec_.pulleys[adj.pulley];
+    const double tension = spec_.preload.tension_n;
     auto error = [&](double q) {
-      centers_now[adj.pulley] = adjusted_center(p, adj.direction, q);
-      return static_tension(centers_now, tension) - tension;
+      centers_now_[adj.pulley] = adjusted_center(p, adj.direction, q);
+      return static_tension(centers_now_, tension) - tension;
     };
     // First the geometric closure of the ideal polygon, then the relaxed tension.
     auto closure = [&](double q) {
-      std::vector<Eigen::Vector2d> at = centers;
+      std::vector<Eigen::Vector2d> at = centers_;
       at[adj.pulley] = adjusted_center(p, adj.direction, q);
       return closure_of(chain_circles(at, tension));
     };
@@ -751,17 +809,17 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
     // ideal polygon (its teeth settle into the grooves), so the geometric slope alone
     // converges only linearly: it left 0.14 N of 150 N after its 6 steps on paper layout 2.
     const double h = 1e-3 * step;
-    const double geometric =
-        -belt.cord_stiffness_n / (N * belt.pitch_m) * (closure(q + h) - closure(q - h)) / (2.0 * h);
+    const double geometric = -belt_.cord_stiffness_n / (N_ * belt_.pitch_m) *
+                             (closure(q + h) - closure(q - h)) / (2.0 * h);
     double slope = geometric;
     double excess = error(q);
-    m.preload_iterations = 0;
-    while (m.preload_iterations < kPreloadIterations &&
+    m_.preload_iterations = 0;
+    while (m_.preload_iterations < kPreloadIterations &&
            std::abs(excess) > kPreloadTolerance * tension && slope != 0.0) {
       const double q_last = q, excess_last = excess;
       q -= excess / slope;
       excess = error(q);
-      ++m.preload_iterations;
+      ++m_.preload_iterations;
       // The secant, where it is a slope of the geometric one's sign.
       const double secant = (excess - excess_last) / (q - q_last);
       if (std::isfinite(secant) && secant * geometric > 0.0) slope = secant;
@@ -770,34 +828,36 @@ std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
       throw InputError("preload.tension_n",
                        "is not reached by the adjuster '" + p.name +
                            "': " + format_number(excess + tension) + " N static tension after " +
-                           std::to_string(m.preload_iterations) + " steps",
+                           std::to_string(m_.preload_iterations) + " steps",
                        format_number(tension));
     }
-    centers_now[adj.pulley] = adjusted_center(p, adj.direction, q);
-    m.static_tension_n = excess + tension;
-  } else {
-    // Fixed centres: the tension closes the polygon, then the chain relaxes.
-    auto closure = [&](double t) { return closure_of(chain_circles(centers, t)); };
-    tension = secant_root(closure, tension, tension + 1.0, 1e-13);
-    m.static_tension_n = static_tension(centers_now, tension);
+    centers_now_[adj.pulley] = adjusted_center(p, adj.direction, q);
+    m_.static_tension_n = excess + tension;
   }
-  m.centers_m = centers_now;
 
-  // Fulcrum speed along the spans: one chord per tooth passing a toothed driver, else R w.
-  const double chord = m.placement.chords.span;
-  m.chain_speed_m_per_s =
-      mesh_teeth[m.driver] > 0
-          ? m.driver_speed_rad_per_s * mesh_teeth[m.driver] * chord / (2.0 * M_PI)
-          : m.driver_speed_rad_per_s * m.placement.circles[m.driver].radius;
+  const ModelSpec& spec_;
+  const BeltSpec& belt_;
+  BeltModel& m_;
+  const bool land_;
+  int N_ = 0, P_ = 0, L_ = 0, NL_ = 0;        // teeth, pulleys, links per pitch, links
+  std::vector<Eigen::Vector2d> centers_;      // the layout's pulley centres
+  std::vector<Eigen::Vector2d> centers_now_;  // as the static stage moves the adjuster
+  std::vector<int> mesh_teeth_;               // (pulleys) teeth meshing with the belt, or 0
+  // At the last chain_circles: the pulleys' contact geometry, the paper's chain's chords
+  // and the land-resolved belt's link chords (one pitch).
+  std::vector<PulleyContactGeometry> geometry_;
+  Chords chords_;
+  std::vector<double> pitch_chords_;
+  std::vector<double> static_y_;  // the last static equilibrium's state
+};
 
-  // The dynamic system starts from the static equilibrium with the belt moving.
-  m.system = build_system(centers_now, true);
-  MultibodySystem& sys = *m.system;
-  const int n = sys.free_count();
-  m.y0 = placed_state(sys, m.chain_speed_m_per_s);
-  for (int i = 0; i < n; ++i) m.y0[i] = static_y[i];
-  sys.initialise_modes(0.0, m.y0.data());
-  m.yp0 = sys.consistent_derivatives(0.0, m.y0.data());
+}  // namespace
+
+std::unique_ptr<BeltModel> assemble(const ModelSpec& spec) {
+  auto model = std::make_unique<BeltModel>();
+  Assembly assembly(spec, *model);  // the layout stage, the links, the pulleys
+  assembly.static_stage();          // placed and relaxed at the preload
+  assembly.dynamic_system();        // loaded, from the static state, moving
   return model;
 }
 
