@@ -23,6 +23,7 @@
 
 #include "beltcore/dynamics/planar.hpp"
 #include "beltcore/integrator/dae_system.hpp"
+#include "beltcore/spec/model_spec.hpp"  // kMaxStepLimit
 
 namespace beltcore {
 
@@ -161,11 +162,38 @@ class ForceElementT : public ForceElement {
   }
 };
 
-/// Longest time between two refreshes of the watched roots, s (MultibodySystem).
-inline constexpr double kRootRefreshInterval = 50e-6;
+/// Longest time between two refreshes of the watched roots, s (MultibodySystem): the
+/// spec's longest step (kMaxStepLimit), so that no step carries a contact unwatched.
+inline constexpr double kRootRefreshInterval = kMaxStepLimit;
+
+/// What a MultibodySystem's evaluations write as they go, kept apart from the system's
+/// constant data (as MuJoCo keeps mjData beside mjModel): the prescribed coordinates at the
+/// last time asked, generalized_forces' gathered inputs and force sums, each body's cosine
+/// and sine with the reference they were turned from, and which elements the last Jacobian
+/// differentiated. The system's const helpers write only a workspace passed to them.
+struct MultibodyWorkspace {
+  // The prescribed coordinates and rates at prescribed_time: 6 per body (q then u, zero
+  // where free) and a trailing 0.0 (the missing body b of an element).
+  std::vector<double> prescribed_state;
+  double prescribed_time = 0.0;
+  bool prescribed_valid = false;
+  // generalized_forces' inputs in one array, y (2 n) then prescribed_state, and its sums
+  // (n + 1: a last, discarded entry for forces on prescribed coordinates).
+  std::vector<double> flat;
+  std::vector<double> force_sums;
+  // The cosine and sine of each body's angle (then of 0, for a missing body b), and the
+  // reference each was turned from: the angle, cosine and sine the math library last gave
+  // (per body); angles: every body's angle for a pass over all of them.
+  std::vector<double> rotation_flat;
+  std::vector<double> reference_angle, reference_cos, reference_sin, angles;
+  // (elements) whether the last Jacobian with a state differentiated each element (a block
+  // not differentiated is zero).
+  std::vector<char> differentiated;
+};
 
 /// The assembled system. Bodies and elements are fixed after construction (frozen
-/// model); the state lives in the integrator's vectors.
+/// model); the state lives in the integrator's vectors, the evaluations' scratch in a
+/// MultibodyWorkspace, the modes in the elements and the watched roots' pool here.
 class MultibodySystem : public DaeSystem {
  public:
   MultibodySystem(std::vector<Body> bodies, std::vector<std::unique_ptr<ForceElement>> elements);
@@ -181,7 +209,7 @@ class MultibodySystem : public DaeSystem {
   void jacobian_zero_runs(std::vector<std::pair<int, int>>& runs) const override;
   bool jacobian_cj_coefficients(double* coefficients) override;
   void differential_ids(double* id) const override;
-  int root_count() const override { return root_total_; }
+  int root_count() const override { return pool_.total; }
   void roots(double t, const double* y, const double* yp, double* g) override;
   void roots_of(double t, const double* y, const double* yp, const std::vector<int>& slots,
                 double* g) override;
@@ -195,7 +223,7 @@ class MultibodySystem : public DaeSystem {
   /// element taking a block of it while watched); grows the pool when it is full.
   RootChange refresh_roots(double t, const double* y, double horizon_s) override;
   /// Watched windowed elements, for diagnostics.
-  int watched_count() const { return watched_; }
+  int watched_count() const { return pool_.watched; }
   /// Watches every root all the time (no pool, no refreshes): the reference the
   /// windowed roots must reproduce.
   void watch_all_roots();
@@ -210,8 +238,8 @@ class MultibodySystem : public DaeSystem {
   /// The elements (for reading forces and modes in outputs).
   const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
   /// Gathers the element's inputs z (kElementInputs) for state y at time t.
-  void element_inputs(int element, double t, const double* y, double* z) const {
-    gather(element, t, y, z);
+  void element_inputs(int element, double t, const double* y, double* z) {
+    gather(work_, element, t, y, z);
   }
 
   /// Number of free coordinates n.
@@ -221,89 +249,92 @@ class MultibodySystem : public DaeSystem {
   const std::vector<Body>& bodies() const { return bodies_; }
 
   /// Coordinates and velocities of body b at time t for the state y (3 each).
-  void body_state(int body, double t, const double* y, double* q, double* u) const;
+  void body_state(int body, double t, const double* y, double* q, double* u);
 
   /// Kinetic energy of the free motion, J.
-  double kinetic_energy(double t, const double* y) const;
+  double kinetic_energy(double t, const double* y);
   /// Potential energy in the elements, J.
-  double potential_energy(double t, const double* y) const;
+  double potential_energy(double t, const double* y);
   /// Derivatives consistent with state y at time t: y' = [u ; M^-1 f(t, q, u)] (2 n),
   /// with the elements' current modes.
-  std::vector<double> consistent_derivatives(double t, const double* y) const;
+  std::vector<double> consistent_derivatives(double t, const double* y);
   /// The elements not dormant under the current modes, in order.
   const std::vector<int>& awake_elements() const { return awake_; }
   /// Total generalized force on every free coordinate (length n), for diagnostics.
-  void generalized_forces(double t, const double* y, double* f) const;
+  void generalized_forces(double t, const double* y, double* f);
 
  private:
-  void gather(int element, double t, const double* y, double* z) const;
+  // The helpers below are const: they read the system's constant data and write only the
+  // workspace w they are given (work_, from the non-const methods).
+  void gather(MultibodyWorkspace& w, int element, double t, const double* y, double* z) const;
   // The first 12 inputs only (for inert() and watch_roots(), which read no rotation).
-  void gather_coordinates(int element, double t, const double* y, double* z) const;
+  void gather_coordinates(MultibodyWorkspace& w, int element, double t, const double* y,
+                          double* z) const;
   RootChange refresh_roots(double t, const double* y, double horizon_s, bool check);
   // refresh_roots' work: (re)assigns pool blocks to the elements to watch.
   RootChange assign_roots(double t, const double* y, double horizon_s, bool check);
-  // Lists the elements whose roots are watched now (after any change of root_offset_).
+  // Lists the elements whose roots are watched now (after any change of pool_.offset).
   void list_watched();
   // Visits the Jacobian entries in their fixed order: sink(row, column, value). With
   // y == nullptr only the structure is wanted (values 0).
   template <typename Sink>
-  void visit_jacobian(double t, double cj, const double* y, Sink&& sink) const;
+  void visit_jacobian(MultibodyWorkspace& w, double t, double cj, const double* y,
+                      Sink&& sink) const;
 
   std::vector<Body> bodies_;
   std::vector<std::unique_ptr<ForceElement>> elements_;
   std::vector<int> index_;    // (3 x bodies) free index or -1
   std::vector<double> mass_;  // (n) mass or inertia of each free coordinate
-  // Roots: fixed elements' slots first, then the pool of blocks for windowed elements.
-  std::vector<int> root_offset_;       // (elements) first root of each element, -1 unwatched
-  std::vector<int> free_blocks_;       // offsets of the pool's free blocks
-  std::vector<int> watched_elements_;  // elements with roots in slots now, in order
-  std::vector<int> watched_bodies_;    // their bodies, each once
-  std::vector<int> slot_owner_;        // (root_count()) element of each slot, -1 free
-  int fixed_roots_ = 0, block_size_ = 0, watched_ = 0;
+  // The roots' slots: the fixed elements' first, then a pool of blocks that the windowed
+  // elements take while watched (refresh_roots). Unlike the constant data above, it
+  // changes during a run, with the elements' modes.
+  struct RootPool {
+    std::vector<int> offset;       // (elements) first root of each element, -1 unwatched
+    std::vector<int> free_blocks;  // offsets of the pool's free blocks
+    std::vector<int> elements;     // elements with roots in slots now, in order
+    std::vector<int> bodies;       // their bodies, each once
+    std::vector<int> slot_owner;   // (total) element of each slot, -1 free
+    int fixed = 0;                 // slots of the fixed elements
+    int block_size = 0;            // slots of a block (0: no windowed element)
+    int watched = 0;               // windowed elements watched now
+    int total = 0;                 // slots in all: root_count()
+  };
+  RootPool pool_;
   double root_refresh_interval_s_ = 0.0;
-  // Cache of the prescribed coordinates and rates at the last time asked: 6 per body
-  // (q then u, zero where free) and a trailing 0.0 (the missing body b of an element).
-  void update_prescribed(double t) const {
-    if (!prescribed_valid_ || t != prescribed_time_) evaluate_prescribed(t);
+  // The prescribed coordinates and rates at t into w (once per time asked).
+  void update_prescribed(MultibodyWorkspace& w, double t) const {
+    if (!w.prescribed_valid || t != w.prescribed_time) evaluate_prescribed(w, t);
   }
-  void evaluate_prescribed(double t) const;
+  void evaluate_prescribed(MultibodyWorkspace& w, double t) const;
   std::vector<int> prescribed_;  // 3 b + k of every prescribed coordinate
-  mutable std::vector<double> prescribed_state_;
-  mutable double prescribed_time_ = 0.0;
-  mutable bool prescribed_valid_ = false;
   // Where each element's 12 inputs come from: >= 0 an index into y, < 0 the entry
-  // -1 - value of prescribed_state_.
+  // -1 - value of the workspace's prescribed_state.
   std::vector<std::array<int, 12>> gather_map_;
-  // generalized_forces' inputs in one array, y (2 n) then prescribed_state_, and each
-  // element's inputs as places in it: a gather without a branch per input.
+  // Each element's inputs as places in the workspace's flat array (y, then the prescribed
+  // state): a gather without a branch per input.
   std::vector<std::array<int, 12>> flat_map_;
-  mutable std::vector<double> flat_;
   // Where each of an element's 6 forces adds in generalized_forces' sums: the free
   // coordinate, or n (a last, discarded entry) for a prescribed one or a missing body.
   std::vector<std::array<int, 6>> force_map_;
-  mutable std::vector<double> force_sums_;
   // The rotations of generalized_forces (every body) and roots (the watched elements'
-  // bodies): the cosine and sine of each body's angle (then of 0, for a missing body b);
-  // the place of each body's angle in flat_; each element's two bodies' places in them.
+  // bodies): the place of each body's angle in the flat array; each element's two bodies'
+  // places in the workspace's rotation_flat.
   std::vector<int> angle_flat_;
-  mutable std::vector<double> rotation_flat_;
   std::vector<std::array<int, 2>> rotation_map_;
-  // Body b's cosine and sine at `angle` into rotation_flat_, from the reference kept for
-  // it: the angle, cosine and sine the math library last gave (reference_angle_, _cos_,
-  // _sin_, per body), rotated by the difference's power series while that stays small.
-  void rotate_body(std::size_t b, double angle) const;
+  // Body b's cosine and sine at `angle` into w.rotation_flat, from the reference kept for
+  // it, rotated by the difference's power series while that stays small.
+  void rotate_body(MultibodyWorkspace& w, std::size_t b, double angle) const;
   // A new reference for body b at `angle` if the series would not reach it; true if so.
-  bool rereference(std::size_t b, double angle) const;
-  // The same for every body, at the angles in angles_ (per body).
-  void rotate_bodies() const;
-  mutable std::vector<double> reference_angle_, reference_cos_, reference_sin_, angles_;
-  // An element's z[12..15] from rotation_flat_ (filled for its bodies).
-  void rotations_of(int element, double* z) const {
+  bool rereference(MultibodyWorkspace& w, std::size_t b, double angle) const;
+  // The same for every body, at the angles in w.angles (per body).
+  void rotate_bodies(MultibodyWorkspace& w) const;
+  // An element's z[12..15] from w.rotation_flat (filled for its bodies).
+  void rotations_of(const MultibodyWorkspace& w, int element, double* z) const {
     const std::array<int, 2>& at = rotation_map_[element];
-    z[12] = rotation_flat_[at[0]];
-    z[13] = rotation_flat_[at[0] + 1];
-    z[14] = rotation_flat_[at[1]];
-    z[15] = rotation_flat_[at[1] + 1];
+    z[12] = w.rotation_flat[at[0]];
+    z[13] = w.rotation_flat[at[0] + 1];
+    z[14] = w.rotation_flat[at[1]];
+    z[15] = w.rotation_flat[at[1] + 1];
   }
   // Each element's block of the Jacobian: the forces (0..5) on free coordinates and the
   // inputs (0..11) that are free; visit_jacobian's order, rows outer.
@@ -313,10 +344,8 @@ class MultibodySystem : public DaeSystem {
     int row_count = 0, column_count = 0;
   };
   std::vector<JacobianBlock> jacobian_blocks_;
-  // Where each element's block starts in the entries (elements + 1), and whether the
-  // last Jacobian with a state differentiated it (a block not differentiated is zero).
+  // Where each element's block starts in the entries (elements + 1).
   std::vector<int> jacobian_offsets_;
-  mutable std::vector<char> differentiated_;
   // Each element's dormant(), kept where modes change (construction, initialise_modes,
   // handle_event): the force loops skip dormant elements without asking each of them;
   // the others in order (awake_), listed again when a flag changes.
@@ -325,64 +354,7 @@ class MultibodySystem : public DaeSystem {
   std::vector<int> awake_;
   void list_awake();
   int free_count_ = 0;
-  int root_total_ = 0;
-};
-
-/// Isotropic zero-length spring-damper between a point of body a and a point of body b
-/// (local coordinates, m). With b = -1 the second point is fixed at `ground` (global, m).
-/// Force on a: k d + c d', d = p_b - p_a (and the opposite on b).
-class PointSpringDamper : public ForceElementT<PointSpringDamper> {
- public:
-  PointSpringDamper(int body_a, Eigen::Vector2d local_a, int body_b, Eigen::Vector2d local_b,
-                    double stiffness_n_per_m, double damping_n_s_per_m,
-                    Eigen::Vector2d ground = Eigen::Vector2d::Zero());
-  template <typename S>
-  void compute(double t, const S* z, S* f) const;
-  double potential_energy(const double* z) const override;
-  double dissipated_power(double t, const double* z) const override;
-
- private:
-  Eigen::Vector2d local_a_, local_b_, ground_;
-  double k_, c_;
-};
-
-/// Rotational spring-damper between bodies a and b: torque on a
-/// k (theta_b - theta_a - rest) + c (omega_b - omega_a), the opposite on b.
-class RotarySpringDamper : public ForceElementT<RotarySpringDamper> {
- public:
-  RotarySpringDamper(int body_a, int body_b, double stiffness_n_m_per_rad,
-                     double damping_n_m_s_per_rad, double rest_angle_rad);
-  template <typename S>
-  void compute(double t, const S* z, S* f) const;
-  double potential_energy(const double* z) const override;
-  double dissipated_power(double t, const double* z) const override;
-  /// Torques on the two angles from the angles and speeds.
-  unsigned jacobian_outputs() const override { return 1u << 2 | 1u << 5; }
-  unsigned jacobian_inputs() const override { return 1u << 2 | 1u << 5 | 1u << 8 | 1u << 11; }
-
- private:
-  double k_, c_, rest_;
-};
-
-/// A torque on body a given by a function of time and of the body's angle and speed
-/// (drive or load torques with harmonics of the body's own rotation). N m.
-class AppliedTorque : public ForceElementT<AppliedTorque> {
- public:
-  /// torque(t, angle, speed) with its derivatives d/dangle and d/dspeed.
-  struct Law {
-    std::function<double(double, double, double)> value;
-    std::function<double(double, double, double)> d_angle;
-    std::function<double(double, double, double)> d_speed;
-  };
-  AppliedTorque(int body, Law law);
-  template <typename S>
-  void compute(double t, const S* z, S* f) const;
-  /// A torque on the body's angle from its angle and speed.
-  unsigned jacobian_outputs() const override { return 1u << 2; }
-  unsigned jacobian_inputs() const override { return 1u << 2 | 1u << 5; }
-
- private:
-  Law law_;
+  MultibodyWorkspace work_;  // the evaluations' scratch
 };
 
 }  // namespace beltcore
