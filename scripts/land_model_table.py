@@ -136,7 +136,10 @@ def main() -> None:
     # The run-to-run spread of the paper's chain and of one land resolution, two ways: the
     # integration tolerance 10 % tighter and looser (the trajectory's sensitivity), and the
     # record started a quarter, a half and three quarters of a revolution later (the level's
-    # dependence on the drive's phase at the record's start: an ensemble of records).
+    # dependence on the drive's phase at the record's start: an ensemble of records), and the
+    # belt started a quarter, a half and three quarters of a pitch on (the drive's initial
+    # phase: simulation.belt_offset_mm).
+    pitch = 9.525
     variations = {
         "integration tolerance +-10 %": [
             ("0.9e-5", "simulation.relative_tolerance=0.9e-5"),
@@ -145,6 +148,9 @@ def main() -> None:
         "record started 0.25-0.75 rev later": [
             (f"settle{settle}", f"simulation.settle_revolutions={settle}")
             for settle in ("2.25", "2.5", "2.75")
+        ],
+        "belt started 0.25-0.75 pitch on": [
+            (f"offset{k / 4}", f"simulation.belt_offset_mm={k * pitch / 4}") for k in (1, 2, 3)
         ],
     }
     spread_rows = []
@@ -237,15 +243,18 @@ def main() -> None:
         "tighter or looser (1e-5 by default: the trajectory's sensitivity), and with the",
         "record started a quarter, a half or three quarters of a crank revolution later",
         "(settling 2.25, 2.5, 2.75 revolutions instead of 2: an ensemble of records over",
-        "the drive's phase). The larger of the two is the spread the convergence above is",
-        "judged against.",
+        "the drive's phase), and with the belt started a quarter, a half or three quarters",
+        "of a pitch on (`simulation.belt_offset_mm`: the drive's initial phase, as",
+        "`beltcore validate --phases 4` runs it). The largest of the three is the spread the",
+        "convergence above is judged against.",
         "",
         *table(["configuration", "varied", *CASES], spread_rows),
         "",
         "## Static tension at fixed centres against the layout stage",
         "",
         "Two pulleys, 22/48, 132 teeth, the centres placed by the layout stage for the tension",
-        "(its bending length that of a homogeneous beam of EI = k_h p); the engine's static",
+        "(its bending length the hinge chain's for the paper's chain, a homogeneous beam's of",
+        "EI = k_h p for the land-resolved belt); the engine's static",
         "tension after its run-in, against it:",
         "",
         *table(["belt", "100 N", "300 N"], static_rows()),
