@@ -14,11 +14,10 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.fft
 
-# scipy.signal takes about a second to import, so the two functions that need it import it
-# themselves: a `beltcore run` that only reads the report's names (remove_report) or a
-# worker that never draws a spectrum does not pay for it.
+# scipy.signal takes about a second to import and scipy.fft about 0.2 s, so the functions
+# that need them import them themselves: a `beltcore run` that only reads the report's
+# names (remove_report) or a worker that never draws a spectrum does not pay for them.
 
 
 def amplitude_spectrum(
@@ -35,6 +34,7 @@ def amplitude_spectrum(
         raise ValueError(f"signal: needs at least 2 samples along axis {axis}, got {n}")
     if not sample_rate_hz > 0:
         raise ValueError(f"sample_rate_hz: must be > 0, got {sample_rate_hz}")
+    import scipy.fft
     from scipy.signal import get_window
 
     w = get_window(window, n, fftbins=True)

@@ -58,7 +58,11 @@ def test_too_short_a_signal_is_an_error():
 
 def test_the_report_module_loads_without_scipy_signal():
     # `beltcore run` imports the report module for remove_report alone; scipy.signal, about
-    # a second of the run's wall to import, is loaded only when a spectrum is drawn.
-    code = "import sys, beltcore.report; print('scipy.signal' in sys.modules)"
+    # a second of the run's wall to import, and scipy.fft, about 0.2 s, are loaded only
+    # when a spectrum is drawn.
+    code = (
+        "import sys, beltcore.report; "
+        "print([m for m in ('scipy.signal', 'scipy.fft') if m in sys.modules])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "[]"
