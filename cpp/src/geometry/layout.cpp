@@ -1,6 +1,7 @@
 #include "beltcore/geometry/layout.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -316,7 +317,31 @@ double elastica_departure_length(double R, double theta0) {
 // on where the chain's hinges sit on the pulley (by a factor of ten over a pitch on 22
 // teeth at 300 N); the layout stage takes its mean over that phase, as the running belt
 // does (docs/tension.md).
+namespace {
+// chain_departure_length's sum over its phases, without the cache.
+double chain_departure_sum(double R, double pitch, double ei, double tension);
+}  // namespace
+
 double chain_departure_length(double R, double pitch, double ei, double tension) {
+  // The preload search asks for the same pulleys at the same tension at each of its
+  // hundreds of trial centres: the last few answers are kept (per thread, exact keys).
+  struct Entry {
+    double R = -1.0, pitch = 0.0, ei = 0.0, tension = 0.0, value = 0.0;
+  };
+  constexpr int kEntries = 8;
+  thread_local std::array<Entry, kEntries> cache{};
+  thread_local int next = 0;
+  for (const Entry& e : cache) {
+    if (e.R == R && e.pitch == pitch && e.ei == ei && e.tension == tension) return e.value;
+  }
+  const double value = chain_departure_sum(R, pitch, ei, tension);
+  cache[next] = {R, pitch, ei, tension, value};
+  next = (next + 1) % kEntries;
+  return value;
+}
+
+namespace {
+double chain_departure_sum(double R, double pitch, double ei, double tension) {
   const double a = 2.0 * std::asin(std::min(1.0, pitch / (2.0 * R)));
   const double beta = tension * pitch * pitch / ei;
   const double r = 1.0 + 0.5 * beta - std::sqrt(beta + 0.25 * beta * beta);
@@ -342,6 +367,7 @@ double chain_departure_length(double R, double pitch, double ei, double tension)
   }
   return total / kPhases;
 }
+}  // namespace
 
 Eigen::Vector2d adjusted_center(const PulleySpec& p, const Eigen::Vector2d& direction,
                                 double travel) {
