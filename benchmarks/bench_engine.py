@@ -17,7 +17,11 @@ excluded). --set KEY=VALUE (repeatable, a TOML value) sets a configuration key i
 beltcore case, to benchmark an option.
 
     .venv/bin/python benchmarks/bench_engine.py [--window-s 0.06] [--repeat 3] \\
-        [--peer /tmp/exu/bin/python] [--set contact.damping_ramp_mm=0.01]
+        [--peer /tmp/exu/bin/python] [--set contact.damping_ramp_mm=0.01] [--write-doc]
+
+--write-doc also times `beltcore run paper-layout-3 --no-report` end to end (the median of
+--repeat runs) and `beltcore validate --jobs 2` (once), and writes docs/performance.md
+with the date, the machine and the commit (about 10 minutes with the peer).
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 import tomllib
@@ -136,6 +142,9 @@ def main() -> int:
     )
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--cases", help="comma-separated case numbers (1-4) to run")
+    parser.add_argument(
+        "--write-doc", action="store_true", help="also time the CLI and write docs/performance.md"
+    )
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -189,33 +198,91 @@ def main() -> int:
         print(json.dumps(row))
         rows.append(row)
     settings = ", ".join(args.set) if args.set else "the defaults"
-    print(
-        f"\nbeltcore ({settings}), {args.window_s * 1e3:.0f} ms windows, medians of {args.repeat}:"
-    )
-    print(
-        "| case | teeth | wall per simulated s | steps | events | restarts | engine peak memory |"
-    )
-    print("|---|---|---|---|---|---|---|")
+    lines = [
+        f"beltcore ({settings}), {args.window_s * 1e3:.0f} ms windows, medians of {args.repeat}:",
+        "",
+        "| case | teeth | wall per simulated s | steps | events | restarts | engine peak memory |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        print(
+        lines.append(
             f"| {r['case']} | {r['teeth']} | {r['wall_per_simulated_s']:.1f} s | {r['steps']} | "
             f"{r['events']} | {r['reinitialisations']} | {r['engine_peak_mb']:.0f} MB |"
         )
+    lines.append("")
     by_teeth = {r["teeth"]: r["wall_per_simulated_s"] for r in rows if "peer's" in r["case"]}
     if len(by_teeth) > 1 and 217 in by_teeth:
         costs = " : ".join(f"{by_teeth[t] / by_teeth[217]:.2f}" for t in sorted(by_teeth))
-        print(f"cost against belt length on the peer's drive ({sorted(by_teeth)} teeth): {costs}")
+        lines += [
+            f"Cost against belt length on the peer's drive ({sorted(by_teeth)} teeth): {costs}.",
+            "",
+        ]
     for vreg in frictions:
         if not ratios[vreg]:
             continue
         peer_median = statistics.median(p["wall_per_sim_s"] for p in peers[vreg])
         r = ratios[vreg]
-        print(
-            f"peer (Exudyn generalized-alpha, friction regularised over {vreg:g} m/s): "
+        lines += [
+            f"Peer (Exudyn generalized-alpha, friction regularised over {vreg:g} m/s): "
             f"{peer_median:.0f} s per simulated s (median of {len(r)}); beltcore / peer = "
-            f"{statistics.median(r):.4f} (pairs {min(r):.4f} to {max(r):.4f})"
-        )
+            f"{statistics.median(r):.4f} (pairs {min(r):.4f} to {max(r):.4f}).",
+            "",
+        ]
+    print("\n" + "\n".join(lines))
+    if args.write_doc:
+        write_doc(args, lines, with_peer)
     return 0
+
+
+def timed(command: list[str], cwd: Path) -> float:
+    """Wall seconds of one run of `command` (its output thrown away)."""
+    start = time.perf_counter()
+    subprocess.run(command, cwd=cwd, check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def write_doc(args: argparse.Namespace, engine_lines: list[str], with_peer: bool) -> None:
+    """Times the command line end to end and writes docs/performance.md."""
+    sys.path.insert(0, str(REPO / "scripts"))
+    from doc_tables import generated_by, write_page
+
+    beltcore = str(Path(sys.executable).with_name("beltcore"))
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
+    ).stdout.strip()
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        run = [beltcore, "run", "paper-layout-3", "--no-report", "-o", str(work / "run")]
+        runs = [timed(run, work) for _ in range(args.repeat)]
+        validate = timed([beltcore, "validate", "--jobs", "2", "--quiet", "-o", "val"], work)
+    peer = (
+        f"with the Exudyn peer of `../shared/peers/{PEER.name}` run after each repeat of the "
+        "headline case, over the same window"
+        if with_peer
+        else "without the peer"
+    )
+    lines = [
+        "# Engine performance",
+        "",
+        f"{generated_by('x').replace('`scripts/x`', '`benchmarks/bench_engine.py`')} at "
+        f"commit {commit}, by "
+        f"`benchmarks/bench_engine.py --window-s {args.window_s:g} --repeat {args.repeat} "
+        f"--write-doc`, {peer}. Each case runs in its own process from its initial state, "
+        "without settling; the ratios are medians of the paired runs' ratios.",
+        "",
+        *engine_lines,
+        "## End to end",
+        "",
+        f"`beltcore run paper-layout-3 --no-report` (2 + 2 revolutions, its sound power "
+        f"included): {statistics.median(runs):.2f} s wall, the median of {len(runs)} runs "
+        f"({min(runs):.2f} to {max(runs):.2f}).",
+        "",
+        f"`beltcore validate --jobs 2` (the 18 cases and the width trend's section run, 2 + 2 "
+        f"revolutions): {validate:.0f} s wall, one run.",
+        "",
+    ]
+    write_page(REPO / "docs" / "performance.md", lines)
+    print(f"wrote {REPO / 'docs' / 'performance.md'}")
 
 
 if __name__ == "__main__":
