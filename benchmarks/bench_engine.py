@@ -264,8 +264,7 @@ def write_doc(args: argparse.Namespace, engine_lines: list[str], with_peer: bool
     lines = [
         "# Engine performance",
         "",
-        f"{generated_by('x').replace('`scripts/x`', '`benchmarks/bench_engine.py`')} at "
-        f"commit {commit}, by "
+        f"{generated_by('bench_engine.py', 'benchmarks')} at commit {commit}, by "
         f"`benchmarks/bench_engine.py --window-s {args.window_s:g} --repeat {args.repeat} "
         f"--write-doc`, {peer}. Each case runs in its own process from its initial state, "
         "without settling; the ratios are medians of the paired runs' ratios.",

@@ -139,7 +139,9 @@ def main() -> None:
     # dependence on the drive's phase at the record's start: an ensemble of records), and the
     # belt started a quarter, a half and three quarters of a pitch on (the drive's initial
     # phase: simulation.belt_offset_mm).
-    pitch = 9.525
+    from beltcore.config import load_config
+
+    pitch = load_config("paper-layout-3").belt.pitch_mm  # the paper's belt, every layout
     variations = {
         "integration tolerance +-10 %": [
             ("0.9e-5", "simulation.relative_tolerance=0.9e-5"),

@@ -1,7 +1,6 @@
 #include "beltcore/geometry/layout.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 
@@ -143,7 +142,22 @@ double geometric_tension(const BeltSpec& belt, double path_length) {
 // is the hinge stiffness times the pitch, physics reference). Where the wrap is shorter
 // than two of the elastica's detachment angles the ends overlap and the elastica's form,
 // given the angle the wrap has, stands for both models.
-double bending_length(const ModelSpec& spec, const BeltPath& path, double tension_n) {
+// The hinge chain's departure from each pulley at `tension_n` (chain_departure_length;
+// empty for a belt that bends along its length). It depends on the pulleys and the tension
+// alone, not on where the centres are: the preload search reuses it at each trial centre.
+std::vector<double> chain_departures(const ModelSpec& spec, double tension_n) {
+  const double ei = spec.belt.bending_stiffness_n_m_per_rad * spec.belt.pitch_m;
+  std::vector<double> out;
+  if (spec.belt.model != BeltModelKind::kPaper || !(ei > 0.0) || !(tension_n > 0.0)) return out;
+  for (const PulleySpec& p : spec.pulleys) {
+    out.push_back(
+        chain_departure_length(path_radius(spec.belt, p), spec.belt.pitch_m, ei, tension_n));
+  }
+  return out;
+}
+
+double bending_length(const ModelSpec& spec, const BeltPath& path, double tension_n,
+                      const std::vector<double>& chain) {
   const double ei = spec.belt.bending_stiffness_n_m_per_rad * spec.belt.pitch_m;
   if (!(ei > 0.0) || !(tension_n > 0.0)) return 0.0;
   const double lambda = std::sqrt(ei / tension_n);
@@ -153,11 +167,15 @@ double bending_length(const ModelSpec& spec, const BeltPath& path, double tensio
     // The detachment angle theta0 (sin(theta0 / 2) = u), at most half the wrap.
     const double free_angle = 2.0 * std::asin(std::min(1.0, lambda / (2.0 * R)));
     const double half_wrap = 0.5 * std::max(contact_wrap(path, i), 0.0);
-    const bool chain = spec.belt.model == BeltModelKind::kPaper && free_angle <= half_wrap;
-    total += 2.0 * (chain ? chain_departure_length(R, spec.belt.pitch_m, ei, tension_n)
-                          : elastica_departure_length(R, std::min(free_angle, half_wrap)));
+    const bool use_chain = !chain.empty() && free_angle <= half_wrap;
+    total += 2.0 *
+             (use_chain ? chain[i] : elastica_departure_length(R, std::min(free_angle, half_wrap)));
   }
   return total;
+}
+
+double bending_length(const ModelSpec& spec, const BeltPath& path, double tension_n) {
+  return bending_length(spec, path, tension_n, chain_departures(spec, tension_n));
 }
 
 // Static tension of fixed centres: the belt, stretched by T / EA and bent at the
@@ -188,6 +206,8 @@ PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector
   adj.nominal_center_m = p.center_m;
   const double target = spec.belt.teeth * spec.belt.pitch_m *
                         (1.0 + spec.preload.tension_n / spec.belt.cord_stiffness_n);
+  const double t = spec.preload.tension_n;
+  const std::vector<double> chain = chain_departures(spec, t);
 
   // Position of the adjusted centre for travel parameter q.
   Eigen::Vector2d direction = p.slide_direction;
@@ -211,8 +231,7 @@ PreloadAdjustment solve_preload(const ModelSpec& spec, std::vector<Eigen::Vector
     trial[k] = place(q);
     try {
       const BeltPath path = feasible_path(spec, trial);
-      const double t = spec.preload.tension_n;
-      return path.length + bending_length(spec, path, t) - target;
+      return path.length + bending_length(spec, path, t, chain) - target;
     } catch (const InputError&) {
       return std::numeric_limits<double>::quiet_NaN();
     }
@@ -317,31 +336,7 @@ double elastica_departure_length(double R, double theta0) {
 // on where the chain's hinges sit on the pulley (by a factor of ten over a pitch on 22
 // teeth at 300 N); the layout stage takes its mean over that phase, as the running belt
 // does (docs/tension.md).
-namespace {
-// chain_departure_length's sum over its phases, without the cache.
-double chain_departure_sum(double R, double pitch, double ei, double tension);
-}  // namespace
-
 double chain_departure_length(double R, double pitch, double ei, double tension) {
-  // The preload search asks for the same pulleys at the same tension at each of its
-  // hundreds of trial centres: the last few answers are kept (per thread, exact keys).
-  struct Entry {
-    double R = -1.0, pitch = 0.0, ei = 0.0, tension = 0.0, value = 0.0;
-  };
-  constexpr int kEntries = 8;
-  thread_local std::array<Entry, kEntries> cache{};
-  thread_local int next = 0;
-  for (const Entry& e : cache) {
-    if (e.R == R && e.pitch == pitch && e.ei == ei && e.tension == tension) return e.value;
-  }
-  const double value = chain_departure_sum(R, pitch, ei, tension);
-  cache[next] = {R, pitch, ei, tension, value};
-  next = (next + 1) % kEntries;
-  return value;
-}
-
-namespace {
-double chain_departure_sum(double R, double pitch, double ei, double tension) {
   const double a = 2.0 * std::asin(std::min(1.0, pitch / (2.0 * R)));
   const double beta = tension * pitch * pitch / ei;
   const double r = 1.0 + 0.5 * beta - std::sqrt(beta + 0.25 * beta * beta);
@@ -367,7 +362,6 @@ double chain_departure_sum(double R, double pitch, double ei, double tension) {
   }
   return total / kPhases;
 }
-}  // namespace
 
 Eigen::Vector2d adjusted_center(const PulleySpec& p, const Eigen::Vector2d& direction,
                                 double travel) {
