@@ -1,5 +1,10 @@
 cmake_minimum_required(VERSION 3.20)
-project(beltcore VERSION 0.1.0 LANGUAGES CXX)
+# The version is written once, in python/beltcore/version.py (the wheel's metadata reads it
+# too: pyproject.toml's regex provider).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/python/beltcore/version.py" _beltcore_version_line
+     REGEX "^__version__ = ")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" _beltcore_version "${_beltcore_version_line}")
+project(beltcore VERSION ${_beltcore_version} LANGUAGES CXX)
 
 # Options. The Python wheel (scikit-build-core) builds the extension and beltcore-sim,
 # which it installs beside the `beltcore` command; the developer build (scripts/test.sh)

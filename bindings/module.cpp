@@ -222,6 +222,24 @@ PYBIND11_MODULE(_core, m) {
   m.def("result_datasets", &result_datasets,
         "The results' datasets: a list of dicts (name, path, kind, axes, unit, dtype, "
         "description, optional), in the order they are written.");
+  m.def(
+      "solver_statistics",
+      [] {
+        py::list out;
+        beltcore::visit_solver_statistics(
+            beltcore::SimulationResult{}, [&](const char* name, auto value, const char* what) {
+              py::dict d;
+              d["name"] = name;
+              d["type"] = std::is_same_v<decltype(value), bool>       ? "bool"
+                          : std::is_floating_point_v<decltype(value)> ? "float"
+                                                                      : "int";
+              d["description"] = what;
+              out.append(d);
+            });
+        return out;
+      },
+      "The solver statistics of a run (the results file's solver_json, simulate's stats): a "
+      "list of dicts (name, type, description), in order.");
 
   m.def(
       "normalize_spec",
@@ -288,7 +306,7 @@ PYBIND11_MODULE(_core, m) {
         }
         py::dict stats;
         beltcore::visit_solver_statistics(
-            r, [&](const char* name, auto value) { stats[name] = value; });
+            r, [&](const char* name, auto value, const char*) { stats[name] = value; });
         d["stats"] = stats;
         d["settle_s"] = r.settle_s;
         d["static_tension_n"] = model->static_tension_n;

@@ -24,6 +24,8 @@ endfunction()
 beltcore_module(common
   SOURCES src/common/error.cpp src/common/build_info.cpp
   DEPS Eigen3::Eigen SUNDIALS::generic)
+set_source_files_properties(src/common/build_info.cpp PROPERTIES
+  COMPILE_DEFINITIONS "BELTCORE_VERSION=\"${PROJECT_VERSION}\"")
 beltcore_module(spec
   SOURCES src/spec/model_spec.cpp
   DEPS beltcore_common nlohmann_json::nlohmann_json)

@@ -171,8 +171,8 @@ class BeltConfig(_Strict):
         ge=1,
         le=16,
         description="model = 'land': rigid segments per land (cord between two teeth). "
-        "Default 8, chosen by convergence: doubling it moves the five measured cases by "
-        "0.35 dB RMS (2 to 4: 3.5 dB; docs/land-model-measured.md).",
+        "Default 8, chosen by convergence: the coarsest resolution whose doubling moves the "
+        "five measured cases' levels by less than 0.5 dB RMS (docs/land-model-measured.md).",
     )
 
     @model_validator(mode="after")
@@ -422,24 +422,23 @@ class SimulationConfig(_Strict):
         description="IDA absolute tolerance on velocities, mm/s. The error control follows "
         "the teeth's 60-75 kHz cord and joint oscillations (sub-nanometre amplitudes) to "
         "this tolerance. 1 is the loosest that keeps an undamped drive's energy within "
-        "0.1 % over a crank revolution at 2000 r/min (2.4e-4; 2 mm/s: 1.9e-3, 3 mm/s: "
-        "4.6e-3, with brief contacts missed). Over the paper's 18 test cases, against a "
-        "run with every tolerance ten times tighter: within 0.27 dB (RMS 0.12) at 1, "
-        "0.32 dB (0.15) at 2 with 32 % fewer steps, 0.39 dB (0.16) at 3 with 45 % fewer.",
+        "0.1 % over a crank revolution at 2000 r/min; looser ones miss brief contacts. The "
+        "18 test cases' levels against a run with every tolerance ten times tighter, and the "
+        "energy drift per tolerance: docs/solver-options.md.",
     )
     max_order: int = Field(
         2, ge=1, le=5, description="BDF order limit; 2 is A-stable for the stiff cord modes."
     )
     max_step_us: float = Field(
-        50.0,
+        _in_unit("max_step_s", 1e6),
         gt=0,
-        le=50,
+        le=_in_unit("max_step_s", 1e6),
         description="Longest integration step, microseconds. Where no contact event keeps "
         "the steps short (a belt at rest, slow drives) the error control alone lets BDF "
-        "steps grow until span vibrations lose 1-4 % in frequency; 50 us keeps the first "
-        "three modes of a 300 mm span (82-246 Hz) at their converged frequencies. "
-        "At most 50: the contact roots the integrator watches are chosen afresh every 50 us of "
-        "simulated time, and a longer step could carry a tooth into contact unwatched.",
+        "steps grow until span vibrations lose accuracy in frequency; the default keeps the "
+        "first three modes of a 300 mm span at their converged frequencies. It is also the "
+        "most: the contact roots the integrator watches are chosen afresh every longest step "
+        "of simulated time, and a longer step could carry a tooth into contact unwatched.",
     )
     jacobian_cj_change: float = Field(
         0.5,
@@ -449,9 +448,8 @@ class SimulationConfig(_Strict):
         "to which the iteration matrix and its factorisation are kept "
         "(IDASetDeltaCjLSetup; IDA's own default 0.25). It sets how stale Newton's matrix "
         "may get, not the accuracy (the tolerances do). Over the paper's 18 test cases 0.5 "
-        "takes 46 % fewer Jacobians and 15 % more steps than 0.25, 9 % less engine time, "
-        "sound powers within 0.27 dB (RMS 0.10); 0.75 and 0.9 lose the gain to Newton "
-        "convergence failures.",
+        "takes fewer Jacobians and less engine time than 0.25 for a few more steps; 0.75 and "
+        "0.9 lose the gain to Newton convergence failures.",
     )
     min_step_growth: float = Field(
         1.5,
@@ -461,10 +459,9 @@ class SimulationConfig(_Strict):
         "many times longer (IDASetEtaFixedStepBounds; IDA's own 2). It sets how often the "
         "step follows the error control, not the accuracy (the tolerances do): IDA's rule "
         "saves iteration matrices, which the engine refreshes cheaply (from the last element "
-        "derivatives). On the engine benchmark's 10 ms windows 1.5 takes 27-37 % fewer steps "
-        "and 11-22 % fewer instructions than 2; over the paper's 18 test cases 25 % fewer "
-        "steps, sound powers within 0.73 dB (RMS 0.22), and on L3-350N-2000rpm 8 % less "
-        "engine time (median of 9 paired runs).",
+        "derivatives). On the engine benchmark and over the paper's 18 test cases 1.5 takes "
+        "fewer steps and less engine time than 2, the levels within the tolerances' own "
+        "accuracy (docs/solver-options.md).",
     )
     memory_limit_mb: float = Field(
         _LIMITS["default_memory_limit_mb"],
@@ -491,8 +488,8 @@ class SimulationConfig(_Strict):
         description="Where the belt sits at the start, mm: its first tooth's rear hinge this "
         "far along the belt path from the path's start on the first pulley, 0 to one pitch "
         "(below belt.pitch_mm). It sets the belt's phase on the pulleys: the static tension "
-        "of a fixed-centre drive depends on it (on a 22/48 drive at 300 N by about 1 %, "
-        "the hinge chain's departures taking more or less belt, docs/tension.md), and so "
+        "of a fixed-centre drive depends on it (the hinge chain's departures take more or "
+        "less belt, docs/tension.md and docs/tension-measured.md), and so "
         "does the start of a run. Runs at several offsets give a result's spread over the "
         "drive's initial phase.",
     )
@@ -909,22 +906,11 @@ def layout_spec(config: DriveFile) -> dict[str, Any]:
         "tension_n": config.preload.tension_n if preload_set else 0.0,
         "adjust": config.preload.adjust or "",
     }
-    c = config.contact
+    # The spec's contact keys from the engine's table: each is its configuration key's value
+    # in SI (config_unit: SI per configuration unit, 1e3 for N s/mm, pi / 180 for degrees).
     contact = {
-        "flank_stiffness_n_per_m": c.flank_stiffness_n_per_m,
-        "flank_damping_n_s_per_m": c.flank_damping_ns_per_m,
-        "radial_stiffness_n_per_m": c.radial_stiffness_n_per_m,
-        "radial_damping_n_s_per_m": c.radial_damping_ns_per_mm * 1e3,
-        "back_stiffness_n_per_m": c.back_stiffness_n_per_m,
-        "back_damping_n_s_per_m": c.back_damping_ns_per_mm * 1e3,
-        "friction_coefficient": c.friction_coefficient,
-        "stick_damping_n_s_per_m": c.stick_damping_ns_per_mm * 1e3,
-        "damping_ramp_m": c.damping_ramp_mm * mm,
-        "force_height_m": c.point_of_applied_force_mm * mm,
-        "force_angle_rad": c.angle_of_applied_force_rad,
-        "flank_angle_rad": math.radians(c.flank_angle_deg),
-        "backlash_m": c.backlash_mm * mm,
-        "tip_clearance_m": c.tip_clearance_mm * mm,
+        p["key"]: getattr(config.contact, key) * p["config_unit"]
+        for key, p in _CONTACT_PARAMETERS.items()
     }
     sim = config.simulation
     simulation = {

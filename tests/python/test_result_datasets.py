@@ -15,6 +15,7 @@ from drives import REPO, SMALL
 from test_cli import sim_executable
 
 import beltcore
+from beltcore import _core
 from beltcore.simulation import DATASETS, simulate
 
 
@@ -37,9 +38,10 @@ def test_results_page_is_current():
     doc = _results_doc()
     page = doc.PAGE.read_text(encoding="utf-8")
     assert page == doc.page_text(page), "run: .venv/bin/python scripts/results_doc.py"
-    # one row per dataset of the table, in its order
+    # one row per dataset of the table, in its order, then one per solver statistic
     rows = [line for line in page.split("\n") if line.startswith("| `")]
-    assert [row.split("`")[1] for row in rows] == [d["path"] for d in DATASETS]
+    names = [s["name"] for s in _core.solver_statistics()]
+    assert [row.split("`")[1] for row in rows] == [d["path"] for d in DATASETS] + names
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +59,18 @@ def files(tmp_path_factory):
     assert proc.returncode == 0, proc.stderr
     result.save(tmp / "python.h5")
     return result, [tmp / "sim.h5", tmp / "python.h5"]
+
+
+@pytest.mark.parametrize("writer", [0, 1], ids=["beltcore-sim", "python"])
+def test_files_hold_the_solver_statistics_the_page_lists(files, writer):
+    result, paths = files
+    names = [s["name"] for s in _core.solver_statistics()]
+    assert list(result.solver) == names
+    with h5py.File(paths[writer]) as f:
+        solver = json.loads(f.attrs["solver_json"])
+    assert sorted(solver) == sorted(names)  # beltcore-sim's JSON object sorts its keys
+    kinds = {"int": int, "float": float, "bool": bool}
+    assert [type(solver[n]) for n in names] == [kinds[s["type"]] for s in _core.solver_statistics()]
 
 
 @pytest.mark.parametrize("writer", [0, 1], ids=["beltcore-sim", "python"])

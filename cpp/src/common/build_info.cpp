@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 
 #ifndef BELTCORE_VERSION
-#define BELTCORE_VERSION "0.1.0"
+#error "BELTCORE_VERSION is defined by CMake from python/beltcore/version.py"
 #endif
 
 namespace beltcore {

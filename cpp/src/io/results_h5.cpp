@@ -148,7 +148,8 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
                       const std::string& config_toml, double static_tension_n) {
   const std::string tmp = path + ".tmp";
   nlohmann::json solver = nlohmann::json::object();
-  visit_solver_statistics(r, [&](const char* name, auto value) { solver[name] = value; });
+  visit_solver_statistics(r,
+                          [&](const char* name, auto value, const char*) { solver[name] = value; });
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not prints
   const hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file < 0) throw std::runtime_error("cannot create " + tmp);

@@ -151,28 +151,40 @@ inline const std::array<SpanDataset, 9> kSpanDatasets{{
      "complex amplitude of the velocity, likewise", &SpanProbes::velocity_amplitude_m_per_s},
 }};
 
-/// Calls visit(name, value) for each of a run's solver statistics, in order: the
-/// integrator's (IntegratorStats), then the static stage's (SimulationResult). The results
-/// file's attribute solver_json and beltcore._core.simulate's "stats" hold them.
+/// Calls visit(name, value, description) for each of a run's solver statistics, in order:
+/// the integrator's (IntegratorStats), then the static stage's (SimulationResult). The
+/// results file's attribute solver_json and beltcore._core.simulate's "stats" hold them;
+/// docs/results.md lists them from here (beltcore._core.solver_statistics()).
 template <typename Visit>
 void visit_solver_statistics(const SimulationResult& r, Visit&& visit) {
   const IntegratorStats& s = r.stats;
-  visit("steps", s.steps);
-  visit("residual_evaluations", s.residual_evaluations);
-  visit("jacobian_evaluations", s.jacobian_evaluations);
-  visit("jacobian_reuses", s.jacobian_reuses);
-  visit("chain_factorisations", s.chain_factorisations);
-  visit("error_test_failures", s.error_test_failures);
-  visit("nonlinear_convergence_failures", s.nonlinear_convergence_failures);
-  visit("nonlinear_iterations", s.nonlinear_iterations);
-  visit("events", s.events);
-  visit("reinitialisations", s.reinitialisations);
-  visit("last_step_s", s.last_step_s);
-  visit("wall_s", s.wall_s);
-  visit("static_relaxation_iterations", r.static_relaxation_iterations);
-  visit("static_relaxation_residual", r.static_relaxation_residual);
-  visit("static_relaxation_converged", r.static_relaxation_converged);
-  visit("preload_steps", r.preload_steps);
+  visit("steps", s.steps, "integration steps taken");
+  visit("residual_evaluations", s.residual_evaluations, "evaluations of the DAE residual");
+  visit("jacobian_evaluations", s.jacobian_evaluations,
+        "iteration-matrix setups (each a Jacobian and a factorisation)");
+  visit("jacobian_reuses", s.jacobian_reuses,
+        "of the setups, those refreshed for a new step size from the last element "
+        "derivatives");
+  visit("chain_factorisations", s.chain_factorisations,
+        "of the setups, those factorised by 3 x 3 blocks of the tooth chain rather than by "
+        "KLU");
+  visit("error_test_failures", s.error_test_failures, "steps refused by the error test");
+  visit("nonlinear_convergence_failures", s.nonlinear_convergence_failures,
+        "steps refused because Newton's iteration did not converge");
+  visit("nonlinear_iterations", s.nonlinear_iterations, "Newton iterations");
+  visit("events", s.events, "contact events (roots found: onsets, separations, stick-slip)");
+  visit("reinitialisations", s.reinitialisations,
+        "integrator restarts after an event that changes the equations");
+  visit("last_step_s", s.last_step_s, "the last step's size, s");
+  visit("wall_s", s.wall_s, "wall time of the time march, s");
+  visit("static_relaxation_iterations", r.static_relaxation_iterations,
+        "the static stage's relaxation iterations");
+  visit("static_relaxation_residual", r.static_relaxation_residual,
+        "the largest generalized force the static stage left, N or N m");
+  visit("static_relaxation_converged", r.static_relaxation_converged,
+        "whether that residual is below kRelaxTolerance, 1e-7 (`beltcore run` warns when it "
+        "is not)");
+  visit("preload_steps", r.preload_steps, "the preload adjuster's steps");
 }
 
 /// The lengths of a run's axes.
