@@ -163,7 +163,7 @@ void ChainFactor::chain_solve(double* v) const {
   }
 }
 
-void ChainFactor::solve(double* b) const {
+void ChainFactor::solve(double* b) {
   const int m = border_, rows = blocks_ * kBlock;
   for (int k = 0; k < rows; ++k) work_[k] = b[chain_unknowns_[k]];
   chain_solve(work_.data());
@@ -208,7 +208,7 @@ void ChainFactor::subtract_border_rows(const double* mv, const std::vector<int>&
 }
 
 void ChainFactor::multiply_subtract(const double* mv, const std::vector<int>& coupled,
-                                    const double* x, double* y) const {
+                                    const double* x, double* y) {
   const int nb = blocks_, m = border_, nn = kBlock * kBlock, rows = nb * kBlock;
   // x by chain places then border places; M x in the same order.
   double* xs = product_.data();

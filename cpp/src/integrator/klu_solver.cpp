@@ -35,7 +35,7 @@ struct SecondOrder {
   // has the chain form, laid out by S's chain blocks (A's pattern is part of S's).
   std::vector<sunindextype> ad_pointers, ad_columns, ad_fill;
   std::vector<double> ad_values;
-  const ChainFactor* chain = nullptr;
+  ChainFactor* chain = nullptr;
   std::vector<double> ad_layout;
   std::vector<int> ad_coupled;  // its coupled chain blocks
 };

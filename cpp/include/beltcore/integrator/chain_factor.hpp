@@ -44,8 +44,9 @@ class ChainFactor {
   /// border's Schur complement is singular or nearly so (the factorisation is then
   /// unusable).
   bool factor(const double* x);
-  /// Solves A x = b in place (length n) with the last factorisation that succeeded.
-  void solve(double* b) const;
+  /// Solves A x = b in place (length n) with the last factorisation that succeeded (in the
+  /// factorisation's own work vectors: not const, not to be called concurrently).
+  void solve(double* b);
 
   /// Another matrix of the analysed pattern laid out by chain blocks: layout_size()
   /// values, entry e (of the pattern's compressed columns) at place(e), zero elsewhere.
@@ -55,9 +56,9 @@ class ChainFactor {
   /// (ascending).
   void coupled_blocks(const double* m, std::vector<int>& blocks) const;
   /// y -= M x for such a matrix M whose coupled blocks are `coupled` (x, y of length n,
-  /// distinct).
+  /// distinct), in the same work vectors as solve().
   void multiply_subtract(const double* m, const std::vector<int>& coupled, const double* x,
-                         double* y) const;
+                         double* y);
 
   /// Chain blocks and border unknowns of the analysed pattern.
   int blocks() const { return blocks_; }
@@ -87,7 +88,8 @@ class ChainFactor {
   std::vector<int> coupled_;
   Eigen::MatrixXd tb_, schur_;
   Eigen::PartialPivLU<Eigen::MatrixXd> border_lu_;
-  mutable Eigen::VectorXd work_, border_work_, product_;
+  // Work vectors of solve() and multiply_subtract(), sized by analyse().
+  Eigen::VectorXd work_, border_work_, product_;
 };
 
 }  // namespace beltcore
