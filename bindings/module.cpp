@@ -266,7 +266,8 @@ PYBIND11_MODULE(_core, m) {
 
   m.def(
       "simulate",
-      [](const std::string& spec_json, const std::function<void(double, double)>& progress) {
+      [](const std::string& spec_json, const std::function<void(double, double)>& progress,
+         const std::function<void(py::dict)>& assembled) {
         // Runs with the GIL released; every sample briefly takes it back to report
         // progress and to let Ctrl-C (a pending KeyboardInterrupt) stop the run.
         beltcore::RunResult run;
@@ -285,8 +286,31 @@ PYBIND11_MODULE(_core, m) {
             if (progress) progress(t, t_end);
             if (PyErr_CheckSignals() != 0) stop = true;
           };
-          run = beltcore::run(beltcore::spec_from_json_text(spec_json),
-                              {report, [&](double) { return stop; }});
+          beltcore::RunHooks hooks{report, [&](double) { return stop; }, {}};
+          if (assembled) {
+            // The spans' static lines and the static tension, as simulate's result gives
+            // them (from_pulley, to_pulley, length_m, start_m, end_m, normal).
+            hooks.assembled = [&](const beltcore::BeltModel& model,
+                                  const std::vector<beltcore::SpanProbes>& lines) {
+              py::gil_scoped_acquire acquire;
+              py::dict d;
+              d["static_tension_n"] = model.static_tension_n;
+              py::list span_list;
+              for (const beltcore::SpanProbes& s : lines) {
+                py::dict sd;
+                sd["from_pulley"] = s.from;
+                sd["to_pulley"] = s.to;
+                sd["length_m"] = s.length_m;
+                sd["start_m"] = py::make_tuple(s.start_m.x(), s.start_m.y());
+                sd["end_m"] = py::make_tuple(s.end_m.x(), s.end_m.y());
+                sd["normal"] = py::make_tuple(s.normal.x(), s.normal.y());
+                span_list.append(sd);
+              }
+              d["spans"] = span_list;
+              assembled(d);
+            };
+          }
+          run = beltcore::run(beltcore::spec_from_json_text(spec_json), hooks);
         } catch (const beltcore::IntegrationError&) {
           if (stop) throw py::error_already_set();  // the pending KeyboardInterrupt
           throw;
@@ -330,9 +354,13 @@ PYBIND11_MODULE(_core, m) {
         return d;
       },
       py::arg("spec_json"), py::arg("progress") = std::function<void(double, double)>(),
+      py::arg("assembled") = std::function<void(py::dict)>(),
       "Assembles and integrates the model of a spec over its settle and record "
       "revolutions. Returns numpy arrays (SI) and solver statistics. progress(t, t_end) is "
-      "called now and then. Raises InputError, IntegrationError, KeyboardInterrupt.");
+      "called now and then; assembled(static) once before the time march, with the static "
+      "tension and the spans' static lines (static_tension_n; spans: from_pulley, "
+      "to_pulley, length_m, start_m, end_m, normal). Raises InputError, IntegrationError, "
+      "KeyboardInterrupt.");
 
   m.def("string_frequency_hz", &beltcore::string_frequency_hz, py::arg("mode"), py::arg("length_m"),
         py::arg("tension_n"), py::arg("mass_per_length_kg_per_m"),

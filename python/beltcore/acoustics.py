@@ -28,6 +28,8 @@ import numpy as np
 from beltcore import _core
 
 __all__ = [
+    "AIR_DENSITY_KG_PER_M3",
+    "SOUND_SPEED_M_PER_S",
     "RadiationSolver",
     "SurfaceMesh",
     "box_mesh",
@@ -38,6 +40,10 @@ __all__ = [
 ]
 
 _INT32_MAX = np.iinfo(np.int32).max
+
+# Air at about 20 C: the fluid every function here takes by default.
+AIR_DENSITY_KG_PER_M3 = 1.21
+SOUND_SPEED_M_PER_S = 343.0
 
 
 @dataclass(frozen=True)
@@ -147,8 +153,8 @@ class RadiationSolver:
         faces,
         frequency_hz: float,
         *,
-        density_kg_per_m3: float = 1.21,
-        sound_speed_m_per_s: float = 343.0,
+        density_kg_per_m3: float = AIR_DENSITY_KG_PER_M3,
+        sound_speed_m_per_s: float = SOUND_SPEED_M_PER_S,
         rigid_plane_z_m: float | None = None,
         formulation: str = "burton-miller",
     ):
@@ -271,8 +277,8 @@ def radiated_power(
     normal_velocity,
     frequency_hz: float,
     *,
-    density_kg_per_m3: float = 1.21,
-    sound_speed_m_per_s: float = 343.0,
+    density_kg_per_m3: float = AIR_DENSITY_KG_PER_M3,
+    sound_speed_m_per_s: float = SOUND_SPEED_M_PER_S,
     rigid_plane_z_m: float | None = None,
     formulation: str = "burton-miller",
 ) -> float:
@@ -298,8 +304,8 @@ def field_pressure(
     frequency_hz: float,
     points,
     *,
-    density_kg_per_m3: float = 1.21,
-    sound_speed_m_per_s: float = 343.0,
+    density_kg_per_m3: float = AIR_DENSITY_KG_PER_M3,
+    sound_speed_m_per_s: float = SOUND_SPEED_M_PER_S,
     rigid_plane_z_m: float | None = None,
     formulation: str = "burton-miller",
 ) -> np.ndarray:

@@ -179,7 +179,7 @@ def strip_geometry(
             belt_speed_m_per_s = report["belt_speed_m_per_s"]
         wave = math.sqrt(max(static_tension_n, 0.0) / belt["mass_per_length_kg_per_m"])
         belt_wave = max(wave - belt_speed_m_per_s, 0.1 * wave)
-        size = min(343.0, belt_wave) / frequency_hz / 6.0
+        size = min(acoustics.SOUND_SPEED_M_PER_S, belt_wave) / frequency_hz / 6.0
     return StripGeometry(
         width_m=belt["width_m"] if a.strip_width_mm is None else a.strip_width_mm * 1e-3,
         thickness_m=thickness,
@@ -581,6 +581,79 @@ def far_field_points(
     return points, area
 
 
+def _solver(
+    mesh: BeltMesh, frequency_hz: float, density: float, sound_speed: float, plane_z: float | None
+) -> acoustics.RadiationSolver:
+    return acoustics.RadiationSolver(
+        mesh.vertices,
+        mesh.faces,
+        frequency_hz,
+        density_kg_per_m3=density,
+        sound_speed_m_per_s=sound_speed,
+        rigid_plane_z_m=plane_z,
+    )
+
+
+@dataclass(frozen=True)
+class PreparedSolver:
+    """The mesh, the options and the first analysis frequency's assembled and factorised
+    solver, made from a run's static state (:func:`prepare_radiation`) before its time
+    march ends; assembly_s its wall time, s; lines the spans' static lines it was made
+    from (start_m, end_m, normal each)."""
+
+    options: RadiationOptions
+    mesh: BeltMesh
+    solver: acoustics.RadiationSolver
+    assembly_s: float
+    lines: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def prepare_radiation(
+    static, *, source: str = "sound_power", belt_speed_m_per_s: float | None = None, **overrides
+) -> PreparedSolver:
+    """What :func:`sound_power` will need of `static` before its spans' amplitudes exist:
+    the options, the mesh and the first analysis frequency's solver. `static` is a result
+    whose spans carry only their static lines (start_m, end_m, normal): the pipeline's
+    view of a run once its static stage is done (``simulation.static_view``). The same
+    options as sound_power's; raises ConfigError as it does."""
+    begin = time.perf_counter()
+    options = radiation_options(
+        static, source=source, belt_speed_m_per_s=belt_speed_m_per_s, **overrides
+    )
+    mesh = _mesh(static.spans, options, source)
+    frequency = float(np.asarray(static.analysis_frequencies_hz, dtype=np.float64)[0])
+    solver = _solver(
+        mesh,
+        frequency,
+        acoustics.AIR_DENSITY_KG_PER_M3,
+        acoustics.SOUND_SPEED_M_PER_S,
+        _plane_z(options.plane_gap_m),
+    )
+    return PreparedSolver(options, mesh, solver, time.perf_counter() - begin, _lines(static.spans))
+
+
+def _lines(spans) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Each span's static line: start_m, end_m, normal."""
+    return [
+        tuple(
+            np.asarray(getattr(s, name), dtype=np.float64)
+            for name in ("start_m", "end_m", "normal")
+        )
+        for s in spans
+    ]
+
+
+def _plane_z(plane_gap_m: float | None) -> float | None:
+    return None if plane_gap_m is None else -plane_gap_m
+
+
+def _mesh(spans, options: RadiationOptions, source: str) -> BeltMesh:
+    try:
+        return belt_mesh(spans, options.geometry)
+    except ValueError as exc:
+        raise ConfigError(source, "acoustics.strip_thickness_mm", str(exc)) from None
+
+
 def radiate(
     mesh: BeltMesh,
     frequencies_hz: Sequence[float],
@@ -589,10 +662,11 @@ def radiate(
     *,
     width_phase_rad: float = 0.0,
     plane_gap_m: float | None = None,
-    density_kg_per_m3: float = 1.21,
-    sound_speed_m_per_s: float = 343.0,
+    density_kg_per_m3: float = acoustics.AIR_DENSITY_KG_PER_M3,
+    sound_speed_m_per_s: float = acoustics.SOUND_SPEED_M_PER_S,
     field_index: int | None = None,
     field_points_m: np.ndarray | None = None,
+    prepared: PreparedSolver | None = None,
 ) -> dict[str, np.ndarray]:
     """Sound power of the belt mesh: amplitudes[i] (frequencies, probes) complex, the
     engine's convention, for span i with probes at positions_m[i]. Returns arrays
@@ -601,7 +675,9 @@ def radiate(
     frequency; one solve per span; the whole belt's field is the sum of the spans'.
     With ``field_index`` and ``field_points_m`` (k, 3) m, also ``field_pressure_pa``
     (k,): the whole belt's complex pressure at those points at that frequency, from its
-    own solve with the same solver (not counted in bem_s)."""
+    own solve with the same solver (not counted in bem_s). ``prepared``: the first
+    frequency's solver, assembled beforehand (:func:`prepare_radiation`); its assembly's
+    wall time is counted in that frequency's bem_s."""
     spans = len(positions_m)
     count = len(frequencies_hz)
     out = {
@@ -611,18 +687,16 @@ def radiate(
         "surface_power_w": np.zeros(count),
         "bem_s": np.zeros(count),
     }
-    plane_z = None if plane_gap_m is None else -plane_gap_m
+    plane_z = _plane_z(plane_gap_m)
     impedance = 2.0 * density_kg_per_m3 * sound_speed_m_per_s
     for k, f in enumerate(frequencies_hz):
         begin = time.perf_counter()
-        solver = acoustics.RadiationSolver(
-            mesh.vertices,
-            mesh.faces,
-            f,
-            density_kg_per_m3=density_kg_per_m3,
-            sound_speed_m_per_s=sound_speed_m_per_s,
-            rigid_plane_z_m=plane_z,
-        )
+        if k == 0 and prepared is not None:
+            if prepared.solver.frequency_hz != f:
+                raise RuntimeError("radiate: the prepared solver is not at the first frequency")
+            solver, begin = prepared.solver, begin - prepared.assembly_s
+        else:
+            solver = _solver(mesh, f, density_kg_per_m3, sound_speed_m_per_s, plane_z)
         points, area = far_field_points(mesh.vertices, solver.wavenumber_per_m, plane_z)
         rows = [np.asarray(a)[k] for a in amplitudes]
         surface = np.zeros(mesh.face_count, dtype=np.complex128)  # p conj(v) A, whole belt
@@ -654,6 +728,7 @@ def sound_power(
     source: str = "sound_power",
     belt_speed_m_per_s: float | None = None,
     field_plane_index: int | None = None,
+    prepared: PreparedSolver | None = None,
     **overrides,
 ) -> SoundPower:
     """Sound power radiated by the free spans of a simulation result, at its analysis
@@ -665,15 +740,24 @@ def sound_power(
     the default element size (else the layout stage is run for it). With
     ``field_plane_index`` (an index into the analysis frequencies) the result also holds
     the sound pressure level on the plane of field_plane_points at that frequency, from
-    the same boundary element solution. Raises ConfigError for a bad option or
+    the same boundary element solution. ``prepared``: the mesh and first solver
+    :func:`prepare_radiation` made, with the same options, from this result's static
+    state (its spans' static lines must be these). Raises ConfigError for a bad option or
     overlapping strips, naming the key (``source`` labels the message)."""
-    options = radiation_options(
-        result, source=source, belt_speed_m_per_s=belt_speed_m_per_s, **overrides
-    )
-    try:
-        mesh = belt_mesh(result.spans, options.geometry)
-    except ValueError as exc:
-        raise ConfigError(source, "acoustics.strip_thickness_mm", str(exc)) from None
+    if prepared is None:
+        options = radiation_options(
+            result, source=source, belt_speed_m_per_s=belt_speed_m_per_s, **overrides
+        )
+        mesh = _mesh(result.spans, options, source)
+    else:
+        options, mesh = prepared.options, prepared.mesh
+        same = len(prepared.lines) == len(result.spans) and all(
+            np.array_equal(a, b)
+            for pair in zip(prepared.lines, _lines(result.spans), strict=True)
+            for a, b in zip(*pair, strict=True)
+        )
+        if not same:
+            raise RuntimeError("sound_power: the prepared mesh is not this result's")
     frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)
     grid = None if field_plane_index is None else field_plane_points(mesh)
     power = radiate(
@@ -685,6 +769,7 @@ def sound_power(
         plane_gap_m=options.plane_gap_m,
         field_index=field_plane_index,
         field_points_m=None if grid is None else grid[3],
+        prepared=prepared,
     )
     plane = None
     if grid is not None:

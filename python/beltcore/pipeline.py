@@ -8,6 +8,11 @@
     -> sound power belt_radiation.sound_power: one boundary element solution per analysis
                    frequency (and from it the report's field plane, when asked for)
 
+The sound power's mesh depends only on the run's static state, so the first analysis
+frequency's boundary element matrix is assembled and factorised in a second thread
+while the time march runs (``belt_radiation.prepare_radiation``, started from the
+engine's assembled hook): the march is single-threaded, and the results are the same.
+
 The command line and every workflow run a drive through :func:`run` and read its
 :class:`Run`; the report renders one; :mod:`beltcore.advice` is the one stage that runs
 the drive again (at other speeds and preloads). :func:`run_of_result` takes a saved
@@ -16,13 +21,14 @@ result through the stages after the simulation (``beltcore report``).
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from beltcore.belt_radiation import SoundPower, sound_power
+from beltcore.belt_radiation import PreparedSolver, SoundPower, prepare_radiation, sound_power
 from beltcore.config import DriveFile, parse_config
 from beltcore.errors import ConfigError
 from beltcore.layout import layout_stage
@@ -83,9 +89,15 @@ def run(
     stage("layout")
     layout = layout_stage(config, source)
     stage("simulation")
+    preparation = _Preparation(layout.report, source, radiation) if sound else None
     try:
         result = simulate_spec(
-            config, layout.spec, source=source, config_toml=config_toml, progress=hooks.progress
+            config,
+            layout.spec,
+            source=source,
+            config_toml=config_toml,
+            progress=hooks.progress,
+            assembled=None if preparation is None else preparation.start,
         )
     except RuntimeError as exc:
         raise ConfigError(source, "simulation", f"the integrator failed: {exc}") from None
@@ -97,7 +109,12 @@ def run(
     if sound:
         stage("sound power")
         power = sound_stage(
-            result, layout.report, source=source, field_plane=field_plane, **(radiation or {})
+            result,
+            layout.report,
+            source=source,
+            field_plane=field_plane,
+            prepared=preparation.get(),
+            **(radiation or {}),
         )
         summary["acoustics"] = power.summary()
     return Run(config, source, layout.report, result, summary, power)
@@ -146,6 +163,42 @@ def run_of_result(
     return Run(config, source, layout, result, summary, power)
 
 
+class _Preparation:
+    """The sound power's first solver, prepared in a thread from a run's static view
+    (``start``, the engine's assembled hook) while the time march runs; ``get`` waits for
+    it and raises what preparing it raised (a ConfigError for a bad acoustics option, as
+    the sound power stage would). A thread that was never started gives None."""
+
+    def __init__(self, layout: dict[str, Any], source: str, radiation: Mapping[str, Any] | None):
+        self._layout, self._source, self._radiation = layout, source, dict(radiation or {})
+        self._thread: threading.Thread | None = None
+        self._outcome: PreparedSolver | BaseException | None = None
+
+    def start(self, static: Result) -> None:
+        def prepare() -> None:
+            try:
+                self._outcome = prepare_radiation(
+                    static,
+                    source=self._source,
+                    belt_speed_m_per_s=self._layout["belt_speed_m_per_s"],
+                    **self._radiation,
+                )
+            except BaseException as exc:  # re-raised by get(), in the caller's thread
+                self._outcome = exc
+
+        # A daemon: a run stopped during the march does not wait for the assembly.
+        self._thread = threading.Thread(target=prepare, name="beltcore-bem", daemon=True)
+        self._thread.start()
+
+    def get(self) -> PreparedSolver | None:
+        if self._thread is None:
+            return None
+        self._thread.join()
+        if isinstance(self._outcome, BaseException):
+            raise self._outcome
+        return self._outcome
+
+
 def _announcer(hooks: RunHooks) -> Callable[[str], None]:
     """hooks.stage, or a stage hook that does nothing."""
     return hooks.stage or (lambda name: None)
@@ -157,11 +210,14 @@ def sound_stage(
     *,
     source: str,
     field_plane: bool = False,
+    prepared: PreparedSolver | None = None,
     **overrides: Any,
 ) -> SoundPower:
     """The sound power of a result with its layout report (whose belt speed sizes the
     default elements); with ``field_plane``, the field plane at the analysis frequency
-    nearest the meshing frequency (the report's figure 6) from the same solution."""
+    nearest the meshing frequency (the report's figure 6) from the same solution;
+    ``prepared``: the first frequency's solver made from the run's static state
+    (``prepare_radiation``)."""
     frequencies = np.asarray(result.analysis_frequencies_hz)
     index = None
     if field_plane and frequencies.size:  # (none: sound_power refuses the result)
@@ -171,5 +227,6 @@ def sound_stage(
         source=source,
         belt_speed_m_per_s=layout["belt_speed_m_per_s"],
         field_plane_index=index,
+        prepared=prepared,
         **overrides,
     )

@@ -209,12 +209,18 @@ def simulate_spec(
     source: str = "<config>",
     config_toml: str = "",
     progress: Callable[[float, float], None] | None = None,
+    assembled: Callable[[Result], None] | None = None,
 ) -> Result:
     """Simulates the model spec resolved from ``config`` (``resolve_spec``, or the layout
     stage's ``Layout.spec``); ``config_toml``: the configuration's text, kept with the
-    results. As :func:`simulate` otherwise (ConfigError naming `source`)."""
+    results; ``assembled(static)``: called once before the time march with the run's
+    static view (:func:`static_view`). As :func:`simulate` otherwise (ConfigError naming
+    `source`)."""
+    hook = None
+    if assembled is not None:
+        hook = lambda raw: assembled(static_view(config, spec, raw))  # noqa: E731
     try:
-        raw = _core.simulate(json.dumps(spec), progress)
+        raw = _core.simulate(json.dumps(spec), progress, hook)
     except _core.InputError as exc:
         raise from_core(exc, source) from None
     names = [p["name"] for p in spec["pulley"]]
@@ -233,6 +239,39 @@ def simulate_spec(
         config_toml=config_toml,
         solver=dict(raw["stats"]),
         settle_s=float(raw["settle_s"]),
+        static_tension_n=float(raw["static_tension_n"]),
+        pulley_names=names,
+        spans=spans,
+        acoustics=config.acoustics.model_dump(),
+        analysis_frequencies_hz=np.asarray(spec["acoustics"]["analysis_frequencies_hz"]),
+    )
+
+
+def static_view(config: DriveFile, spec: dict[str, Any], raw: dict[str, Any]) -> Result:
+    """A run's static state as a Result without records: its spans carry only their
+    static lines (start_m, end_m, normal), its arrays none; spec, static tension,
+    acoustics and analysis frequencies as the finished result's. ``raw``: what the
+    engine's assembled hook gives (static_tension_n; spans with from_pulley, to_pulley,
+    length_m, start_m, end_m, normal)."""
+    names = [p["name"] for p in spec["pulley"]]
+    spans = [
+        SpanProbes(
+            names[s["from_pulley"]],
+            names[s["to_pulley"]],
+            float(s["length_m"]),
+            {
+                name: np.asarray(s[name], dtype=np.float64)
+                for name in ("start_m", "end_m", "normal")
+            },
+        )
+        for s in raw["spans"]
+    ]
+    return Result(
+        arrays={},
+        spec=spec,
+        config_toml="",
+        solver={},
+        settle_s=0.0,
         static_tension_n=float(raw["static_tension_n"]),
         pulley_names=names,
         spans=spans,

@@ -1,5 +1,6 @@
 // The pipeline (run()): the stages in order give what the stages called one by one give,
-// sample for sample, and a stop requested through its hooks ends the time march.
+// sample for sample, a stop requested through its hooks ends the time march, and the
+// assembled hook sees, before the march, the spans' static lines the record ends with.
 #include <gtest/gtest.h>
 
 #include "beltcore/pipeline/run.hpp"
@@ -44,6 +45,31 @@ TEST(Pipeline, HooksStopTheTimeMarch) {
   EXPECT_THROW(run(short_drive(), hooks), IntegrationError);
   EXPECT_GT(reached, 0.0);
   EXPECT_LT(reached, 0.02);
+}
+
+TEST(Pipeline, AssembledHookSeesTheStaticLinesBeforeTheMarch) {
+  RunHooks hooks;
+  std::vector<SpanProbes> lines;
+  double tension = 0.0, reached_at_hook = -1.0, reached = 0.0;
+  hooks.progress = [&](double t, double) { reached = t; };
+  hooks.assembled = [&](const BeltModel& model, const std::vector<SpanProbes>& l) {
+    lines = l;
+    tension = model.static_tension_n;
+    reached_at_hook = reached;
+  };
+  const RunResult r = run(short_drive(), hooks);
+  EXPECT_EQ(reached_at_hook, 0.0);  // no time marched yet
+  EXPECT_EQ(tension, r.model->static_tension_n);
+  ASSERT_EQ(lines.size(), r.spans.size());
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    EXPECT_EQ(lines[k].from, r.spans[k].from);
+    EXPECT_EQ(lines[k].to, r.spans[k].to);
+    EXPECT_EQ(lines[k].start_m, r.spans[k].start_m);
+    EXPECT_EQ(lines[k].end_m, r.spans[k].end_m);
+    EXPECT_EQ(lines[k].normal, r.spans[k].normal);
+    EXPECT_EQ(lines[k].length_m, r.spans[k].length_m);
+    EXPECT_TRUE(lines[k].displacement_m.empty());
+  }
 }
 
 }  // namespace

@@ -7,6 +7,7 @@ from __future__ import annotations
 import collections
 
 import h5py
+import numpy as np
 import pytest
 from drives import TINY
 
@@ -32,9 +33,9 @@ def stages(monkeypatch):
         counts[f"layout in the {where[0]}"] += 1
         return analyze(spec_json)
 
-    def counted_simulate(spec_json, progress=None):
+    def counted_simulate(spec_json, progress=None, assembled=None):
         counts[f"simulation in the {where[0]}"] += 1
-        return simulate(spec_json, progress)
+        return simulate(spec_json, progress, assembled)
 
     class CountedSolver(solver):
         def __init__(self, vertices, faces, frequency_hz, **options):
@@ -126,3 +127,48 @@ def test_a_run_in_python_holds_every_stage(tmp_path):
     quiet = beltcore.run(config, sound=False)
     assert quiet.sound is None and "acoustics" not in quiet.summary
     assert quiet.summary["spans"] == run.summary["spans"]  # the same run, bit for bit
+
+
+@pytest.mark.parametrize("text", [TINY, TINY_MODES], ids=["meshing", "span-modes"])
+def test_the_solution_prepared_during_the_march_is_the_one_made_after_it(text):
+    # The first frequency's matrix is assembled in a second thread while the time march
+    # runs, from the static view the engine's hook gives: the same mesh and the same
+    # solution, to the bit, as the sound power computed from the finished result.
+    config = beltcore.parse_config(text, "tiny.toml")
+    run = beltcore.run(config, source="tiny.toml", field_plane=True)
+    after = beltcore.pipeline.sound_stage(
+        run.result, run.layout, source="tiny.toml", field_plane=True
+    )
+    assert run.sound.face_count == after.face_count
+    for name in ("total_power_w", "span_power_w", "span_alone_power_w", "surface_power_w"):
+        assert np.array_equal(getattr(run.sound, name), getattr(after, name)), name
+    assert np.array_equal(run.sound.field_plane.spl_db, after.field_plane.spl_db)
+
+
+def test_the_static_view_holds_the_finished_results_static_lines():
+    config = beltcore.parse_config(TINY, "tiny.toml")
+    views = []
+    spec = beltcore.layout.layout_stage(config, "tiny.toml").spec
+    result = beltcore.simulation.simulate_spec(config, spec, assembled=views.append)
+    (view,) = views
+    assert view.static_tension_n == result.static_tension_n
+    assert [s.name for s in view.spans] == [s.name for s in result.spans]
+    for static, span in zip(view.spans, result.spans, strict=True):
+        for name in ("start_m", "end_m", "normal"):
+            assert np.array_equal(getattr(static, name), getattr(span, name)), name
+        assert static.length_m == span.length_m
+
+
+def test_a_preparation_error_is_the_sound_stages_own():
+    # A strip too thick for the wraps: the prepared mesh fails in the second thread, and
+    # the sound power stage raises the error it raises without the preparation.
+    config = beltcore.parse_config(TINY, "tiny.toml")
+    quiet = beltcore.run(config, sound=False)
+    with pytest.raises(beltcore.ConfigError) as alone:
+        beltcore.pipeline.sound_stage(
+            quiet.result, quiet.layout, source="tiny.toml", strip_thickness_mm=60.0
+        )
+    with pytest.raises(beltcore.ConfigError) as prepared:
+        beltcore.run(config, source="tiny.toml", radiation={"strip_thickness_mm": 60.0})
+    assert "overlap" in str(alone.value)
+    assert str(prepared.value) == str(alone.value)

@@ -27,6 +27,11 @@ struct RunHooks {
   Progress progress;
   /// Polled during the time march; true stops it with an IntegrationError.
   std::function<bool(double t)> interrupted;
+  /// Called once the model is assembled (its static state found) and before the time
+  /// march, with the spans' static lines (span_lines(): no samples yet). The sound stage
+  /// needs only these and the static tension for its mesh and its boundary element
+  /// matrices, so a caller may prepare them while the march runs.
+  std::function<void(const BeltModel& model, const std::vector<SpanProbes>& lines)> assembled;
 };
 
 /// A run's results: the assembled model (its layout, static stage and placement), the
