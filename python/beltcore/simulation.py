@@ -223,27 +223,41 @@ def simulate_spec(
         raw = _core.simulate(json.dumps(spec), progress, hook)
     except _core.InputError as exc:
         raise from_core(exc, source) from None
+    return _result(
+        config,
+        spec,
+        raw,
+        SPAN_ARRAYS,
+        arrays={name: raw[name] for name in ARRAYS + OPTIONAL_ARRAYS},
+        config_toml=config_toml,
+        solver=dict(raw["stats"]),
+        settle_s=float(raw["settle_s"]),
+    )
+
+
+def _result(
+    config: DriveFile, spec: dict[str, Any], raw: dict[str, Any], span_arrays, **fields: Any
+) -> Result:
+    """A Result of the engine's output `raw` (static tension, spans with their pulleys,
+    length and `span_arrays`) with the spec's pulley names and frequencies and `fields`."""
     names = [p["name"] for p in spec["pulley"]]
     spans = [
         SpanProbes(
             names[s["from_pulley"]],
             names[s["to_pulley"]],
             float(s["length_m"]),
-            {name: s[name] for name in SPAN_ARRAYS},
+            {name: np.asarray(s[name]) for name in span_arrays},
         )
         for s in raw["spans"]
     ]
     return Result(
-        arrays={name: raw[name] for name in ARRAYS + OPTIONAL_ARRAYS},
         spec=spec,
-        config_toml=config_toml,
-        solver=dict(raw["stats"]),
-        settle_s=float(raw["settle_s"]),
         static_tension_n=float(raw["static_tension_n"]),
         pulley_names=names,
         spans=spans,
         acoustics=config.acoustics.model_dump(),
         analysis_frequencies_hz=np.asarray(spec["acoustics"]["analysis_frequencies_hz"]),
+        **fields,
     )
 
 
@@ -253,31 +267,8 @@ def static_view(config: DriveFile, spec: dict[str, Any], raw: dict[str, Any]) ->
     acoustics and analysis frequencies as the finished result's. ``raw``: what the
     engine's assembled hook gives (static_tension_n; spans with from_pulley, to_pulley,
     length_m, start_m, end_m, normal)."""
-    names = [p["name"] for p in spec["pulley"]]
-    spans = [
-        SpanProbes(
-            names[s["from_pulley"]],
-            names[s["to_pulley"]],
-            float(s["length_m"]),
-            {
-                name: np.asarray(s[name], dtype=np.float64)
-                for name in ("start_m", "end_m", "normal")
-            },
-        )
-        for s in raw["spans"]
-    ]
-    return Result(
-        arrays={},
-        spec=spec,
-        config_toml="",
-        solver={},
-        settle_s=0.0,
-        static_tension_n=float(raw["static_tension_n"]),
-        pulley_names=names,
-        spans=spans,
-        acoustics=config.acoustics.model_dump(),
-        analysis_frequencies_hz=np.asarray(spec["acoustics"]["analysis_frequencies_hz"]),
-    )
+    lines = ("start_m", "end_m", "normal")
+    return _result(config, spec, raw, lines, arrays={}, config_toml="", solver={}, settle_s=0.0)
 
 
 def _impacts(result: Result, layout: dict[str, Any], duration_s: float) -> list[dict[str, Any]]:
