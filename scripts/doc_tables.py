@@ -1,11 +1,13 @@
 """What the scripts that regenerate docs/ tables share: the line saying when and where a
-page was generated, a markdown table, and writing the page without leaving half of it."""
+page was generated, the commit it was generated at, a markdown table, and writing the page
+without leaving half of it."""
 
 from __future__ import annotations
 
 import datetime
 import os
 import platform
+import subprocess
 from pathlib import Path
 
 
@@ -29,3 +31,11 @@ def write_page(path: Path, lines: list[str]) -> None:
     tmp = path.with_suffix(".md.tmp")
     tmp.write_text("\n".join(lines), encoding="utf-8")
     tmp.replace(path)
+
+
+def commit_hash(repo: Path) -> str:
+    """The short hash of the repository's HEAD, for a page's first paragraph."""
+    out = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=repo, capture_output=True, text=True
+    )
+    return out.stdout.strip() or "unknown"

@@ -1,15 +1,23 @@
 """Regenerates docs/tension-measured.md: the engine's static tension at fixed centres against
-the layout stage's, and the running tensions of a loaded and a fast drive.
+the layout stage's (a string belt, the paper's chain, the land-resolved belt), the hinge
+chain's departure against the elastica's, and the running tensions of a loaded and a fast
+drive.
 
-    .venv/bin/python scripts/tension_table.py        # about 4 minutes on 2 cores
+    .venv/bin/python scripts/tension_table.py [--work DIR] [--reuse]   # 1-2 minutes on 2 cores
 
 The drives are those of tests/python/test_tension.py (tests/python/drives.py builds them).
+With --work each section's rows are kept in DIR as JSON; --reuse takes them from there
+(delete a section's file to measure it again).
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -17,12 +25,19 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "python"))
 
-from doc_tables import generated_by, write_page  # noqa: E402
-from drives import builtin_fixed, static_tensions_over_phase, two_pulleys  # noqa: E402
+from doc_tables import commit_hash, generated_by, table, write_page  # noqa: E402
+from drives import (  # noqa: E402
+    builtin_fixed,
+    static_tensions,
+    static_tensions_over_phase,
+    two_pulleys,
+)
+from test_tension import STIFF_STRING, hinge_chain_departures  # noqa: E402
 
 import beltcore  # noqa: E402
 
 OUT = REPO / "docs" / "tension-measured.md"
+PITCH = 9.525e-3
 
 
 def percent(a: float, b: float) -> str:
@@ -53,6 +68,58 @@ def static_rows() -> list[str]:
     return rows
 
 
+def land_rows() -> list[str]:
+    belt = 'model = "land"'
+    return [
+        static_row(
+            "132 teeth, 22/48, land-resolved", tension, two_pulleys(22, 48, tension, belt=belt)
+        )
+        for tension in (100.0, 300.0)
+    ]
+
+
+def string_rows() -> list[list[str]]:
+    rows = []
+    for z1, z2 in [(22, 48), (48, 48), (22, 22)]:
+        layout, engine = static_tensions(two_pulleys(z1, z2, 300.0, **STIFF_STRING))
+        rows.append(
+            [f"132 teeth, {z1}/{z2}", f"{layout:.2f}", f"{engine:.2f}", percent(engine, layout)]
+        )
+    return rows
+
+
+def elastica_departure_m(radius: float, ei: float, tension: float) -> float:
+    """The elastica's dL at one departure (docs/tension.md's exact form), m."""
+    u = math.sqrt(ei / tension) / (2 * radius)
+    return 2 * radius * (2 * u - math.asin(u) - u * math.sqrt(1 - u * u))
+
+
+def departure_rows() -> list[list[str]]:
+    """On 22/22 (four departures and arrivals, all on 22 teeth): the layout stage's mean
+    departure, the exact shooting solution's over 256 phases, the elastica's."""
+    radius = 22 * PITCH / (2 * math.pi)
+    ei = 17.3e-3 * 180.0 / math.pi * PITCH
+    rows = []
+    for tension in (100.0, 300.0):
+        bending_m = beltcore.check_layout(two_pulleys(22, 22, tension))["bending_length_mm"] * 1e-3
+        layout_m = bending_m / 4
+        exact = np.array(hinge_chain_departures(radius, PITCH, ei, tension))
+        elastica_m = elastica_departure_m(radius, ei, tension)
+        rows.append(
+            [
+                f"{tension:.0f}",
+                f"{math.sqrt(ei / tension) / PITCH:.2f}",
+                f"{elastica_m * 1e6:.1f}",
+                f"{exact.min() * 1e6:.1f} .. {exact.max() * 1e6:.1f}",
+                f"{exact.mean() * 1e6:.2f}",
+                f"{layout_m * 1e6:.2f} ({percent(layout_m, float(exact.mean()))})",
+                f"{layout_m / elastica_m:.2f}",
+                f"{bending_m * 1e6:.0f}",
+            ]
+        )
+    return rows
+
+
 def running(config) -> tuple[float, list[float], list[float]]:
     layout = beltcore.check_layout(config)
     result = beltcore.simulate(config)
@@ -66,7 +133,7 @@ def running(config) -> tuple[float, list[float], list[float]]:
 
 def loaded_rows() -> list[str]:
     rows = []
-    radius = 48 * 9.525e-3 / (2 * math.pi)
+    radius = 48 * PITCH / (2 * math.pi)
     for friction in (0.3, 0.0):
         contact = f"friction_coefficient = {friction}"
         config = two_pulleys(22, 48, 300.0, rpm=300.0, torque=10.0, contact=contact, revs=(2, 2))
@@ -77,6 +144,22 @@ def loaded_rows() -> list[str]:
             f"{percent(0.5 * (tight + slack), static)} |"
         )
     return rows
+
+
+def matching_tension_line() -> str:
+    """S = T0 a / (1 / EA + a), a = tan(pi / z) / (k_radial R): derived, not measured."""
+    config = two_pulleys(22, 48, 300.0)
+    ea, k = config.belt.cord_stiffness_n, config.contact.radial_stiffness_n_per_m
+    parts = []
+    for z, name in ((22, "crank"), (48, "cam")):
+        a = math.tan(math.pi / z) / (k * z * PITCH / (2 * math.pi))
+        parts.append(f"{300.0 * a / (1 / ea + a):.0f} N on the {z}-tooth {name}")
+    return (
+        "The tension S at which the wrapped belt's pitch would match the grooves, S = T0 a / "
+        "(1 / EA + a), a = tan(pi / z) / (k_radial R), from the defaults (EA = "
+        f"{ea:.3g} N, k_radial = {k:.3g} N/m) at T0 = 300 N: {' and '.join(parts)} "
+        "(derived, not measured)."
+    )
 
 
 def speed_rows() -> list[str]:
@@ -97,11 +180,80 @@ def speed_rows() -> list[str]:
     return rows
 
 
+def speed_derived_rows() -> list[list[str]]:
+    """The belt speed, rho v^2 and the hinge damper's moment at a departure against the
+    hinge spring's, c_b (2 pi / z) v / p against k_b (2 pi / z): derived, not measured."""
+    config = two_pulleys(22, 48, 100.0)
+    rho = config.belt.mass_per_length_kg_per_m
+    stiffness = config.belt.bending_stiffness_nmm_per_deg
+    damping = config.belt.bending_damping_nmms_per_deg
+    rows = []
+    for rpm in (500.0, 1000.0, 2000.0):
+        v = 22 * PITCH * rpm / 60.0
+        rows.append(
+            [
+                f"{rpm:.0f}",
+                f"{v:.2f}",
+                f"{rho * v * v:.2f}",
+                f"{damping * v / (PITCH * stiffness):.2f}",
+            ]
+        )
+    return rows
+
+
+def friction_rows() -> list[list[str]]:
+    """22/48 at 1000 r/min on its slide (the engine's adjuster sets 100 N), with and
+    without friction."""
+    rows = []
+    for friction in (0.3, 0.0):
+        contact = f"friction_coefficient = {friction}"
+        config = two_pulleys(22, 48, 100.0, rpm=1000.0, contact=contact, revs=(4, 2), adjusted=True)
+        static, spans, _ = running(config)
+        mean = float(np.mean(spans))
+        rows.append([f"{friction}", f"{static:.2f}", f"{mean:.1f}", percent(mean, static)])
+    return rows
+
+
+def cached(work: Path | None, reuse: bool, name: str, compute: Callable[[], list]) -> list:
+    """A section's rows: from WORK/NAME.json with --reuse, else computed (and kept there)."""
+    path = None if work is None else work / f"{name}.json"
+    if reuse and path is not None and path.exists():
+        return json.loads(path.read_text(encoding="utf-8"))
+    start = time.perf_counter()
+    rows = compute()
+    print(f"{name}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
+    if path is not None:
+        path.write_text(json.dumps(rows), encoding="utf-8")
+    return rows
+
+
 def main() -> None:
-    lines = [
-        "# Tension at fixed centres: measured",
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--work", type=Path, help="keep each section's rows in this folder")
+    parser.add_argument("--reuse", action="store_true", help="take the rows kept in --work")
+    args = parser.parse_args()
+    if args.work is not None:
+        args.work.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+
+    def rows(name: str, compute: Callable[[], list]) -> list:
+        return cached(args.work, args.reuse, name, compute)
+
+    static_header = [
+        "| drive | tension placed for, N | layout stage, N | engine at offset 0, N | "
+        "offset 0 - layout | phase mean - layout | phase range - layout |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    body = [
+        "## A string belt on stiff seats",
         "",
-        f"{generated_by('tension_table.py')}; the derivations are in [tension.md](tension.md).",
+        "No bending stiffness (`belt.bending_stiffness_nmm_per_deg = 0`), seats of 1e9 N/m "
+        "(radial and back), centres placed by the layout stage for 300 N, then fixed.",
+        "",
+        *table(
+            ["drive", "layout stage, N", "engine, N", "engine - layout"],
+            rows("string", string_rows),
+        ),
         "",
         "## Static tension: the engine's against the layout stage's",
         "",
@@ -112,25 +264,78 @@ def main() -> None:
         "belt's phase on the pulleys, on which the hinge chain's departures depend): their "
         "mean and range. The layout stage takes the phase's mean.",
         "",
-        "| drive | tension placed for, N | layout stage, N | engine at offset 0, N | "
-        "offset 0 - layout | phase mean - layout | phase range - layout |",
-        "|---|---|---|---|---|---|---|",
-        *static_rows(),
+        *static_header,
+        *rows("static", static_rows),
+        "",
+        'The land-resolved belt (`belt.model = "land"`), the same way (the layout stage '
+        "takes the elastica's departure for it):",
+        "",
+        *static_header,
+        *rows("land", land_rows),
+        "",
+        "## The hinge chain's departure against the elastica's",
+        "",
+        "On 22 teeth with the paper's hinge stiffness (EI = 17.3 N mm/deg times the pitch): "
+        "the decay length lambda = sqrt(EI / T) in pitches; dL at one departure by the "
+        "elastica's exact form, by an exact shooting solution of the hinges at each of 256 "
+        "phases over a pitch (`tests/python/test_tension.py`; its range and mean), and by the "
+        "layout stage (its phase mean: the 22/22 drive's `bending_length_mm` over its four "
+        "departures and arrivals); B, the belt the bending takes on the 22/22 drive.",
+        "",
+        *table(
+            [
+                "T, N",
+                "lambda / p",
+                "elastica, um",
+                "exact over the phase, um",
+                "exact mean, um",
+                "layout stage, um (vs exact)",
+                "layout / elastica",
+                "B on 22/22, um",
+            ],
+            rows("departure", departure_rows),
+        ),
         "",
         "## A loaded drive: 22/48 at 300 r/min, 10 N m on the cam, centres fixed for 300 N",
         "",
         "| friction | static, N | tight, N | slack, N | tight - slack, N (vs M/R) "
         "| mean vs static |",
         "|---|---|---|---|---|---|",
-        *loaded_rows(),
+        *rows("loaded", loaded_rows),
+        "",
+        matching_tension_line(),
         "",
         "## A fast drive: 22/48, centres fixed for 100 N, unloaded",
         "",
         "| r/min | hinge damping | static, N | running mean, N | running vs static "
         "| largest peak-to-peak, N |",
         "|---|---|---|---|---|---|",
-        *speed_rows(),
+        *rows("speed", speed_rows),
         "",
+        "Derived from the defaults, not measured: the belt speed v on the 22-tooth crank, "
+        "the centrifugal term rho v^2, and the hinge damper's moment at a departure against "
+        "the hinge spring's, c_b (2 pi / z) v / p over k_b (2 pi / z):",
+        "",
+        *table(["r/min", "v, m/s", "rho v^2, N", "damper / spring"], speed_derived_rows()),
+        "",
+        "The same drive on its slide (the engine's adjuster sets the static tension to "
+        "100 N), at 1000 r/min, with and without friction:",
+        "",
+        *table(
+            ["friction", "static, N", "running mean, N", "running vs static"],
+            rows("friction", friction_rows),
+        ),
+        "",
+    ]
+    reused = " (rows reused from `--work`)" if args.reuse else ""
+    lines = [
+        "# Tension at fixed centres: measured",
+        "",
+        f"{generated_by('tension_table.py')} at commit {commit_hash(REPO)}, in "
+        f"{time.perf_counter() - start:.0f} s wall{reused}; the derivations are in "
+        "[tension.md](tension.md).",
+        "",
+        *body,
     ]
     write_page(OUT, lines)
     print(OUT.read_text(encoding="utf-8"))

@@ -40,9 +40,9 @@ def test_a_string_belt_keeps_the_layout_tension_at_fixed_centres(z1, z2):
     assert engine == pytest.approx(layout, rel=0.005)
 
 
-def hinge_chain_departure(radius, pitch, ei, tension, phases=256):
+def hinge_chain_departures(radius, pitch, ei, tension, phases=256):
     """Belt a hinge chain's stiffness takes at one departure from a circle of its hinges,
-    m: an exact (nonlinear) shooting solution per phase, averaged over `phases`. The free
+    m: an exact (nonlinear) shooting solution at each of `phases` phases. The free
     hinges carry (EI / p) theta = T (d - y) below the line of action y = d, found by
     bisection between chains that rise through it and chains that fall away; the last
     seated hinge is the earliest whose bend stays within the polygon's."""
@@ -65,7 +65,7 @@ def hinge_chain_departure(radius, pitch, ei, tension, phases=256):
                 return xs, -1
         return xs, 0
 
-    total = 0.0
+    departures = []
     for n in range(phases):
         psi0 = ((n + 0.5) / phases - 0.5) * a
         for lift in range(int(0.5 * math.pi / a), -1, -1):
@@ -82,8 +82,8 @@ def hinge_chain_departure(radius, pitch, ei, tension, phases=256):
         far = 12  # hinges past j0, where the span is straight
         xs, _ = march(xm, ym, phi, lo, n=far + lift + 1, stop=False)
         straight = hinge(psi0)[0] + far * pitch
-        total += straight - xs[far + lift]
-    return total / phases
+        departures.append(straight - xs[far + lift])
+    return departures
 
 
 @pytest.mark.parametrize("tension", [100.0, 300.0])
@@ -95,7 +95,7 @@ def test_the_layout_stage_takes_the_hinge_chains_departure(tension):
     config = two_pulleys(22, 22, tension)
     radius = 22 * 9.525e-3 / (2.0 * math.pi)
     ei = 17.3e-3 * 180.0 / math.pi * 9.525e-3
-    exact = 4.0 * hinge_chain_departure(radius, 9.525e-3, ei, tension)
+    exact = 4.0 * np.mean(hinge_chain_departures(radius, 9.525e-3, ei, tension))
     bending = beltcore.check_layout(config)["bending_length_mm"] * 1e-3
     assert bending == pytest.approx(exact, rel=0.005)
 
