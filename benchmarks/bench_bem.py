@@ -14,7 +14,7 @@ per case and markdown tables.
 --write-doc also runs `beltcore run paper-layout-3 --no-report` (its sound power over the
 rigid plate, as the layout has it), radiates the same run in free field and both with half
 the element size, and writes docs/acoustics-measured.md with the tables, the run's sound
-power printout, the date, the machine and the commit (about 5 minutes on 2 cores). The
+power printout, the date, the machine and the commit (2-3 minutes on 2 cores). The
 run goes to DIR (default a temporary folder); `--reuse` takes DIR's run if it is there.
 """
 
