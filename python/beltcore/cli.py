@@ -513,7 +513,7 @@ def _check_revolutions(args: argparse.Namespace) -> None:
         raise ConfigError("validate", "--jobs", "must be >= 1", args.jobs)
 
 
-def _parse_settings(command: str, items: list[str]) -> dict[str, Any]:
+def _parse_settings(command: str, items: list[str], option: str = "--set") -> dict[str, Any]:
     """``KEY=VALUE`` arguments: a dotted configuration key and a TOML value."""
     out: dict[str, Any] = {}
     for item in items:
@@ -521,13 +521,13 @@ def _parse_settings(command: str, items: list[str]) -> dict[str, Any]:
         key = key.strip()
         if not sep or not key:
             raise ConfigError(
-                command, "--set", "must be KEY=VALUE (a dotted configuration key)", item
+                command, option, "must be KEY=VALUE (a dotted configuration key)", item
             )
         try:
             out[key] = tomllib.loads(f"value = {text.strip()}")["value"]
         except tomllib.TOMLDecodeError:
             raise ConfigError(
-                command, "--set", "VALUE must be a TOML value (quote strings)", item
+                command, option, "VALUE must be a TOML value (quote strings)", item
             ) from None
     return out
 
@@ -541,6 +541,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if args.cases:
         names = [n.strip() for part in args.cases for n in part.split(",") if n.strip()]
     settings = _parse_settings("validate", args.set or [])
+    beside = _parse_settings("validate", args.beside or [], "--beside")
     width_names = None
     if args.width_cases:
         width_names = [n.strip() for part in args.width_cases for n in part.split(",") if n.strip()]
@@ -561,6 +562,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             width_case_names=width_names,
             width_step_mm=args.width_step_mm,
             phases=args.phases,
+            beside=beside,
         )
     finally:
         if bar is not None:
@@ -907,6 +909,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="run each case at this many belt offsets evenly over a pitch (its initial "
         "phase; default 1) and judge each difference against the spread of their levels",
+    )
+    p.add_argument(
+        "--beside",
+        action="append",
+        metavar="KEY=VALUE",
+        help="run a second model over the same cases (these keys set after --set; "
+        "repeatable) and show its level, spread, difference and verdict beside the main "
+        "model's, e.g. --set 'belt.model=\"land\"' --beside 'belt.model=\"paper\"'",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar and no tables printed")
     p.set_defaults(func=cmd_validate)

@@ -416,3 +416,55 @@ def test_the_adjuster_meets_the_preload_on_paper_layout_2(data):
     short = {"simulation.settle_revolutions": 0.0, "simulation.record_revolutions": 0.06}
     result = simulate(case_config(case, data.default_parameters(case), overrides=short))
     assert result.static_tension_n == pytest.approx(150.0, abs=1e-4 * 150.0)
+
+
+def test_validate_beside_shows_a_second_model_beside_the_main_one(cli, tmp_path):
+    # The land-resolved belt as the main model, the paper's chain beside it: each column
+    # is the level that model gives alone (the same runs, to the digit), judged alike.
+    short = ["--cases", "L3-350N-1000rpm", "--quiet", "--settle-revolutions", "0"]
+    short += ["--record-revolutions", "0.1"]
+    land = ["--set", 'belt.model="land"', "--set", "belt.land_segments=2"]
+    tables = {}
+    for name, extra in (
+        ("land", land),
+        ("paper", []),
+        ("both", [*land, "--beside", 'belt.model="paper"']),
+    ):
+        out = tmp_path / name
+        result = cli("validate", "-o", str(out), *short, *extra)
+        assert result.code == 0, result.err
+        tables[name] = {}
+        for table in ("table6", "trends", "summary"):
+            with (out / f"{table}.csv").open() as f:
+                tables[name][table] = list(csv.DictReader(f))
+        tables[name]["md"] = (out / "table6.md").read_text()
+    both, land_row, paper_row = (tables[n]["table6"][0] for n in ("both", "land", "paper"))
+    assert both["simulated_db"] == land_row["simulated_db"]
+    assert both["beside_db"] == paper_row["simulated_db"]
+    assert both["beside_db"] != both["simulated_db"]
+    assert both["beside_difference_db"] == paper_row["difference_db"]
+    assert both["beside_verdict"] == paper_row["verdict"]  # no ensemble: the uncertainty alone
+    assert both["beside_phase_spread_db"] == ""
+    assert "; beside: belt.model = 'paper'" in tables["both"]["md"].split("\n")[0]
+    (resonance,) = [r for r in tables["both"]["trends"] if r["trend"] == "resonance"]
+    assert resonance["beside_value_db"] == paper_row["simulated_db"]
+    models = [r["model"] for r in tables["both"]["summary"]]
+    assert models == ["beltcore", "beltcore beside", "paper"] * 2
+    beside_bias = tables["both"]["summary"][1]["mean_bias_db"]
+    assert beside_bias == tables["paper"]["summary"][0]["mean_bias_db"]
+    # the parameter sets' keys stay the parameter sets'
+    result = cli(
+        "validate", "-o", str(tmp_path / "bad"), *short,
+        "--beside", "belt.bending_stiffness_nmm_per_deg=10",
+    )  # fmt: skip
+    assert result.code == 2
+    assert result.err == (
+        "error: validate: --beside: cannot set a key of the parameter sets "
+        "(got 'belt.bending_stiffness_nmm_per_deg')\n"
+    )
+    result = cli("validate", "-o", str(tmp_path / "bad"), *short, "--beside", "belt.model")
+    assert result.code == 2
+    assert result.err == (
+        "error: validate: --beside: must be KEY=VALUE (a dotted configuration key) "
+        "(got 'belt.model')\n"
+    )

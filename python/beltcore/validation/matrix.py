@@ -181,6 +181,51 @@ def table6_rows(
     return rows
 
 
+def beside_rows(
+    table6: Sequence[dict[str, Any]],
+    runs: Sequence[tuple[Case, ParameterSet]],
+    records: Sequence[CaseRecord],
+    ensembles: Sequence[Sequence[CaseRecord]],
+) -> list[dict[str, Any]]:
+    """table6's rows with the model run beside the main one (``validate``'s ``beside``):
+    its level, its spread over the initial phase, its difference from the measured value
+    and its verdict, judged as the main model's are."""
+    by_case = {}
+    for (case, _), record, ensemble in zip(runs, records, ensembles, strict=True):
+        ours = _db(record)
+        error = record.error or next((r.error for r in ensemble if r.error), "")
+        by_case[case.name] = (ours, _spread(ours, ensemble)["phase_spread_db"], error)
+    out = []
+    for row in table6:
+        level, spread, error = by_case[row["case"]]
+        measured = row["measured_db"]
+        difference = None if level is None or measured is None else level - measured
+        out.append(
+            {
+                **row,
+                "beside_db": level,
+                "beside_phase_spread_db": spread,
+                "beside_difference_db": difference,
+                "beside_verdict": verdict(difference, row["uncertainty_db"], spread),
+                "error": row["error"] or (f"beside: {error}" if error else ""),
+            }
+        )
+    return out
+
+
+def beside_trend_rows(
+    trends: Sequence[dict[str, Any]], beside: Sequence[dict[str, Any]]
+) -> list[dict[str, Any]]:
+    """The trend rows with the model run beside the main one: each trend's value of the
+    beside model (``beside_value_db``; None where it has no such row)."""
+
+    def key(row: dict[str, Any]) -> tuple:
+        return (row["trend"], row["layout"], row["preload_n"], row["crank_speed_rpm"])
+
+    values = {key(row): row["value_db"] for row in beside}
+    return [{**row, "beside_value_db": values.get(key(row))} for row in trends]
+
+
 def _same_case(params: ParameterSet, case: Case) -> bool:
     return (params.layout, params.preload_n, params.crank_speed_rpm) == case.key()
 
@@ -333,14 +378,19 @@ def width_rows(
 
 def summary_rows(table6: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Mean bias and RMS error against the measurements: over every measured value, and
-    over the Table 6 values only (those with a stated uncertainty); ours and the paper's."""
+    over the Table 6 values only (those with a stated uncertainty); ours, the model beside
+    it where table6 has one (``beltcore beside``), and the paper's."""
     rows = []
     selections = {
         "all measured values": lambda r: r["measured_db"] is not None,
         "Table 6 values (+-3 dB)": lambda r: r["uncertainty_db"] is not None,
     }
+    models = [("beltcore", "difference_db")]
+    if table6 and "beside_difference_db" in table6[0]:
+        models.append(("beltcore beside", "beside_difference_db"))
+    models.append(("paper", "paper_difference_db"))
     for label, keep in selections.items():
-        for model, column in (("beltcore", "difference_db"), ("paper", "paper_difference_db")):
+        for model, column in models:
             diffs = [r[column] for r in table6 if keep(r) and r[column] is not None]
             rows.append(
                 {
@@ -420,6 +470,9 @@ TABLE6_COLUMNS = [
     "error",
 ]
 TREND_COLUMNS = ["trend", "layout", "preload_n", "crank_speed_rpm", "value_db", "paper", "detail"]
+# With a model beside the main one (validate's ``beside``): after the main model's columns.
+BESIDE_COLUMNS = ["beside_db", "beside_phase_spread_db", "beside_difference_db", "beside_verdict"]
+BESIDE_TREND_COLUMNS = ["beside_value_db"]
 SUMMARY_COLUMNS = [
     "model",
     "measurements",
@@ -469,6 +522,7 @@ def validate(
     width_case_names: Sequence[str] | None = None,
     width_step_mm: float = 10.0,
     phases: int = 1,
+    beside: Mapping[str, Any] | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
     """Runs the matrix (or the named cases), writes the tables into ``out_dir`` and
     returns their rows by table name. ``settings`` (dotted configuration keys) apply to
@@ -483,7 +537,13 @@ def validate(
 
     ``phases`` above 1 runs each case again at ``phases - 1`` more belt offsets evenly
     over a pitch (``simulation.belt_offset_mm``; offset 0 is the case's own run), for
-    table6's phase ensemble columns and verdict."""
+    table6's phase ensemble columns and verdict.
+
+    ``beside`` (dotted configuration keys, applied after ``settings``): a second model
+    run over the same cases, with the same phase ensemble, and shown beside the main one
+    (e.g. ``{"belt.model": "paper"}`` beside ``settings={"belt.model": "land"}``): table6
+    gains its level, spread, difference and verdict (``BESIDE_COLUMNS``), the trends its
+    value of each trend. It may not set the parameter sets' keys."""
     if not (isinstance(phases, int) and 1 <= phases <= MAX_PHASES):
         raise ConfigError("validate", "--phases", f"must be an integer in 1..{MAX_PHASES}", phases)
     data = load_paper_data()
@@ -497,6 +557,11 @@ def validate(
         raise ConfigError(
             "validate", "--set", "cannot set a parameter the sensitivity runs vary", key
         )
+
+    beside = dict(beside or {})
+    for key in beside:
+        if key in varied:
+            raise ConfigError("validate", "--beside", "cannot set a key of the parameter sets", key)
 
     def with_settings(params: ParameterSet) -> ParameterSet:
         if not changed:
@@ -535,36 +600,57 @@ def validate(
         for k in range(1, phases):
             phase_runs.append((case, params))
             phase_settings.append({"simulation.belt_offset_mm": k * pitch / phases})
+    # the model beside: the main runs and their phase ensemble again, with its settings
+    beside_runs = [*runs, *phase_runs] if beside else []
+    beside_settings = [{**more, **beside} for more in [{}] * len(runs) + phase_settings]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     records = run_matrix(
         data,
-        [*runs, *width_params, *sens_runs, *phase_runs],
+        [*runs, *width_params, *sens_runs, *phase_runs, *beside_runs],
         overrides=overrides,
         jobs=jobs,
         cache_dir=out / "cache",
         progress=progress,
-        run_settings=[{}] * len(runs) + width_settings + [{}] * len(sens_runs) + phase_settings,
+        run_settings=[{}] * len(runs)
+        + width_settings
+        + [{}] * len(sens_runs)
+        + phase_settings
+        + (beside_settings if beside else []),
     )
     n_main, n_width, n_sens = len(runs), len(width_runs), len(sens_runs)
     main = records[:n_main]
     wide = records[n_main : n_main + n_width]
     sens = records[n_main + n_width : n_main + n_width + n_sens]
-    rest = records[n_main + n_width + n_sens :]
+    rest = records[n_main + n_width + n_sens : n_main + n_width + n_sens + len(phase_runs)]
     ensembles = [rest[i * (phases - 1) : (i + 1) * (phases - 1)] for i in range(n_main)]
     base = {case.key(): record for (case, _), record in zip(runs, main, strict=True)}
     tables = {
         "table6": table6_rows(data, runs, main, ensembles),
         "trends": trend_rows(runs, main) + width_rows(base, width_runs, wide, width_step_mm),
     }
+    table6_columns, trend_columns = TABLE6_COLUMNS, TREND_COLUMNS
+    if beside:
+        other = records[len(records) - len(beside_runs) :]
+        other_main, other_rest = other[:n_main], other[n_main:]
+        other_ensembles = [
+            other_rest[i * (phases - 1) : (i + 1) * (phases - 1)] for i in range(n_main)
+        ]
+        tables["table6"] = beside_rows(tables["table6"], runs, other_main, other_ensembles)
+        tables["trends"] = beside_trend_rows(tables["trends"], trend_rows(runs, other_main))
+        at = TABLE6_COLUMNS.index("paper_simulated_db")
+        table6_columns = [*TABLE6_COLUMNS[:at], *BESIDE_COLUMNS, *TABLE6_COLUMNS[at:]]
+        trend_columns = [*TREND_COLUMNS[:5], *BESIDE_TREND_COLUMNS, *TREND_COLUMNS[5:]]
     tables["summary"] = summary_rows(tables["table6"])
     suffix = ""
     if settings:
         suffix = " (with " + ", ".join(f"{k} = {v!r}" for k, v in settings.items()) + ")"
+    if beside:
+        suffix += "; beside: " + ", ".join(f"{k} = {v!r}" for k, v in beside.items())
     write_table(
         out,
         "table6",
-        TABLE6_COLUMNS,
+        table6_columns,
         tables["table6"],
         "Simulated and measured sound power at the meshing frequency (paper Table 6 analogue)"
         + suffix,
@@ -572,7 +658,7 @@ def validate(
     write_table(
         out,
         "trends",
-        TREND_COLUMNS,
+        trend_columns,
         tables["trends"],
         "Trends of the simulated sound power" + suffix,
     )
