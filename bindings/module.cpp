@@ -93,7 +93,8 @@ const char* dtype(Eigen::Vector2d beltcore::SpanProbes::*) { return "float64"; }
 py::list result_datasets() {
   py::list out;
   auto add = [&](const char* kind, const std::string& path, const char* name, const char* axes,
-                 const char* unit, const char* type, const char* description, bool optional) {
+                 const char* unit, const char* type, const char* description, bool optional,
+                 bool deflate) {
     py::list axis_names;
     std::stringstream list(axes);
     for (std::string axis; std::getline(list >> std::ws, axis, ',');) axis_names.append(axis);
@@ -106,18 +107,19 @@ py::list result_datasets() {
     d["dtype"] = type;
     d["description"] = description;
     d["optional"] = optional;
+    d["deflate"] = deflate;
     out.append(d);
   };
   const auto type_of = [](auto member) { return dtype(member); };
   for (const beltcore::ResultDataset& set : beltcore::kResultDatasets) {
     add("result", set.name, set.name, set.axes, set.unit, std::visit(type_of, set.member),
-        set.description, set.optional);
+        set.description, set.optional, set.deflate);
   }
   const beltcore::FrequencyDataset& f = beltcore::kFrequencyDataset;
-  add("frequencies", f.name, f.name, f.axes, f.unit, "float64", f.description, false);
+  add("frequencies", f.name, f.name, f.axes, f.unit, "float64", f.description, false, false);
   for (const beltcore::SpanDataset& set : beltcore::kSpanDatasets) {
     add("span", std::string("spans/<i>/") + set.name, set.name, set.axes, set.unit,
-        std::visit(type_of, set.member), set.description, false);
+        std::visit(type_of, set.member), set.description, false, false);
   }
   return out;
 }
@@ -221,7 +223,7 @@ PYBIND11_MODULE(_core, m) {
         "lower, upper, max, description), in the spec's order.");
   m.def("result_datasets", &result_datasets,
         "The results' datasets: a list of dicts (name, path, kind, axes, unit, dtype, "
-        "description, optional), in the order they are written.");
+        "description, optional, deflate), in the order they are written.");
   m.def(
       "solver_statistics",
       [] {

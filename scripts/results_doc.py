@@ -31,13 +31,15 @@ SOLVER_END = "<!-- End of the generated solver statistics. -->"
 
 
 def dataset_rows() -> list[list[str]]:
-    """One row per dataset: path, shape, unit, meaning."""
+    """One row per dataset: path, shape, unit, how it is stored, meaning."""
     rows = []
     for d in _core.result_datasets():
         meaning = d["description"].replace("|", "\\|")
         if d["optional"]:
             meaning += " (absent from files of earlier versions)"
-        rows.append([f"`{d['path']}`", "(" + ", ".join(d["axes"]) + ")", d["unit"] or "-", meaning])
+        stored = "shuffled, deflated" if d["deflate"] else "as is"
+        shape = "(" + ", ".join(d["axes"]) + ")"
+        rows.append([f"`{d['path']}`", shape, d["unit"] or "-", stored, meaning])
     return rows
 
 
@@ -58,7 +60,7 @@ def page_text(current: str) -> str:
     """The page with its generated sections rewritten."""
     lines = current.split("\n")
     lines = _rewrite(
-        lines, BEGIN, END, table(["dataset", "shape", "unit", "meaning"], dataset_rows())
+        lines, BEGIN, END, table(["dataset", "shape", "unit", "stored", "meaning"], dataset_rows())
     )
     lines = _rewrite(
         lines, SOLVER_BEGIN, SOLVER_END, table(["key", "type", "meaning"], solver_rows())

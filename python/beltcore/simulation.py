@@ -42,9 +42,20 @@ SPAN_ARRAYS = tuple(d["name"] for d in DATASETS if d["kind"] == "span")
 COMPLEX_SPAN_ARRAYS = tuple(
     d["name"] for d in DATASETS if d["kind"] == "span" and d["dtype"] == "complex128"
 )
-# The results file's filters, as the C++ writer's (cpp/src/io/results_h5.cpp): byte
-# shuffle, then deflate at level 1 (smaller and faster than deflate 4 alone on these data).
+# The results file's filters, as the C++ writer's (cpp/src/io/results_h5.cpp): the
+# datasets the engine's table marks ``deflate`` (mostly zeros or small integers) are byte
+# shuffled, then deflated at level 1; the dense time series are stored as they are.
 COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
+DEFLATED = frozenset(d["name"] for d in DATASETS if d["deflate"])
+
+
+def _filters(name: str, data: np.ndarray) -> dict[str, Any]:
+    """h5py's create_dataset keywords for a dataset: chunked (an empty record
+    contiguous, as the C++ writer leaves it: HDF5 cannot chunk a dataset of no rows),
+    deflated where the table says so."""
+    if not data.size:
+        return {}
+    return COMPRESSION if name in DEFLATED else {"chunks": True}
 
 
 @dataclass
@@ -95,14 +106,9 @@ class Result:
         import h5py
 
         with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-            for name in ARRAYS:
-                f.create_dataset(name, data=self.arrays[name], **COMPRESSION)
-            for name in OPTIONAL_ARRAYS:
-                if name in self.arrays:
-                    data = self.arrays[name]
-                    # (an empty record unfiltered, as the C++ writer leaves it: HDF5 cannot
-                    # chunk a dataset of no rows there)
-                    f.create_dataset(name, data=data, **(COMPRESSION if data.size else {}))
+            for name in ARRAYS + tuple(n for n in OPTIONAL_ARRAYS if n in self.arrays):
+                data = self.arrays[name]
+                f.create_dataset(name, data=data, **_filters(name, data))
             f.attrs["config_toml"] = self.config_toml
             f.attrs["model_spec_json"] = json.dumps(self.spec)
             f.attrs["solver_json"] = json.dumps(self.solver)
@@ -112,8 +118,11 @@ class Result:
             f.attrs["beltcore_version"] = _core.build_info()["beltcore_version"]
             f.attrs["contact_kinds"] = ",".join(CONTACT_KINDS)
             f.attrs["onset_points"] = ",".join(ONSET_POINTS)
+            frequencies = self.analysis_frequencies_hz
             f.create_dataset(
-                "analysis_frequencies_hz", data=self.analysis_frequencies_hz, **COMPRESSION
+                "analysis_frequencies_hz",
+                data=frequencies,
+                **_filters("analysis_frequencies_hz", frequencies),
             )
             group = f.create_group("spans")
             for i, span in enumerate(self.spans):
@@ -125,7 +134,7 @@ class Result:
                     data = span.arrays[name]
                     if name in COMPLEX_SPAN_ARRAYS:
                         data = np.stack([data.real, data.imag], axis=-1)
-                    g.create_dataset(name, data=data, **COMPRESSION)
+                    g.create_dataset(name, data=data, **_filters(name, data))
 
 
 PEAK_ARRAYS = ("contact_force_peak_n", "contact_peak_pulley")

@@ -11,6 +11,7 @@ from drives import SMALL
 
 import beltcore
 from beltcore.simulation import (
+    DEFLATED,
     ONSET_POINTS,
     OPTIONAL_ARRAYS,
     load_result,
@@ -240,7 +241,9 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
         k: v for k, v in result.solver.items() if k != "wall_s"
     }
     assert_same_spans(back, result)
-    # and the same filters: byte shuffle and deflate level 1, in chunks of at most 1 MiB
+    # and the same filters: byte shuffle and deflate level 1 on the datasets the engine's
+    # table marks (mostly zeros or small integers), the rest as they are, in chunks of at
+    # most 1 MiB
     import h5py
 
     mine = tmp_path / "python.h5"
@@ -256,7 +259,9 @@ def test_beltcore_sim_writes_the_same_results(small_run, tmp_path):
             for d in stored:
                 if d.size == 0:
                     continue
-                assert (d.compression, d.compression_opts, d.shuffle) == ("gzip", 1, True), d.name
+                deflated = d.name.lstrip("/") in DEFLATED  # (span datasets: none)
+                filters = ("gzip", 1, True) if deflated else (None, None, False)
+                assert (d.compression, d.compression_opts, d.shuffle) == filters, d.name
                 assert np.prod(d.chunks) * d.dtype.itemsize <= 2**20, d.name
 
 

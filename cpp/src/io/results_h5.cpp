@@ -27,12 +27,11 @@ hid_t check_id(hid_t id, const char* what) {
 }
 
 // Datasets are stored in chunks of whole rows (time samples) of at most kChunkBytes (one
-// row if longer), byte shuffled and deflated at level 1. The shuffle groups the bytes of
-// equal significance before deflate: the 27 MB of a 50 ms layout-3 run took 16.1 MB and
-// 0.45 s so (written by h5py), against 18.8 MB and 0.72 s with deflate 4 alone. Chunks
-// of rows keep a sample range readable without inflating the whole dataset, and below
-// HDF5's 4 GB limit on a chunk however long the run. The Python writer uses the same
-// filters, with h5py's chunk shapes.
+// row if longer): a sample range reads without the whole dataset, and a chunk stays below
+// HDF5's 4 GB limit however long the run. Those the table marks (ResultDataset::deflate)
+// are byte shuffled and deflated at level 1; the shuffle groups the bytes of equal
+// significance before deflate. The Python writer uses the same filters, with h5py's chunk
+// shapes.
 constexpr hsize_t kChunkBytes = hsize_t{1} << 20;
 
 // The HDF5 type of a dataset's elements.
@@ -46,7 +45,8 @@ std::vector<hsize_t> hdf5_shape(const char* axes, const ResultSizes& sizes) {
 }
 
 template <typename T>
-void dataset(hid_t file, const char* name, const std::vector<T>& data, std::vector<hsize_t> shape) {
+void dataset(hid_t file, const char* name, const std::vector<T>& data, std::vector<hsize_t> shape,
+             bool deflate = false) {
   const hid_t type = native_type(T{});
   hsize_t count = 1;
   for (hsize_t d : shape) count *= d;
@@ -60,8 +60,10 @@ void dataset(hid_t file, const char* name, const std::vector<T>& data, std::vect
     const hsize_t row_bytes = count / shape[0] * sizeof(T);
     chunk[0] = std::clamp<hsize_t>(kChunkBytes / row_bytes, 1, shape[0]);
     check(H5Pset_chunk(plist, static_cast<int>(chunk.size()), chunk.data()), "H5Pset_chunk");
-    check(H5Pset_shuffle(plist), "H5Pset_shuffle");
-    check(H5Pset_deflate(plist, 1), "H5Pset_deflate");
+    if (deflate) {
+      check(H5Pset_shuffle(plist), "H5Pset_shuffle");
+      check(H5Pset_deflate(plist, 1), "H5Pset_deflate");
+    }
   }
   const hid_t set =
       check_id(H5Dcreate2(file, name, type, space, H5P_DEFAULT, plist, H5P_DEFAULT), name);
@@ -156,8 +158,11 @@ void write_results_h5(const std::string& path, const SimulationResult& r,
   try {
     const ResultSizes sizes = result_sizes(r, analysis_frequencies_hz.size());
     for (const ResultDataset& d : kResultDatasets) {
-      std::visit([&](auto member) { dataset(file, d.name, r.*member, hdf5_shape(d.axes, sizes)); },
-                 d.member);
+      std::visit(
+          [&](auto member) {
+            dataset(file, d.name, r.*member, hdf5_shape(d.axes, sizes), d.deflate);
+          },
+          d.member);
     }
     string_attribute(file, "config_toml", config_toml);
     string_attribute(file, "model_spec_json", spec_json);

@@ -36,6 +36,11 @@ struct ResultDataset {
   /// Results files written by earlier versions may lack it (readers take it when present).
   bool optional;
   ResultMember member;
+  /// Stored byte-shuffled and deflated: the datasets that are mostly zeros or small
+  /// integers (contact forces and their pulleys), which deflate shrinks many times. The
+  /// dense time series (states, tensions, span motion) are stored as they are: deflate
+  /// saves them a fifth of their size for most of the file's writing time.
+  bool deflate = false;
 };
 
 /// The time march's datasets, in the order they are written.
@@ -48,23 +53,23 @@ inline const std::array<ResultDataset, 19> kResultDatasets{{
      false, &SimulationResult::tooth_state},
     {"contact_force_n", "samples, teeth, 4", "N",
      "normal contact force on each tooth by kind: flank, tip, land, back", false,
-     &SimulationResult::contact_force_n},
+     &SimulationResult::contact_force_n, true},
     {"contact_pulley", "samples, teeth, 4", "", "pulley index each of those acts with, -1 for none",
-     false, &SimulationResult::contact_pulley},
+     false, &SimulationResult::contact_pulley, true},
     {"contact_force_peak_n", "samples, teeth", "N",
      "largest total normal contact force on each tooth since the previous sample (at the "
      "first, its value there), over every state the integration accepted: each step's end "
      "and each restart (files written before it: filled from the samples on loading)",
-     false, &SimulationResult::contact_force_peak_n},
+     false, &SimulationResult::contact_force_peak_n, true},
     {"contact_peak_pulley", "samples, teeth", "",
      "pulley index that peak acted with (the larger part of it), -1 for none", false,
-     &SimulationResult::contact_peak_pulley},
+     &SimulationResult::contact_peak_pulley, true},
     {"contact_force_elastic_peak_n", "teeth, pulleys", "N",
      "largest elastic normal force (the contact springs' part -k g, without the dampers') "
      "of each pulley on each tooth over the same states, over the whole record: the load "
      "the tooth's deformation carries, which the damper's spike c v at an onset does not "
      "enter",
-     true, &SimulationResult::contact_force_elastic_peak_n},
+     true, &SimulationResult::contact_force_elastic_peak_n, true},
     {"cord_force_n", "samples, teeth", "N", "cord tension at the joint after each tooth", false,
      &SimulationResult::cord_force_n},
     {"pulley_angle_rad", "samples, pulleys", "rad", "rotation of each pulley", false,
