@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <iomanip>
+#include <sstream>
 #include <tuple>
 
 #include "beltcore/march/simulate.hpp"
@@ -314,17 +316,22 @@ TEST(BeltModel, QuasiStaticToothLoadsFollowTheClosedForm) {
 // (the radial contact forces derive from their elastic energy), so kinetic plus elastic
 // energy stays constant while the teeth run onto and off both pulleys, hundreds of
 // contact onsets and separations. Over one revolution of a 22-tooth crank at 2000 r/min
-// (30 ms) the drift stays below 0.1 %; it is integration error: at the velocity
-// tolerance of these tests (0.1 mm/s) 6.6e-5, at the configuration's default (1 mm/s)
-// 2.4e-4 (2 mm/s: 1.9e-3, over the limit; docs/solver-options.md).
-// The same for the land-resolved belt (2 segments per land) at the configuration's default:
-// 5.3e-4 (271 events against the paper chain's 894).
-class EnergyAtTolerance : public ::testing::TestWithParam<std::tuple<double, BeltModelKind>> {};
+// (30 ms) the drift stays below 0.1 %; it is integration error, at the velocity tolerance
+// of these tests (0.1 mm/s) and at the configuration's default (1 mm/s), for the paper's
+// chain and the land-resolved belt (2 segments per land). The drift, steps and contact
+// events are recorded (docs/verification-measured.md, by scripts/verification_table.py).
+struct EnergyRun {
+  BeltModelKind model;
+  double velocity_tolerance_m_per_s;
+  double drift;  // largest |E - E0| / E0 over the run
+  long steps;
+  long events;
+};
 
-TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
+EnergyRun undamped_energy_run(double velocity_tolerance_m_per_s, BeltModelKind model) {
   ModelSpec spec;
   spec.belt = testing::paper_belt(100);
-  spec.belt.model = std::get<1>(GetParam());
+  spec.belt.model = model;
   spec.belt.land_segments = 2;
   spec.belt.bending_damping_n_m_s_per_rad = 0.0;
   spec.belt.cord_damping_n_s_per_m = 0.0;
@@ -349,7 +356,7 @@ TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
   spec.contact.back_damping_n_s_per_m = 0.0;
   spec.contact.flank_damping_n_s_per_m = 0.0;
   spec.simulation = testing::default_simulation();
-  spec.simulation.velocity_tolerance_m_per_s = std::get<0>(GetParam());
+  spec.simulation.velocity_tolerance_m_per_s = velocity_tolerance_m_per_s;
   auto m = assemble(spec);
   MultibodySystem& sys = *m->system;
   const int n = sys.free_count(), L = m->links_per_pitch, links = m->teeth * L;
@@ -377,10 +384,28 @@ TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
     if (k == 0) first = energy;
     worst = std::max(worst, std::abs(energy - first) / first);
   }
-  EXPECT_GT(r.stats.events, 200);  // the teeth really run on and off the pulleys
-  EXPECT_LT(worst, 1e-3);
-  RecordProperty("energy_drift", std::to_string(worst));
-  RecordProperty("events", std::to_string(r.stats.events));
+  return {model, velocity_tolerance_m_per_s, worst, r.stats.steps, r.stats.events};
+}
+
+void record_energy_run(const EnergyRun& run) {
+  std::ostringstream drift;
+  drift << std::scientific << std::setprecision(3) << run.drift;
+  ::testing::Test::RecordProperty("belt_model",
+                                  run.model == BeltModelKind::kPaper ? "paper" : "land");
+  ::testing::Test::RecordProperty("velocity_tolerance_mm_per_s",
+                                  std::to_string(run.velocity_tolerance_m_per_s * 1e3));
+  ::testing::Test::RecordProperty("energy_drift", drift.str());
+  ::testing::Test::RecordProperty("steps", std::to_string(run.steps));
+  ::testing::Test::RecordProperty("events", std::to_string(run.events));
+}
+
+class EnergyAtTolerance : public ::testing::TestWithParam<std::tuple<double, BeltModelKind>> {};
+
+TEST_P(EnergyAtTolerance, EnergyIsConservedWithoutDampingFrictionOrDrivePower) {
+  const EnergyRun run = undamped_energy_run(std::get<0>(GetParam()), std::get<1>(GetParam()));
+  EXPECT_GT(run.events, 200);  // the teeth really run on and off the pulleys
+  EXPECT_LT(run.drift, 1e-3);
+  record_energy_run(run);
 }
 
 // The tests' velocity tolerance and the configuration's default (config.py), m/s.
@@ -388,6 +413,32 @@ INSTANTIATE_TEST_SUITE_P(BeltModel, EnergyAtTolerance,
                          ::testing::Values(std::make_tuple(1e-4, BeltModelKind::kPaper),
                                            std::make_tuple(1e-3, BeltModelKind::kPaper),
                                            std::make_tuple(1e-3, BeltModelKind::kLand)));
+
+// Looser velocity tolerances than the default, for the paper's chain, to show where the
+// drift passes the 0.1 % limit (docs/solver-options.md). The check asserts it past the
+// limit at 2 and 3 mm/s, the looser tolerances the accuracy comparison weighs
+// (benchmarks/validate_accuracy.py), and at 5 mm/s; 1.25 and 1.5 mm/s are recorded only.
+// Disabled: run by scripts/verification_table.py, not by ctest.
+struct LooserTolerance {
+  double velocity_tolerance_m_per_s;
+  bool past_limit;  // whether the check asserts the drift past 1e-3
+};
+
+class EnergyAtLooserTolerance : public ::testing::TestWithParam<LooserTolerance> {};
+
+TEST_P(EnergyAtLooserTolerance, DriftsPastTheLimit) {
+  const EnergyRun run =
+      undamped_energy_run(GetParam().velocity_tolerance_m_per_s, BeltModelKind::kPaper);
+  EXPECT_GT(run.events, 200);
+  if (GetParam().past_limit) EXPECT_GT(run.drift, 1e-3);
+  record_energy_run(run);
+}
+
+INSTANTIATE_TEST_SUITE_P(DISABLED_BeltModel, EnergyAtLooserTolerance,
+                         ::testing::Values(LooserTolerance{1.25e-3, false},
+                                           LooserTolerance{1.5e-3, false},
+                                           LooserTolerance{2e-3, true}, LooserTolerance{3e-3, true},
+                                           LooserTolerance{5e-3, true}));
 
 // Frequency of the largest Hann-windowed spectral peak of x (uniform samples at fs)
 // between f_lo and f_hi, by a fine scan of the windowed Fourier sum, Hz.

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <string>
+#include <vector>
 
 #include "beltcore/dynamics/force_elements.hpp"
 #include "beltcore/march/simulate.hpp"
@@ -169,6 +171,7 @@ TEST_P(BeltModels, LoopAtRestHoldsItsPreload) {
   EXPECT_NEAR(m->static_tension_n, 300.0, 300.0 * kPreloadTolerance);
   const SimulationResult r = simulate_window(*m, 0.0, 2e-3, 11);
   const int N = r.teeth;
+  double worst = 0.0;  // N, the largest departure of the spans' mean tension from 300 N
   for (long s = 0; s < static_cast<long>(r.time_s.size()); ++s) {
     double sum = 0.0;
     int joints = 0;
@@ -188,7 +191,10 @@ TEST_P(BeltModels, LoopAtRestHoldsItsPreload) {
     }
     ASSERT_GT(joints, 10);
     EXPECT_NEAR(sum / joints, 300.0, 3.0) << "at t = " << r.time_s[s] << " s";
+    worst = std::max(worst, std::abs(sum / joints - 300.0));
   }
+  RecordProperty("static_tension_n", std::to_string(m->static_tension_n));
+  RecordProperty("largest_span_tension_change_n", std::to_string(worst));
 }
 
 // The first harmonic, at the tooth frequency, of the distance from the centre of a pulley
@@ -224,28 +230,45 @@ double continuous_cord_harmonic_m(double R, int z, double b) {
 // bound is 10 % of the near part plus all of the far part. The closed form's pulley is
 // rigid and its cord inextensible, so the lands are made 1000 times stiffer (the seat sinks
 // 0.04 um at 300 N; the land's compliance length sqrt(T p / 2 k) is 0.04 mm) and the cord
-// 100 times (0.07 um of stretch a pitch). Measured (um, closed form in brackets): leaving
-// the crank 6.29 (6.64), arriving on the cam 2.84 (3.05), leaving the cam 3.05 (3.05),
-// arriving on the crank 6.33 (6.63).
-// Two further sources, physical ones, that the closed form leaves out:
+// 100 times (0.07 um of stretch a pitch). The measured and closed-form amplitudes are
+// recorded per span end (scripts/verification_table.py, docs/verification-measured.md).
+// Two further sources, physical ones, that the closed form leaves out (the disabled
+// StringDepartureSources below measure them):
 // - the lands' compliance: with the paper's lands (1e6 N/m a point, a 0.04 mm seat) the
-//   string's span moves 20 um 5 mm from the crank (m = 8; 16 um for m = 4, 21 um for m =
-//   16): the tension's kink at each groove's edge, T b / R, sinks the land over
+//   tension's kink at each groove's edge, T b / R, sinks the land over
 //   sqrt(T p / 2 k) = 1.2 mm, converged once the segments are shorter than that (the belt's
 //   bending stiffness spreads the kink over sqrt(EI / T) = 5.6 mm instead);
-// - the stretched belt's pitch against the grooves' (7 um a tooth at 300 N with the
-//   paper's cord): the line arriving on the cam moves 7.5 um instead of 3.1, its teeth
-//   meeting their grooves off centre, the flanks taking up the mismatch.
-TEST(LandModel, StringDepartsAndArrivesAsAContinuousCord) {
-  BeltSpec belt = belt_for({BeltModelKind::kLand, 8});
+// - the stretched belt's pitch against the grooves' (with the paper's cord at 300 N): the
+//   teeth arriving on the cam meet their grooves off centre, the flanks taking up the
+//   mismatch.
+struct StringDeparture {
+  int land_segments = 8;
+  bool paper_lands = false;    // the paper's land and back stiffness, not 1000 times it
+  bool paper_cord = false;     // the paper's cord stiffness, not 100 times it
+  bool paper_damping = false;  // the paper's bending damping, converted to the land
+};
+
+// One span end's first harmonic at the tooth frequency, 5 mm from the end, m: measured,
+// and the closed form's near and far parts.
+struct SpanEndHarmonic {
+  std::string name;  // "leaving_crank", "arriving_on_cam", ...
+  double measured_m;
+  double near_m;
+  double far_m;
+};
+
+std::vector<SpanEndHarmonic> departure_harmonics(const StringDeparture& c) {
+  BeltSpec belt = belt_for({BeltModelKind::kLand, c.land_segments});
   belt.bending_stiffness_n_m_per_rad = 0.0;
-  belt.bending_damping_n_m_s_per_rad = 0.0;
-  belt.cord_stiffness_n *= 100.0;
+  if (!c.paper_damping) belt.bending_damping_n_m_s_per_rad = 0.0;
+  if (!c.paper_cord) belt.cord_stiffness_n *= 100.0;
   const double rpm = 20.0;
   ModelSpec spec = crank_cam(belt, rpm);
-  spec.contact.radial_stiffness_n_per_m *= 1000.0;
-  spec.contact.back_stiffness_n_per_m *= 1000.0;
-  spec.contact.flank_stiffness_n_per_m *= 1000.0;
+  if (!c.paper_lands) {
+    spec.contact.radial_stiffness_n_per_m *= 1000.0;
+    spec.contact.back_stiffness_n_per_m *= 1000.0;
+    spec.contact.flank_stiffness_n_per_m *= 1000.0;
+  }
   // The window below is simulate_window's own; the spec's record (2 + 2 revolutions at
   // 20 r/min) would be refused by the run's size estimate.
   spec.simulation.settle_revolutions = 0.0;
@@ -258,9 +281,10 @@ TEST(LandModel, StringDepartsAndArrivesAsAContinuousCord) {
   const double closed_form[2] = {continuous_cord_harmonic_m(m->placement.circles[0].radius, 22, b),
                                  continuous_cord_harmonic_m(m->placement.circles[1].radius, 48, b)};
   std::vector<SpanProbes> lines = span_lines(*m);
-  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines.size(), 2u);
   sample_lines(lines, m->link_geometry, m->teeth * m->links_per_pitch, r.time_s, r.link_state,
                {1.0 / period});
+  std::vector<SpanEndHarmonic> ends;
   for (SpanProbes& line : lines) {
     const double s0 = 0.005, l = line.length_m;
     line.position_m = {s0, l - s0};
@@ -269,14 +293,65 @@ TEST(LandModel, StringDepartsAndArrivesAsAContinuousCord) {
                  {1.0 / period});
     for (int end = 0; end < 2; ++end) {
       const int near = end == 0 ? line.from : line.to, far = end == 0 ? line.to : line.from;
-      const double measured = std::abs(one[0].displacement_amplitude_m[end]);
-      const double expected = (1.0 - s0 / l) * closed_form[near] + s0 / l * closed_form[far];
-      EXPECT_NEAR(measured, expected,
-                  0.1 * (1.0 - s0 / l) * closed_form[near] + s0 / l * closed_form[far])
-          << "span " << line.from << " -> " << line.to << ", " << (end == 0 ? "start" : "end");
+      ends.push_back({(end == 0 ? "leaving_" : "arriving_on_") + spec.pulleys[near].name,
+                      std::abs(one[0].displacement_amplitude_m[end]),
+                      (1.0 - s0 / l) * closed_form[near], s0 / l * closed_form[far]});
     }
   }
+  return ends;
 }
+
+// Records each span end's measured and closed-form amplitude, um.
+void record_harmonics(const std::vector<SpanEndHarmonic>& ends) {
+  for (const SpanEndHarmonic& e : ends) {
+    ::testing::Test::RecordProperty(e.name + "_measured_um", std::to_string(e.measured_m * 1e6));
+    ::testing::Test::RecordProperty(e.name + "_closed_form_um",
+                                    std::to_string((e.near_m + e.far_m) * 1e6));
+  }
+}
+
+TEST(LandModel, StringDepartsAndArrivesAsAContinuousCord) {
+  const std::vector<SpanEndHarmonic> ends = departure_harmonics({});
+  ASSERT_EQ(ends.size(), 4u);
+  for (const SpanEndHarmonic& e : ends) {
+    EXPECT_NEAR(e.measured_m, e.near_m + e.far_m, 0.1 * e.near_m + e.far_m) << e.name;
+  }
+  record_harmonics(ends);
+}
+
+// The sources the closed form leaves out, each moving its span end beyond the closed form's
+// bound: the paper's lands (at 4, 8 and 16 segments: the compliance length's convergence),
+// the paper's cord (the stretched pitch, on the line arriving on the cam) and the paper's
+// bending damping. Disabled: run by scripts/verification_table.py, not by ctest (a minute).
+struct DepartureSource {
+  std::string name;
+  StringDeparture departure;
+  std::string end;  // the span end the source moves
+};
+
+class StringDepartureSources : public ::testing::TestWithParam<DepartureSource> {};
+
+TEST_P(StringDepartureSources, MoveTheLineBeyondTheClosedForm) {
+  const std::vector<SpanEndHarmonic> ends = departure_harmonics(GetParam().departure);
+  ASSERT_EQ(ends.size(), 4u);
+  bool found = false;
+  for (const SpanEndHarmonic& e : ends) {
+    if (e.name != GetParam().end) continue;
+    found = true;
+    EXPECT_GT(e.measured_m, 1.1 * e.near_m + 2.0 * e.far_m) << e.name;
+  }
+  EXPECT_TRUE(found) << GetParam().end;
+  record_harmonics(ends);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    DISABLED_LandModel, StringDepartureSources,
+    ::testing::Values(DepartureSource{"PaperLands4", {4, true, false, false}, "leaving_crank"},
+                      DepartureSource{"PaperLands8", {8, true, false, false}, "leaving_crank"},
+                      DepartureSource{"PaperLands16", {16, true, false, false}, "leaving_crank"},
+                      DepartureSource{"PaperCord", {8, false, true, false}, "arriving_on_cam"},
+                      DepartureSource{"PaperDamping", {8, false, false, true}, "leaving_crank"}),
+    [](const ::testing::TestParamInfo<DepartureSource>& info) { return info.param.name; });
 
 // The closed form itself: 0.00675 mm on the 22-groove crank (a quadrature of 20,000 steps
 // against one of 200,000, done once by hand: 0.0067500 mm).
