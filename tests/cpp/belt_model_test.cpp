@@ -434,11 +434,16 @@ TEST_P(EnergyAtLooserTolerance, DriftsPastTheLimit) {
   record_energy_run(run);
 }
 
+// Named by the tolerance in um/s: "Tolerance1250".
 INSTANTIATE_TEST_SUITE_P(DISABLED_BeltModel, EnergyAtLooserTolerance,
                          ::testing::Values(LooserTolerance{1.25e-3, false},
                                            LooserTolerance{1.5e-3, false},
                                            LooserTolerance{2e-3, true}, LooserTolerance{3e-3, true},
-                                           LooserTolerance{5e-3, true}));
+                                           LooserTolerance{5e-3, true}),
+                         [](const ::testing::TestParamInfo<LooserTolerance>& info) {
+                           return "Tolerance" + std::to_string(std::lround(
+                                                    info.param.velocity_tolerance_m_per_s * 1e6));
+                         });
 
 // Frequency of the largest Hann-windowed spectral peak of x (uniform samples at fs)
 // between f_lo and f_hi, by a fine scan of the windowed Fourier sum, Hz.
