@@ -7,7 +7,8 @@ Runs the test executables of the build (land_model_test, belt_model_test) with a
 filter for the verification tests that docs/land-model.md and docs/solver-options.md
 describe, their disabled companions included (--gtest_also_run_disabled_tests: the
 variants ctest does not run), and reads what each test records (gtest's RecordProperty)
-from its JSON output. Writes nothing if a test fails. About two minutes on 2 cores.
+from its JSON output. Writes nothing if a test fails. Three to five minutes on 2 cores
+(the disabled string variants are most of it).
 """
 
 from __future__ import annotations
