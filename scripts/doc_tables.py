@@ -5,10 +5,15 @@ without leaving half of it."""
 from __future__ import annotations
 
 import datetime
+import json
 import os
 import platform
 import subprocess
+import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 
 def generated_by(script: str, folder: str = "scripts") -> str:
@@ -39,3 +44,17 @@ def commit_hash(repo: Path) -> str:
         ["git", "rev-parse", "--short", "HEAD"], cwd=repo, capture_output=True, text=True
     )
     return out.stdout.strip() or "unknown"
+
+
+def cached_rows(work: Path | None, reuse: bool, name: str, compute: Callable[[], Any]) -> Any:
+    """A section's rows (anything JSON holds): from WORK/NAME.json with `reuse`, else
+    computed (and kept there when `work` is given); prints the time it took."""
+    path = None if work is None else work / f"{name}.json"
+    if reuse and path is not None and path.exists():
+        return json.loads(path.read_text(encoding="utf-8"))
+    start = time.perf_counter()
+    rows = compute()
+    print(f"{name}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
+    if path is not None:
+        path.write_text(json.dumps(rows), encoding="utf-8")
+    return rows

@@ -13,7 +13,6 @@ With --work each section's rows are kept in DIR as JSON; --reuse takes them from
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -25,7 +24,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "python"))
 
-from doc_tables import commit_hash, generated_by, table, write_page  # noqa: E402
+from doc_tables import cached_rows, commit_hash, generated_by, table, write_page  # noqa: E402
 from drives import (  # noqa: E402
     builtin_fixed,
     static_tensions,
@@ -214,19 +213,6 @@ def friction_rows() -> list[list[str]]:
     return rows
 
 
-def cached(work: Path | None, reuse: bool, name: str, compute: Callable[[], list]) -> list:
-    """A section's rows: from WORK/NAME.json with --reuse, else computed (and kept there)."""
-    path = None if work is None else work / f"{name}.json"
-    if reuse and path is not None and path.exists():
-        return json.loads(path.read_text(encoding="utf-8"))
-    start = time.perf_counter()
-    rows = compute()
-    print(f"{name}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
-    if path is not None:
-        path.write_text(json.dumps(rows), encoding="utf-8")
-    return rows
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--work", type=Path, help="keep each section's rows in this folder")
@@ -237,7 +223,7 @@ def main() -> None:
     start = time.perf_counter()
 
     def rows(name: str, compute: Callable[[], list]) -> list:
-        return cached(args.work, args.reuse, name, compute)
+        return cached_rows(args.work, args.reuse, name, compute)
 
     static_header = [
         "| drive | tension placed for, N | layout stage, N | engine at offset 0, N | "
