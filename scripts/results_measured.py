@@ -2,7 +2,7 @@
 the peak tooth load kept between the samples against the samples alone, the elastic peak
 per pulley, and the engagement impacts per pulley on the built-in layouts.
 
-    .venv/bin/python scripts/results_measured.py [--work DIR] [--reuse]   # 2-3 minutes on 2 cores
+    .venv/bin/python scripts/results_measured.py [--work DIR] [--reuse]   # 1-3 minutes on 2 cores
 
 docs/results.md describes the quantities (the datasets and the run summary's keys). With
 --work each section's rows are kept in DIR as JSON; --reuse takes them from there (delete a
