@@ -83,9 +83,34 @@ def reencoded_bytes(source: Path, target: Path, filters: dict) -> int:
     return target.stat().st_size
 
 
+def write_seconds(source: Path, target: Path, filters: dict | None) -> float:
+    """The wall time of writing `source`'s datasets (read into memory first) again in their
+    own chunks, with `filters` for every dataset, or None: each as `source` stores it."""
+    data: dict[str, tuple[np.ndarray, dict]] = {}
+    with h5py.File(source, "r") as src:
+
+        def take(name: str, item) -> None:
+            if isinstance(item, h5py.Dataset):
+                own = {"compression": item.compression, "compression_opts": item.compression_opts}
+                own["shuffle"] = item.shuffle
+                data[name] = (item[()], own if item.compression else {})
+
+        src.visititems(take)
+    begin = time.perf_counter()
+    with h5py.File(target, "w") as dst:
+        for name, (array, own) in data.items():
+            chunks = True if array.size else None
+            dst.create_dataset(
+                name, data=array, chunks=chunks, **(own if filters is None else filters)
+            )
+    return time.perf_counter() - begin
+
+
 def size_rows() -> list[list[str]]:
     """paper-layout-3 from rest, 50 ms recorded, written by `beltcore run`'s writer and by
-    beltcore-sim; each file re-encoded with deflate 4 alone and with no filter."""
+    beltcore-sim; each file re-encoded with every dataset shuffled and deflated at level
+    1, with deflate 4 alone and with no filter; and the time of writing the datasets as the
+    file stores them against every dataset shuffled and deflated (median of 3)."""
     config = drive("paper-layout-3", revolutions(0.0, 0.05 * 2000.0 / 60.0))
     sim = shutil.which("beltcore-sim", path=str(Path(sys.executable).parent))
     rows = []
@@ -103,22 +128,30 @@ def size_rows() -> list[list[str]]:
             subprocess.run([sim, str(spec), "-o", str(folder / "sim.h5")], check=True)
         raw = sum(array.nbytes for array in result.arrays.values())
         raw += sum(a.nbytes for s in result.spans for a in s.arrays.values())
+        every = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
         for writer, path in files.items():
+            deflated = reencoded_bytes(path, folder / "d1.h5", every)
             deflate4 = reencoded_bytes(
                 path, folder / "d4.h5", {"compression": "gzip", "compression_opts": 4}
             )
             plain = reencoded_bytes(path, folder / "plain.h5", {})
             size = path.stat().st_size
+            times = [
+                [write_seconds(path, folder / "t.h5", f) for f in (None, every)] for _ in range(3)
+            ]
+            own_s, every_s = np.median(np.array(times), axis=0)
             rows.append(
                 [
                     writer,
                     f"{size / 1e6:.2f}",
+                    f"{deflated / 1e6:.2f}",
                     f"{deflate4 / 1e6:.2f}",
-                    f"{size / deflate4:.3f}",
                     f"{plain / 1e6:.2f}",
+                    f"{own_s:.2f}",
+                    f"{every_s:.2f}",
                 ]
             )
-        rows.append(["(the arrays in memory)", "", "", "", f"{raw / 1e6:.2f}"])
+        rows.append(["(the arrays in memory)", "", "", "", f"{raw / 1e6:.2f}", "", ""])
     return rows
 
 
@@ -277,12 +310,24 @@ def main() -> None:
         "## The results file's size",
         "",
         "`paper-layout-3` at 350 N, 2000 r/min from rest (no settling), 50 ms recorded at "
-        "20 kHz. Each file as written (every dataset byte-shuffled and deflated at level 1), "
-        "then the same datasets in the same chunks written again with deflate level 4 alone "
-        "and with no filter (h5py), in MB (1e6 bytes):",
+        "20 kHz. Each file as written (the datasets the engine's table marks, the contact "
+        "forces and their pulleys, byte-shuffled and deflated at level 1, the others as they "
+        "are), then the same datasets in the same chunks written again with every dataset "
+        "shuffled and deflated at level 1, with deflate level 4 alone and with no filter "
+        "(h5py), in MB (1e6 bytes); and the wall time of writing the datasets (h5py, from "
+        "memory) as the file stores them and with every one shuffled and deflated, s "
+        "(median of 3):",
         "",
         *table(
-            ["writer", "shuffle + deflate 1", "deflate 4 alone", "ratio", "no filter"],
+            [
+                "writer",
+                "as written",
+                "every dataset shuffle + deflate 1",
+                "deflate 4 alone",
+                "no filter",
+                "write as written (s)",
+                "write every dataset deflated (s)",
+            ],
             rows("size", size_rows),
         ),
         "",

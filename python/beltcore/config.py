@@ -459,9 +459,9 @@ class SimulationConfig(_Strict):
         "many times longer (IDASetEtaFixedStepBounds; IDA's own 2). It sets how often the "
         "step follows the error control, not the accuracy (the tolerances do): IDA's rule "
         "saves iteration matrices, which the engine refreshes cheaply (from the last element "
-        "derivatives). On the engine benchmark and over the paper's 18 test cases 1.5 takes "
-        "fewer steps and less engine time than 2, the levels within the tolerances' own "
-        "accuracy (docs/solver-options.md).",
+        "derivatives): on the engine benchmark and over the paper's 18 test cases 1.5 took "
+        "fewer steps than 2 when it was chosen, the levels within the tolerances' own "
+        "accuracy.",
     )
     memory_limit_mb: float = Field(
         _LIMITS["default_memory_limit_mb"],

@@ -94,8 +94,8 @@ struct BeltSpec {
   double fulcrum_offset_m = 0.0;
   /// The belt model (JSON "model": "paper" or "land", default "paper").
   BeltModelKind model = BeltModelKind::kPaper;
-  /// kLand: rigid segments per land (JSON "land_segments", default 8, 1..16: doubling it
-  /// moves the five measured cases by 0.35 dB RMS, docs/land-model-measured.md).
+  /// kLand: rigid segments per land (JSON "land_segments", default 8, 1..16: chosen by
+  /// convergence, docs/land-model-measured.md).
   int land_segments = 8;
 };
 
@@ -242,9 +242,8 @@ inline constexpr std::array<ContactParameter, 14> kContactParameters{{
      "d, c), a cubic from 0 at contact to its full value at this penetration, so the "
      "contact force is continuous at onset and the integrator need not restart there. 0 is "
      "the paper's linear spring-damper, whose force jumps at onset. Over the paper's 18 "
-     "test cases 0.01 takes 28 % fewer steps than 0 and 12 % less engine time; against a "
-     "run with every tolerance ten times tighter the levels lie within 0.27 dB (RMS 0.12), "
-     "where 0 lies within 0.33 dB (RMS 0.20)."},
+     "test cases 0.01 takes fewer steps than 0, its levels at least as "
+     "close to a run with every tolerance ten times tighter (docs/solver-options.md)."},
     {"force_height_m", &ContactSpec::force_height_m, ContactRule::kOnTooth, kMaxSectionM,
      "point_of_applied_force_mm", 1e-3, 1.44,
      "Height of the flank force above the land, mm. Paper: 1.44."},
