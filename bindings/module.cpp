@@ -409,8 +409,10 @@ PYBIND11_MODULE(_core, m) {
       "(time convention e^{-i omega t}).")
       .def(py::init([](const Eigen::MatrixXd& vertices_m, const Eigen::MatrixXi& faces,
                        double frequency_hz, double density_kg_per_m3, double sound_speed_m_per_s,
-                       const std::string& formulation, std::optional<double> rigid_plane_z_m) {
+                       const std::string& formulation, std::optional<double> rigid_plane_z_m,
+                       int threads) {
              beltcore::RadiationOptions options;
+             options.threads = threads;
              options.density_kg_per_m3 = density_kg_per_m3;
              options.sound_speed_m_per_s = sound_speed_m_per_s;
              options.formulation = beltcore::parse_bem_formulation(formulation);
@@ -421,7 +423,7 @@ PYBIND11_MODULE(_core, m) {
            py::arg("vertices_m"), py::arg("faces"), py::arg("frequency_hz"),
            py::arg("density_kg_per_m3") = 1.21, py::arg("sound_speed_m_per_s") = 343.0,
            py::arg("formulation") = "burton-miller", py::arg("rigid_plane_z_m") = py::none(),
-           py::call_guard<py::gil_scoped_release>())
+           py::arg("threads") = 0, py::call_guard<py::gil_scoped_release>())
       .def_property_readonly("face_count", &beltcore::RadiationSolver::face_count)
       .def_property_readonly("frequency_hz", &beltcore::RadiationSolver::frequency_hz)
       .def_property_readonly("wavenumber_per_m", &beltcore::RadiationSolver::wavenumber_per_m)

@@ -144,7 +144,9 @@ class RadiationSolver:
     per_s: the fluid (air by default). rigid_plane_z_m: height of a rigid plane z = z0
     (m) below the mesh, or None for free space. formulation: "burton-miller" (CBIE +
     (i/k) HBIE, correct at every frequency) or "conventional" (CBIE alone, wrong near the
-    irregular frequencies of the body). Raises ValueError for bad input, naming it.
+    irregular frequencies of the body). threads: of the assembly and the factorisation
+    (0: all cores; OpenBLAS's count is process-wide while it factorises). Raises
+    ValueError for bad input, naming it.
     """
 
     def __init__(
@@ -157,6 +159,7 @@ class RadiationSolver:
         sound_speed_m_per_s: float = SOUND_SPEED_M_PER_S,
         rigid_plane_z_m: float | None = None,
         formulation: str = "burton-miller",
+        threads: int = 0,
     ):
         vertex_array = _vertices(vertices)
         self._core = _core.BemSolver(
@@ -167,6 +170,7 @@ class RadiationSolver:
             sound_speed_m_per_s=float(sound_speed_m_per_s),
             formulation=formulation,
             rigid_plane_z_m=None if rigid_plane_z_m is None else float(rigid_plane_z_m),
+            threads=int(threads),
         )
         self._last: tuple[np.ndarray, np.ndarray] | None = None
 

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -582,7 +583,12 @@ def far_field_points(
 
 
 def _solver(
-    mesh: BeltMesh, frequency_hz: float, density: float, sound_speed: float, plane_z: float | None
+    mesh: BeltMesh,
+    frequency_hz: float,
+    density: float,
+    sound_speed: float,
+    plane_z: float | None,
+    threads: int = 0,
 ) -> acoustics.RadiationSolver:
     return acoustics.RadiationSolver(
         mesh.vertices,
@@ -591,7 +597,15 @@ def _solver(
         density_kg_per_m3=density,
         sound_speed_m_per_s=sound_speed,
         rigid_plane_z_m=plane_z,
+        threads=threads,
     )
+
+
+def cores_beside_the_march() -> int:
+    """The cores a solver assembled during the time march may take: those the march, one
+    thread, leaves (at least one)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, (cores or 1) - 1)
 
 
 @dataclass(frozen=True)
@@ -614,8 +628,9 @@ def prepare_radiation(
     """What :func:`sound_power` will need of `static` before its spans' amplitudes exist:
     the options, the mesh and the first analysis frequency's solver. `static` is a result
     whose spans carry only their static lines (start_m, end_m, normal): the pipeline's
-    view of a run once its static stage is done (``simulation.static_view``). The same
-    options as sound_power's; raises ConfigError as it does."""
+    view of a run once its static stage is done (``simulation.static_view``). The solver
+    takes the cores the march leaves (``cores_beside_the_march``); its result does not
+    depend on them. The same options as sound_power's; raises ConfigError as it does."""
     begin = time.perf_counter()
     options = radiation_options(
         static, source=source, belt_speed_m_per_s=belt_speed_m_per_s, **overrides
@@ -628,6 +643,7 @@ def prepare_radiation(
         acoustics.AIR_DENSITY_KG_PER_M3,
         acoustics.SOUND_SPEED_M_PER_S,
         _plane_z(options.plane_gap_m),
+        threads=cores_beside_the_march(),
     )
     return PreparedSolver(options, mesh, solver, time.perf_counter() - begin, _lines(static.spans))
 

@@ -11,7 +11,8 @@
 The sound power's mesh depends only on the run's static state, so the first analysis
 frequency's boundary element matrix is assembled and factorised in a second thread
 while the time march runs (``belt_radiation.prepare_radiation``, started from the
-engine's assembled hook): the march is single-threaded, and the results are the same.
+engine's assembled hook), on the cores the march (single-threaded) leaves; the results
+agree with a solution made after the march to rounding.
 
 The command line and every workflow run a drive through :func:`run` and read its
 :class:`Run`; the report renders one; :mod:`beltcore.advice` is the one stage that runs

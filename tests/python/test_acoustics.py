@@ -192,3 +192,16 @@ def test_errors_name_the_argument_the_rule_and_the_value(sphere):
     assert error_of(lambda: acoustics.box_mesh(0.2, 0.025, 0.005, 0, 1, 1)) == (
         "n_length: must be >= 1 (got 0)"
     )
+
+
+def test_the_threads_change_the_solution_only_by_rounding():
+    # One thread against all cores: the assembly is the same entry by entry, the LU the
+    # same factorisation to rounding; a negative count is refused by name.
+    mesh = acoustics.sphere_mesh(0.1, 6)
+    v = np.full(len(mesh.faces), 1e-3, dtype=complex)
+    one = acoustics.RadiationSolver(mesh.vertices, mesh.faces, 500.0, threads=1)
+    every = acoustics.RadiationSolver(mesh.vertices, mesh.faces, 500.0)
+    assert one.power(v) == pytest.approx(every.power(v), rel=1e-12)
+    with pytest.raises(ValueError) as error:
+        acoustics.RadiationSolver(mesh.vertices, mesh.faces, 500.0, threads=-1)
+    assert str(error.value) == "threads: must be >= 0 (0: all cores) (got -1)"

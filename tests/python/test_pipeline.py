@@ -132,8 +132,11 @@ def test_a_run_in_python_holds_every_stage(tmp_path):
 @pytest.mark.parametrize("text", [TINY, TINY_MODES], ids=["meshing", "span-modes"])
 def test_the_solution_prepared_during_the_march_is_the_one_made_after_it(text):
     # The first frequency's matrix is assembled in a second thread while the time march
-    # runs, from the static view the engine's hook gives: the same mesh and the same
-    # solution, to the bit, as the sound power computed from the finished result.
+    # runs, from the static view the engine's hook gives, on the cores the march leaves:
+    # the same mesh and the same solution as the sound power computed from the finished
+    # result on every core. The assembly does not depend on its threads (each entry is
+    # one thread's); the LU's block updates through OpenBLAS round by their threads, so
+    # the two agree to rounding (a few units of 1e-16, relative).
     config = beltcore.parse_config(text, "tiny.toml")
     run = beltcore.run(config, source="tiny.toml", field_plane=True)
     after = beltcore.pipeline.sound_stage(
@@ -141,8 +144,10 @@ def test_the_solution_prepared_during_the_march_is_the_one_made_after_it(text):
     )
     assert run.sound.face_count == after.face_count
     for name in ("total_power_w", "span_power_w", "span_alone_power_w", "surface_power_w"):
-        assert np.array_equal(getattr(run.sound, name), getattr(after, name)), name
-    assert np.array_equal(run.sound.field_plane.spl_db, after.field_plane.spl_db)
+        a, b = getattr(run.sound, name), getattr(after, name)
+        assert np.allclose(a, b, rtol=1e-12, atol=0.0), name
+    spl = run.sound.field_plane.spl_db
+    assert np.allclose(spl, after.field_plane.spl_db, rtol=0.0, atol=1e-9)
 
 
 def test_the_static_view_holds_the_finished_results_static_lines():

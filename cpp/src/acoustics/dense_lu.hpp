@@ -13,8 +13,9 @@ namespace beltcore::acoustics_detail {
 
 class DenseLu {
  public:
-  // Factorises `matrix` in place (it is overwritten by the factors and kept here).
-  explicit DenseLu(Eigen::MatrixXcd&& matrix);
+  // Factorises `matrix` in place (it is overwritten by the factors and kept here), on
+  // `threads` threads (0: OpenMP's and OpenBLAS's own choice).
+  explicit DenseLu(Eigen::MatrixXcd&& matrix, int threads = 0);
   ~DenseLu();
   DenseLu(DenseLu&&) noexcept;
   DenseLu& operator=(DenseLu&&) noexcept;

@@ -7,6 +7,8 @@
 #include <limits>
 #include <utility>
 
+#include <omp.h>
+
 #include "beltcore/common/error.hpp"
 #include "dense_lu.hpp"
 #include "helmholtz_integrals.hpp"
@@ -100,6 +102,9 @@ RadiationSolver::RadiationSolver(const SurfaceMesh& mesh, double frequency_hz,
   // Input, once.
   require_positive("frequency_hz", frequency_hz);
   require_positive("density_kg_per_m3", options.density_kg_per_m3);
+  if (options.threads < 0) {
+    throw InputError("threads", "must be >= 0 (0: all cores)", std::to_string(options.threads));
+  }
   require_positive("sound_speed_m_per_s", options.sound_speed_m_per_s);
   Impl& s = *impl_;
   s.panels = make_panels(mesh);
@@ -155,7 +160,8 @@ RadiationSolver::RadiationSolver(const SurfaceMesh& mesh, double frequency_hz,
   // column-major matrices stay contiguous and each source face stays in cache.
   constexpr int kBlock = 16;
   const int blocks = (m + kBlock - 1) / kBlock;
-#pragma omp parallel for schedule(dynamic, 1)
+  const int team = s.options.threads > 0 ? s.options.threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(team)
   for (int b = 0; b < blocks; ++b) {
     const int i_end = std::min(m, (b + 1) * kBlock);
     for (int j = 0; j < m; ++j) {
@@ -171,7 +177,7 @@ RadiationSolver::RadiationSolver(const SurfaceMesh& mesh, double frequency_hz,
   if (burton_miller) {
     // B += beta A^{-1} K^T A, tile by tile (kBlock x kBlock) to keep the transposed reads
     // in cache.
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (int bj = 0; bj < blocks; ++bj) {
       const int j_end = std::min(m, (bj + 1) * kBlock);
       for (int bi = 0; bi < blocks; ++bi) {
@@ -189,7 +195,7 @@ RadiationSolver::RadiationSolver(const SurfaceMesh& mesh, double frequency_hz,
 
   // Factorisation, kept for every later solve.
   const auto start_lu = std::chrono::steady_clock::now();
-  s.lu = std::make_unique<DenseLu>(std::move(system));
+  s.lu = std::make_unique<DenseLu>(std::move(system), s.options.threads);
   s.timings.factorisation_s = seconds_since(start_lu);
 }
 

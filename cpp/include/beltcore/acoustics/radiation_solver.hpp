@@ -47,6 +47,12 @@ struct RadiationOptions {
   /// Height z0 of an infinite rigid plane z = z0, m; the mesh must lie in z > z0.
   /// Empty: free space.
   std::optional<double> rigid_plane_z_m;
+  /// Threads of the assembly and the factorisation (>= 0); 0: OpenMP's and OpenBLAS's
+  /// own choice (all cores). The pipeline gives the boundary elements it assembles during
+  /// the time march the cores the march leaves. With OpenBLAS its thread count is
+  /// process-wide: it is set for the factorisation and restored after, so no other
+  /// factorisation through BLAS should run at the same time.
+  int threads = 0;
 };
 
 /// Wall times of the solver's construction, s.
