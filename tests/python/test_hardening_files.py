@@ -127,14 +127,18 @@ def test_class4_a_grid_over_low_high_without_count_names_it(cli, tmp_path):
 
 # The console script's code path with the signal sent from inside the results write: the
 # first dataset the HDF5 file gets sends it to this very process, so it lands, every
-# time, while the temporary file is open and half written. Ctrl-C's handler is put back
-# (a test run started in the background inherits SIGINT ignored).
+# time, while the temporary file is open and half written. Ctrl-C's handler and the
+# other two signals' defaults are put back: a test run started in the background inherits
+# SIGINT ignored, one started under nohup SIGHUP ignored (which the command line keeps
+# ignored, as nohup asks).
 SIGNAL_IN_WRITE = """
 import os, signal, sys
 import h5py
 from beltcore.cli import main
 
 signal.signal(signal.SIGINT, signal.default_int_handler)
+signal.signal(signal.SIGHUP, signal.SIG_DFL)
+signal.signal(signal.SIGTERM, signal.SIG_DFL)
 create_dataset = h5py.Group.create_dataset
 
 def create_and_signal(self, *args, **kwargs):
