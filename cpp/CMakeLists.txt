@@ -1,5 +1,5 @@
 # One target per module; each links only to the modules upstream of it, so a
-# dependency pointing the wrong way fails to build (../shared/STYLE.md item 1).
+# dependency pointing the wrong way fails to build (docs/code-layout.md, "Conventions").
 #   common <- spec <- geometry <- (bindings, app)
 #   common <- integrator <- dynamics
 #   (geometry, dynamics) <- model <- march (the time march) <- sampling <- pipeline (run())

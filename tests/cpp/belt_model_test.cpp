@@ -235,7 +235,8 @@ namespace {
 
 // Verification 6. Quasi-static tooth loads along the cam wrap (crank held, cam loaded
 // with 5 N m, frictionless, no bending, no backlash) against Gerbert's closed form
-// (physics.md): S_i = S + [(T1 - S) sinh((N - i) l) + (T2 - S) sinh(i l)] / sinh(N l),
+// (docs/model.md, "Gerbert's load distribution"):
+// S_i = S + [(T1 - S) sinh((N - i) l) + (T2 - S) sinh(i l)] / sinh(N l),
 // cosh l = 1 + k_t / (2 k_c), with k_c = EA / p, k_t = k_flank cos(a) cos(b) (the flank
 // force's circumferential part per circumferential offset) and S the tension at which
 // the seated chain spans one groove per element. The grooves fit the unstretched chain,
@@ -553,10 +554,11 @@ TEST(BeltModel, SpanRingsAtTheBeadedStringFrequencies) {
 // matters: v^2/c^2 = 0.21, the still string's modes 26 % above the moving one's (outside
 // the 20 % search band). Given the same velocity at t = 0 and sampled over 0.1-0.6 s at
 // the configuration's velocity tolerance (1 mm/s), it rings at the axially moving string
-// frequencies of physics.md within 2 %, c from the running span tension measured over the
-// record (131 N: with fixed centres the chain model's running tension is not the 100 N
-// preload that physics.md's centrifugal note expects; see the engine notes). No bending,
-// as at rest (with the paper's, its damping takes modes 2 and 3 out within the record).
+// frequencies of docs/model.md ("Span natural frequencies") within 2 %, c from the
+// running span tension measured over the record (131 N: with fixed centres the chain
+// model's running tension is not the 100 N preload that the centrifugal note there
+// expects; see docs/tension.md, "A fast drive at fixed centres"). No bending, as at rest
+// (with the paper's, its damping takes modes 2 and 3 out within the record).
 // No friction: with it the running tension depends on where teeth happened to stick, and
 // event times differing by femtoseconds (root-finding tolerances) moved it between 141
 // and 146 N, the expected frequencies by 1.7 % with it; without, 130.90-131.05 N.

@@ -281,9 +281,10 @@ std::vector<PathCircle> chain_geometry(const ModelSpec& spec, const LayoutReport
     if (p.side == PulleySide::kTeeth && p.toothed()) {
       // The pulley's own geometry, independent of the tension: grooves every 2 pi / z, and
       // lands, flanks and groove bottoms where an unstretched element seats in one groove
-      // (its fulcrums on the chain pitch circle p / (2 sin(pi / z)), physics.md: the
-      // rigid-link chain's pitch circle, which wraps z p per turn as the pitch circle
-      // z p / pi does), the lands raised by the seat compression at the static tension.
+      // (its fulcrums on the chain pitch circle p / (2 sin(pi / z)), docs/model.md,
+      // "Pulleys' geometry": the rigid-link chain's pitch circle, which wraps z p per turn
+      // as the pitch circle z p / pi does), the lands raised by the seat compression at the
+      // static tension.
       g.kind = ContactKind::kToothedTeeth;
       g.teeth = p.teeth;
       const double psi0 = M_PI / p.teeth;

@@ -1,7 +1,7 @@
 #pragma once
 /// Belt path over an ordered set of circles: tangent spans and wrap arcs.
 ///
-/// Signed-radius method (../shared/reference/physics.md, "Belt path"): each circle has
+/// Signed-radius method (docs/model.md, "Belt path"): each circle has
 /// a pitch-line radius r > 0 and a sense s = +1 where the belt runs counter-clockwise
 /// round it (its toothed face wraps it), s = -1 where it runs clockwise (its back wraps
 /// it). For consecutive circles i, j with d = c_j - c_i, D = |d|, delta = s_j r_j - s_i r_i

@@ -4,7 +4,7 @@
 /// event handler that may change the active set and the state.
 ///
 /// Callbacks may throw: the integrator catches inside the SUNDIALS callback, returns -1 to
-/// SUNDIALS and rethrows after IDASolve (../shared/STYLE.md item 6).
+/// SUNDIALS and rethrows after IDASolve (docs/code-layout.md, "Conventions").
 
 #include <Eigen/SparseCore>
 #include <utility>

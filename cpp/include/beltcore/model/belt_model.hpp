@@ -1,7 +1,7 @@
 #pragma once
 /// Model assembly: from the resolved spec to the tooth-chain multibody system and its
-/// initial state (../shared/STYLE.md item 2: the model is built once; the state lives in
-/// the integrator's vectors and the contact modes in the contact elements).
+/// initial state (docs/code-layout.md, "Conventions": the model is built once; the state
+/// lives in the integrator's vectors and the contact modes in the contact elements).
 ///
 /// The belt is a closed chain of N L rigid links, L per pitch (BeltSpec::model): the
 /// paper's model has one, the element; the land-resolved belt has the tooth over its root

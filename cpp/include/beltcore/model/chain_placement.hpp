@@ -4,9 +4,10 @@
 /// N rigid elements joined at fulcrums form a closed polygon: consecutive fulcrums are
 /// one chord c = pitch + joint gap apart and all lie on a path through "fulcrum
 /// circles", one per pulley (chain_geometry): on a toothed pulley wrapped by the teeth
-/// near the chain pitch circle p / (2 sin(pi/z)) (physics.md: a rigid-link chain sits at
-/// R (pi/z) / sin(pi/z)), elsewhere near the circle whose polygon wraps as much as the
-/// pitch-line circle, each where the contacts carry the chain at the placement's tension.
+/// near the chain pitch circle p / (2 sin(pi/z)) (docs/model.md, "Pulleys' geometry": a
+/// rigid-link chain sits at R (pi/z) / sin(pi/z)), elsewhere near the circle whose polygon
+/// wraps as much as the pitch-line circle, each where the contacts carry the chain at the
+/// placement's tension.
 
 #include <Eigen/Core>
 #include <vector>
