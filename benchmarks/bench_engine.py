@@ -244,12 +244,10 @@ def timed(command: list[str], cwd: Path) -> float:
 def write_doc(args: argparse.Namespace, engine_lines: list[str], with_peer: bool) -> None:
     """Times the command line end to end and writes docs/performance.md."""
     sys.path.insert(0, str(REPO / "scripts"))
-    from doc_tables import generated_by, write_page
+    from doc_tables import commit_hash, generated_by, write_page
 
     beltcore = str(Path(sys.executable).with_name("beltcore"))
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
-    ).stdout.strip()
+    commit = commit_hash(REPO)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         run = [beltcore, "run", "paper-layout-3", "--no-report", "-o", str(work / "run")]

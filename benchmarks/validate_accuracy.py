@@ -98,14 +98,12 @@ def write_doc(
 ) -> None:
     """Writes docs/solver-options-measured.md."""
     sys.path.insert(0, str(REPO / "scripts"))
-    from doc_tables import generated_by, table, write_page
+    from doc_tables import commit_hash, generated_by, table, write_page
 
     from beltcore.config import load_config
 
     defaults = load_config("paper-layout-3")
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
-    ).stdout.strip()
+    commit = commit_hash(REPO)
     cases = len(reference["levels"])
 
     def timing(run: dict) -> list[str]:

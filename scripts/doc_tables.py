@@ -38,6 +38,22 @@ def write_page(path: Path, lines: list[str]) -> None:
     tmp.replace(path)
 
 
+def measured_page(
+    title: str, script: str, repo: Path, start: float, reused: bool, about: str
+) -> list[str]:
+    """A generated page's title and first paragraph: the script, date, machine, commit and
+    wall time since `start` (time.perf_counter()), whether rows came from `--work`, and
+    `about` (what the page's quantities are and where they are described)."""
+    note = " (rows reused from `--work`)" if reused else ""
+    return [
+        f"# {title}",
+        "",
+        f"{generated_by(script)} at commit {commit_hash(repo)}, in "
+        f"{time.perf_counter() - start:.0f} s wall{note}; {about}.",
+        "",
+    ]
+
+
 def commit_hash(repo: Path) -> str:
     """The short hash of the repository's HEAD, for a page's first paragraph."""
     out = subprocess.run(

@@ -28,7 +28,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "python"))
 
-from doc_tables import cached_rows, commit_hash, generated_by, table, write_page  # noqa: E402
+from doc_tables import cached_rows, measured_page, table, write_page  # noqa: E402
 from drives import SMALL  # noqa: E402
 
 import beltcore  # noqa: E402
@@ -423,14 +423,15 @@ def main() -> None:
         ),
         "",
     ]
-    reused = " (rows reused from `--work`)" if args.reuse else ""
     lines = [
-        "# The results file and the run summary: measured",
-        "",
-        f"{generated_by('results_measured.py')} at commit {commit_hash(REPO)}, in "
-        f"{time.perf_counter() - start:.0f} s wall{reused}; the quantities are described in "
-        "[results.md](results.md).",
-        "",
+        *measured_page(
+            "The results file and the run summary: measured",
+            "results_measured.py",
+            REPO,
+            start,
+            args.reuse,
+            "the quantities are described in [results.md](results.md)",
+        ),
         *body,
     ]
     write_page(OUT, lines)

@@ -24,7 +24,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "python"))
 
-from doc_tables import cached_rows, commit_hash, generated_by, table, write_page  # noqa: E402
+from doc_tables import cached_rows, measured_page, table, write_page  # noqa: E402
 from drives import (  # noqa: E402
     builtin_fixed,
     static_tensions,
@@ -313,14 +313,15 @@ def main() -> None:
         ),
         "",
     ]
-    reused = " (rows reused from `--work`)" if args.reuse else ""
     lines = [
-        "# Tension at fixed centres: measured",
-        "",
-        f"{generated_by('tension_table.py')} at commit {commit_hash(REPO)}, in "
-        f"{time.perf_counter() - start:.0f} s wall{reused}; the derivations are in "
-        "[tension.md](tension.md).",
-        "",
+        *measured_page(
+            "Tension at fixed centres: measured",
+            "tension_table.py",
+            REPO,
+            start,
+            args.reuse,
+            "the derivations are in [tension.md](tension.md)",
+        ),
         *body,
     ]
     write_page(OUT, lines)

@@ -24,7 +24,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "scripts"))
 
-from doc_tables import generated_by, table, write_page  # noqa: E402
+from doc_tables import commit_hash, generated_by, table, write_page  # noqa: E402
 
 OUT = REPO / "docs" / "verification-measured.md"
 # Test executable -> gtest filter.
@@ -105,9 +105,7 @@ def main() -> None:
     wall = time.perf_counter() - start
     build = args.build.resolve()
     shown_build = build.relative_to(REPO) if build.is_relative_to(REPO) else build
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
-    ).stdout.strip()
+    commit = commit_hash(REPO)
 
     pinned = by_case(tests, "BeltModel/BeltModels.PinnedSpanRingsAtTheTensionedBeamFrequencies")
     mode_rows = [
