@@ -76,6 +76,27 @@ py::array_t<std::complex<double>> span_array(std::vector<std::complex<double>>&&
   return to_array(std::move(values), shape);
 }
 
+// A span as simulate gives it: its pulleys and length, and the span table's datasets
+// (kSpanDatasets; moved out of `s`), or with `lines_only` only those of its static line
+// (the points and vectors: start_m, end_m, normal), which exist before the time march.
+py::dict span_dict(beltcore::SpanProbes& s, beltcore::ResultSizes sizes, bool lines_only) {
+  sizes.probes = static_cast<std::size_t>(s.probes());
+  py::dict sd;
+  sd["from_pulley"] = s.from;
+  sd["to_pulley"] = s.to;
+  sd["length_m"] = s.length_m;
+  for (const beltcore::SpanDataset& set : beltcore::kSpanDatasets) {
+    std::visit(
+        [&](auto member) {
+          using Member = std::decay_t<decltype(s.*member)>;
+          if (lines_only && !std::is_same_v<Member, Eigen::Vector2d>) return;
+          sd[set.name] = span_array(std::move(s.*member), shape(set.axes, sizes));
+        },
+        set.member);
+  }
+  return sd;
+}
+
 // The numpy element type of a dataset's member.
 template <typename Owner, typename T>
 const char* dtype(std::vector<T> Owner::*) {
@@ -298,15 +319,8 @@ PYBIND11_MODULE(_core, m) {
               py::dict d;
               d["static_tension_n"] = model.static_tension_n;
               py::list span_list;
-              for (const beltcore::SpanProbes& s : lines) {
-                py::dict sd;
-                sd["from_pulley"] = s.from;
-                sd["to_pulley"] = s.to;
-                sd["length_m"] = s.length_m;
-                sd["start_m"] = py::make_tuple(s.start_m.x(), s.start_m.y());
-                sd["end_m"] = py::make_tuple(s.end_m.x(), s.end_m.y());
-                sd["normal"] = py::make_tuple(s.normal.x(), s.normal.y());
-                span_list.append(sd);
+              for (beltcore::SpanProbes line : lines) {
+                span_list.append(span_dict(line, {}, true));
               }
               d["spans"] = span_list;
               assembled(d);
@@ -337,21 +351,7 @@ PYBIND11_MODULE(_core, m) {
         d["settle_s"] = r.settle_s;
         d["static_tension_n"] = model->static_tension_n;
         py::list span_list;
-        for (beltcore::SpanProbes& s : spans) {
-          sizes.probes = static_cast<std::size_t>(s.probes());
-          py::dict sd;
-          sd["from_pulley"] = s.from;
-          sd["to_pulley"] = s.to;
-          sd["length_m"] = s.length_m;
-          for (const beltcore::SpanDataset& set : beltcore::kSpanDatasets) {
-            std::visit(
-                [&](auto member) {
-                  sd[set.name] = span_array(std::move(s.*member), shape(set.axes, sizes));
-                },
-                set.member);
-          }
-          span_list.append(sd);
-        }
+        for (beltcore::SpanProbes& s : spans) span_list.append(span_dict(s, sizes, false));
         d["spans"] = span_list;
         return d;
       },

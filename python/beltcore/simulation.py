@@ -46,7 +46,7 @@ COMPLEX_SPAN_ARRAYS = tuple(
 # datasets the engine's table marks ``deflate`` (mostly zeros or small integers) are byte
 # shuffled, then deflated at level 1; the dense time series are stored as they are.
 COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
-DEFLATED = frozenset(d["name"] for d in DATASETS if d["deflate"])
+DEFLATED = frozenset(d["name"] for d in DATASETS if d["kind"] == "result" and d["deflate"])
 
 
 def _filters(name: str, data: np.ndarray) -> dict[str, Any]:
