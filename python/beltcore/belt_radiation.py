@@ -629,8 +629,9 @@ def prepare_radiation(
     the options, the mesh and the first analysis frequency's solver. `static` is a result
     whose spans carry only their static lines (start_m, end_m, normal): the pipeline's
     view of a run once its static stage is done (``simulation.static_view``). The solver
-    takes the cores the march leaves (``cores_beside_the_march``); its result does not
-    depend on them. The same options as sound_power's; raises ConfigError as it does."""
+    takes the cores the march leaves (``cores_beside_the_march``); its solution agrees
+    with one on every core to rounding (the LU's block updates round by their threads).
+    The same options as sound_power's; raises ConfigError as it does."""
     begin = time.perf_counter()
     options = radiation_options(
         static, source=source, belt_speed_m_per_s=belt_speed_m_per_s, **overrides

@@ -508,6 +508,11 @@ WIDTH_CASES = ("L3-350N-2000rpm",)  # the loudest measured case (Table 6)
 MAX_PHASES = 64  # belt offsets per case in the phase ensemble
 
 
+def _by_case(records: Sequence[CaseRecord], cases: int, each: int) -> list[list[CaseRecord]]:
+    """A phase ensemble's records, `each` per case in the cases' order, by case."""
+    return [list(records[i * each : (i + 1) * each]) for i in range(cases)]
+
+
 def validate(
     out_dir: str | Path,
     *,
@@ -603,6 +608,7 @@ def validate(
     # the model beside: the main runs and their phase ensemble again, with its settings
     beside_runs = [*runs, *phase_runs] if beside else []
     beside_settings = [{**more, **beside} for more in [{}] * len(runs) + phase_settings]
+    beside_settings = beside_settings if beside else []
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     records = run_matrix(
@@ -616,14 +622,14 @@ def validate(
         + width_settings
         + [{}] * len(sens_runs)
         + phase_settings
-        + (beside_settings if beside else []),
+        + beside_settings,
     )
     n_main, n_width, n_sens = len(runs), len(width_runs), len(sens_runs)
     main = records[:n_main]
     wide = records[n_main : n_main + n_width]
     sens = records[n_main + n_width : n_main + n_width + n_sens]
     rest = records[n_main + n_width + n_sens : n_main + n_width + n_sens + len(phase_runs)]
-    ensembles = [rest[i * (phases - 1) : (i + 1) * (phases - 1)] for i in range(n_main)]
+    ensembles = _by_case(rest, n_main, phases - 1)
     base = {case.key(): record for (case, _), record in zip(runs, main, strict=True)}
     tables = {
         "table6": table6_rows(data, runs, main, ensembles),
@@ -632,10 +638,7 @@ def validate(
     table6_columns, trend_columns = TABLE6_COLUMNS, TREND_COLUMNS
     if beside:
         other = records[len(records) - len(beside_runs) :]
-        other_main, other_rest = other[:n_main], other[n_main:]
-        other_ensembles = [
-            other_rest[i * (phases - 1) : (i + 1) * (phases - 1)] for i in range(n_main)
-        ]
+        other_main, other_ensembles = other[:n_main], _by_case(other[n_main:], n_main, phases - 1)
         tables["table6"] = beside_rows(tables["table6"], runs, other_main, other_ensembles)
         tables["trends"] = beside_trend_rows(tables["trends"], trend_rows(runs, other_main))
         at = TABLE6_COLUMNS.index("paper_simulated_db")
