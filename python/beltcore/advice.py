@@ -345,9 +345,12 @@ def rerun_advice(run: pipeline.Run, advice: list[dict[str, Any]], *, budget_s: f
     overrides = {
         "strip_thickness_mm": g.thickness_m * 1e3,
         "element_size_mm": g.element_size_m * 1e3,
-        "width_phase_deg": math.degrees(sound.options.width_phase_rad),
         "rigid_plane": sound.options.plane_gap_m is not None,
     }
+    if sound.options.tooth_skew_deg is not None:
+        overrides["tooth_skew_deg"] = sound.options.tooth_skew_deg
+    else:
+        overrides["width_phase_deg"] = math.degrees(sound.options.width_phase_rad)
     if sound.options.plane_gap_m is not None:
         overrides["plane_gap_mm"] = sound.options.plane_gap_m * 1e3
     base = dict(zip(sound.frequencies_hz.tolist(), sound.total_power_w.tolist(), strict=True))

@@ -15,7 +15,8 @@ The model (after the paper's plane strip model, its section 7):
   the probes' normal velocity, interpolated linearly along the span to each face centroid
   (held constant beyond the end probes), equal and opposite in outward-normal terms; the
   edges and ends carry none. Across the width the velocity is in phase unless
-  ``width_phase_deg`` spreads a linear phase over it.
+  ``width_phase_deg`` spreads a linear phase over it, or ``tooth_skew_deg`` the phase of
+  teeth engaging progressively across the width (2 pi f W tan(skew) / V at frequency f).
 - All spans make one boundary element problem (each radiates into the field of the
   others), optionally above a rigid plane z = -gap (image method). One assembly and
   factorisation per frequency serves the whole belt's velocity field and each span's own.
@@ -46,10 +47,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import tomllib
-from pydantic import ValidationError
 
 from beltcore import _core, acoustics
-from beltcore.config import AcousticsConfig, describe_error
+from beltcore.config import AcousticsConfig, validate_acoustics
 from beltcore.errors import ConfigError
 
 __all__ = [
@@ -121,11 +121,20 @@ class StripGeometry:
 
 @dataclass(frozen=True)
 class RadiationOptions:
-    """The resolved ``[acoustics]`` radiation keys, SI."""
+    """The resolved ``[acoustics]`` radiation keys, SI. The phase across the strip's
+    width at frequency f is width_phase_rad + 2 pi f width_delay_s (width_phase_at):
+    ``width_phase_deg`` gives the first, ``tooth_skew_deg`` the second, the time by which
+    the teeth engage later at the strip's upper edge than at its lower, W tan(skew) / V."""
 
     geometry: StripGeometry
     width_phase_rad: float
     plane_gap_m: float | None  # None: free field
+    tooth_skew_deg: float | None = None
+    width_delay_s: float = 0.0
+
+    def width_phase_at(self, frequency_hz: float) -> float:
+        """The phase across the strip's width at frequency_hz, rad."""
+        return self.width_phase_rad + 2.0 * math.pi * frequency_hz * self.width_delay_s
 
 
 def _acoustics_of(result, overrides: dict, source: str) -> AcousticsConfig:
@@ -135,16 +144,25 @@ def _acoustics_of(result, overrides: dict, source: str) -> AcousticsConfig:
     table: dict = dict(getattr(result, "acoustics", None) or {})
     if not table and getattr(result, "config_toml", ""):
         table = dict(tomllib.loads(result.config_toml).get("acoustics", {}))
-    table.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return AcousticsConfig.model_validate(table)
-    except ValidationError as exc:
-        error = exc.errors(include_url=False)[0]
-        key = "acoustics." + ".".join(str(part) for part in error["loc"])
-        if error["type"] == "extra_forbidden":
-            raise ConfigError(source, key, "unknown key") from None
-        rule, show = describe_error(error)
-        raise ConfigError(source, key, rule, error.get("input"), has_value=show) from None
+    given = {k: v for k, v in overrides.items() if v is not None}
+    # The width phase and the tooth skew set one thing: an override of either replaces
+    # the run's other.
+    for key, other in (
+        ("width_phase_deg", "tooth_skew_deg"),
+        ("tooth_skew_deg", "width_phase_deg"),
+    ):
+        if key in given:
+            table.pop(other, None)
+    table.update(given)
+    return validate_acoustics(table, source)
+
+
+def _belt_speed(spec: dict, belt_speed_m_per_s: float | None) -> float:
+    """The belt speed, m/s: the given one (the layout report's), else the layout stage's
+    for the spec."""
+    if belt_speed_m_per_s is not None:
+        return belt_speed_m_per_s
+    return json.loads(_core.analyze_layout(json.dumps(spec)))["belt_speed_m_per_s"]
 
 
 def strip_geometry(
@@ -175,11 +193,9 @@ def strip_geometry(
     if a.element_size_mm is not None:
         size = a.element_size_mm * 1e-3
     else:
-        if belt_speed_m_per_s is None:
-            report = json.loads(_core.analyze_layout(json.dumps(spec)))
-            belt_speed_m_per_s = report["belt_speed_m_per_s"]
+        speed = _belt_speed(spec, belt_speed_m_per_s)
         wave = math.sqrt(max(static_tension_n, 0.0) / belt["mass_per_length_kg_per_m"])
-        belt_wave = max(wave - belt_speed_m_per_s, 0.1 * wave)
+        belt_wave = max(wave - speed, 0.1 * wave)
         size = min(acoustics.SOUND_SPEED_M_PER_S, belt_wave) / frequency_hz / 6.0
     return StripGeometry(
         width_m=belt["width_m"] if a.strip_width_mm is None else a.strip_width_mm * 1e-3,
@@ -198,10 +214,11 @@ def radiation_options(
 ) -> RadiationOptions:
     """The radiation model's options for a result: its configuration's [acoustics] keys
     (``strip_thickness_mm``, ``strip_width_mm``, ``element_size_mm``, ``width_phase_deg``,
-    ``rigid_plane``,
+    ``tooth_skew_deg``, ``rigid_plane``,
     ``plane_gap_mm``), each overridable by keyword. ``belt_speed_m_per_s``: the layout
-    report's belt speed (m/s) for the default element size (strip_geometry). Raises
-    ConfigError for bad values."""
+    report's belt speed (m/s) for the default element size (strip_geometry) and the
+    tooth skew's delay (else the layout stage is run for it). Raises ConfigError for bad
+    values."""
     a = _acoustics_of(result, overrides, source)
     frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)
     if frequencies.size == 0:
@@ -218,10 +235,23 @@ def radiation_options(
         static_tension_n=float(result.static_tension_n),
         belt_speed_m_per_s=belt_speed_m_per_s,
     )
+    delay = 0.0
+    if a.tooth_skew_deg is not None:
+        speed = _belt_speed(result.spec, belt_speed_m_per_s)
+        if not speed > 0.0:
+            raise ConfigError(
+                source,
+                "acoustics.tooth_skew_deg",
+                "needs a moving belt (the engagement's delay across the width is W tan(skew) / V)",
+                a.tooth_skew_deg,
+            )
+        delay = geometry.width_m * math.tan(math.radians(a.tooth_skew_deg)) / speed
     return RadiationOptions(
         geometry=geometry,
         width_phase_rad=math.radians(a.width_phase_deg),
         plane_gap_m=a.plane_gap_mm * 1e-3 if a.rigid_plane else None,
+        tooth_skew_deg=a.tooth_skew_deg,
+        width_delay_s=delay,
     )
 
 
@@ -547,6 +577,10 @@ class SoundPower:
             "strip_thickness_mm": self.options.geometry.thickness_m * 1e3,
             "element_size_mm": self.options.geometry.element_size_m * 1e3,
             "width_phase_deg": math.degrees(self.options.width_phase_rad),
+            "tooth_skew_deg": self.options.tooth_skew_deg,
+            "width_phase_at_deg": [
+                math.degrees(self.options.width_phase_at(f)) for f in self.frequencies_hz
+            ],
             "faces": self.face_count,
             "bem_s": float(self.bem_s.sum()),
         }
@@ -677,7 +711,7 @@ def radiate(
     positions_m: Sequence[np.ndarray],
     amplitudes: Sequence[np.ndarray],
     *,
-    width_phase_rad: float = 0.0,
+    width_phase_rad: float | Sequence[float] = 0.0,
     plane_gap_m: float | None = None,
     density_kg_per_m3: float = acoustics.AIR_DENSITY_KG_PER_M3,
     sound_speed_m_per_s: float = acoustics.SOUND_SPEED_M_PER_S,
@@ -686,7 +720,8 @@ def radiate(
     prepared: PreparedSolver | None = None,
 ) -> dict[str, np.ndarray]:
     """Sound power of the belt mesh: amplitudes[i] (frequencies, probes) complex, the
-    engine's convention, for span i with probes at positions_m[i]. Returns arrays
+    engine's convention, for span i with probes at positions_m[i]; width_phase_rad the
+    phase across the width, one for every frequency or one per frequency. Returns arrays
     span_power_w, span_alone_power_w (f, spans), total_power_w, surface_power_w, bem_s
     (f,), as in SoundPower. One RadiationSolver (one assembly and LU factorisation) per
     frequency; one solve per span; the whole belt's field is the sum of the spans'.
@@ -717,11 +752,12 @@ def radiate(
         points, area = far_field_points(mesh.vertices, solver.wavenumber_per_m, plane_z)
         rows = [np.asarray(a)[k] for a in amplitudes]
         surface = np.zeros(mesh.face_count, dtype=np.complex128)  # p conj(v) A, whole belt
-        whole = face_velocity(mesh, positions_m, rows, width_phase_rad)
+        phase = float(np.broadcast_to(np.asarray(width_phase_rad, dtype=np.float64), count)[k])
+        whole = face_velocity(mesh, positions_m, rows, phase)
         velocities, pressures = [], []
         for i in range(spans):
             only = [row if j == i else None for j, row in enumerate(rows)]
-            velocities.append(face_velocity(mesh, positions_m, only, width_phase_rad))
+            velocities.append(face_velocity(mesh, positions_m, only, phase))
             pressures.append(solver.surface_pressure(velocities[-1]))
             surface += pressures[-1]
         # All spans' far fields in one pass over points and faces.
@@ -753,6 +789,7 @@ def sound_power(
 
     The options are the run's ``[acoustics]`` keys (``result.acoustics``), each
     overridable by keyword: ``strip_thickness_mm``, ``element_size_mm``, ``width_phase_deg``,
+    ``tooth_skew_deg`` (either of these two replaces the run's other),
     ``rigid_plane``, ``plane_gap_mm``. ``belt_speed_m_per_s``: the layout report's, for
     the default element size (else the layout stage is run for it). With
     ``field_plane_index`` (an index into the analysis frequencies) the result also holds
@@ -782,7 +819,7 @@ def sound_power(
         frequencies,
         [s.position_m for s in result.spans],
         [s.velocity_amplitude_m_per_s for s in result.spans],
-        width_phase_rad=options.width_phase_rad,
+        width_phase_rad=[options.width_phase_at(f) for f in frequencies],
         plane_gap_m=options.plane_gap_m,
         field_index=field_plane_index,
         field_points_m=None if grid is None else grid[3],

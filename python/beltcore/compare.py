@@ -26,9 +26,10 @@ form one case and must agree on the keys). Other columns are an error.
     v(t) = Re(V exp(+i 2 pi f t)) (peak amplitude; data in the exp(-i omega t)
     convention must be conjugated first). The case is simulated with f added to the
     analysis frequencies; the simulated span amplitudes are interpolated linearly along
-    the span to the measured points, with the ``width_phase_deg`` twist across the width
-    (X exp(+i phi (z / width - 1/2))). Reported per span and over all points: the modal
-    assurance criterion MAC = |m^H s|^2 / ((m^H m)(s^H s)) and the level difference
+    the span to the measured points, with the radiation model's phase phi across the width
+    at f (``width_phase_deg``, or ``tooth_skew_deg``'s): X exp(+i phi (z / width - 1/2)).
+    Reported per span and over all points: the modal assurance criterion
+    MAC = |m^H s|^2 / ((m^H m)(s^H s)) and the level difference
     10 log10(sum |m|^2 / sum |s|^2) dB, measured over simulated.
 """
 
@@ -43,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from beltcore import pipeline
+from beltcore.belt_radiation import radiation_options
 from beltcore.cases import (
     apply_values,
     base_data,
@@ -322,7 +324,8 @@ def compare_vibrometer(
     result, rows: Sequence[dict[str, Any]], source: str, *, width_phase_deg: float = 0.0
 ) -> list[dict]:
     """Format (c) for one simulated case: MAC and level difference per span and overall
-    (``width_phase_deg``: the configuration's twist across the width)."""
+    (``width_phase_deg``: the phase across the width at the case's frequency, the
+    radiation model's)."""
     frequencies = np.asarray(result.analysis_frequencies_hz)
     target = rows[0]["frequency_hz"]
     if any(abs(r["frequency_hz"] - target) > 1e-9 * target for r in rows):
@@ -420,7 +423,8 @@ def compare(
                 base, case, label, {"acoustics.frequencies_hz": [*extra, frequency]}
             )
             result = pipeline.run(config, source=label, sound=False).result
-            phase = config.acoustics.width_phase_deg
+            options = radiation_options(result, source=label)
+            phase = math.degrees(options.width_phase_at(frequency))
             for r in compare_vibrometer(
                 result, case.rows, str(measured_path), width_phase_deg=phase
             ):

@@ -567,7 +567,23 @@ class AcousticsConfig(_Strict):
         "linearly from -this/2 at the lower edge (z = 0, toward the plate) to +this/2 at "
         "the upper edge, the amplitude unchanged. 0 is the paper's plane model (the width "
         "in phase), which the paper holds partly to blame for its 12-18 dB excess; other "
-        "values stand in for twisting of the span, whose halves then partly cancel.",
+        "values stand in for twisting of the span, whose halves then partly cancel. "
+        "tooth_skew_deg gives it from the belt's geometry instead.",
+    )
+    tooth_skew_deg: float | None = Field(
+        None,
+        gt=-45.0,
+        lt=45.0,
+        allow_inf_nan=False,
+        description="Angle between the belt's tooth line and the pulley axes where the teeth "
+        "engage, deg: the helix angle of helically toothed belts and pulleys, or the "
+        "angular misalignment of a pulley whose axis is skewed in the belt's plane. The "
+        "teeth then engage progressively across the width, each height z a time z tan(this) "
+        "/ V later (V the belt speed), so the span's velocity at frequency f takes the phase "
+        "360 f W tan(this) / V across the strip's width W: 360 W tan(this) / pitch at the "
+        "meshing frequency V / pitch (docs/acoustics.md). It sets the width phase in place "
+        "of width_phase_deg (give one of the two). Default: none, the width in phase (a "
+        "straight-toothed belt on aligned pulleys).",
     )
     rigid_plane: bool = Field(
         False,
@@ -583,6 +599,16 @@ class AcousticsConfig(_Strict):
         description="Gap between the belt's lower edge and the rigid plane, mm (with "
         "rigid_plane = true). Default 2 mm: a project estimate, the paper gives no value.",
     )
+
+    @model_validator(mode="after")
+    def _one_width_phase(self) -> AcousticsConfig:
+        if self.tooth_skew_deg is not None and "width_phase_deg" in self.model_fields_set:
+            raise _KeyError(
+                "tooth_skew_deg",
+                "sets the width phase itself: give it or width_phase_deg, not both",
+                self.tooth_skew_deg,
+            )
+        return self
 
 
 class DriveFile(_Strict):
@@ -824,12 +850,21 @@ def describe_error(error: dict[str, Any]) -> tuple[str, bool]:
     return msg[0].lower() + msg[1:], True
 
 
-def _first_error(exc: ValidationError, label: str) -> ConfigError:
+def validate_acoustics(table: dict[str, Any], label: str) -> AcousticsConfig:
+    """An ``[acoustics]`` table validated on its own (the radiation stage's keyword
+    overrides on a run's table); a ConfigError names the key as ``acoustics.KEY``."""
+    try:
+        return AcousticsConfig.model_validate(table)
+    except ValidationError as exc:
+        raise _first_error(exc, label, ("acoustics",)) from None
+
+
+def _first_error(exc: ValidationError, label: str, prefix: tuple[str, ...] = ()) -> ConfigError:
     errors = exc.errors(include_url=False)
     # An unknown key usually is a misspelt one, which also makes its right name "missing":
     # report the unknown key, with its suggestion, first.
     error = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
-    loc = tuple(error["loc"])
+    loc = prefix + tuple(error["loc"])
     if error["type"] == "extra_forbidden":
         model = _model_at(loc[:-1])
         names = list(model.model_fields) if model else []

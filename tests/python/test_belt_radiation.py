@@ -18,6 +18,7 @@ from beltcore.belt_radiation import (
     belt_mesh,
     face_velocity,
     far_field_points,
+    radiation_options,
     sound_power,
 )
 from beltcore.errors import ConfigError
@@ -58,6 +59,7 @@ def result_of(spans, frequency_hz, *, back_m=0.0025, toml=""):
     """A Result carrying only what the radiation stage reads."""
     belt = {
         "width_m": 0.025,
+        "pitch_m": 9.525e-3,
         "pitch_line_to_back_m": back_m,
         "pitch_line_differential_m": 0.686e-3,
         "tooth_height_m": 3.5e-3,
@@ -252,6 +254,67 @@ def test_rigid_plane_is_the_free_field_of_strip_and_image():
     assert plane.total_power_w[0] == pytest.approx(far_power(pair, both, points, area), rel=1e-6)
     assert plane.surface_power_w[0] == pytest.approx(0.5 * pair.power(both), rel=1e-6)
     assert abs(10 * math.log10(plane.total_power_w[0] / free.total_power_w[0])) > 1.0
+
+
+def test_a_tooth_skew_phases_the_width_by_the_engagement_delay():
+    # Teeth skewed by psi to the pulley axes engage at height z a time z tan(psi) / V
+    # later, so across the strip's width W the velocity at f takes the phase 2 pi f W
+    # tan(psi) / V: 2 pi W tan(psi) / pitch at the meshing frequency V / pitch (for the
+    # paper's 25 mm belt at a 0.5 deg misalignment, 8.2 deg), twice that at its harmonic.
+    speed, pitch, skew = 7.0, 9.525e-3, 0.5
+    mesh_hz = speed / pitch
+    one = span([0.0, 0.0], [0.15, 0.0], [0.0, 1.0], lambda x: 1e-3 * np.exp(-30j * x))
+    rows = one.velocity_amplitude_m_per_s
+    s = SpanProbes(
+        "a",
+        "b",
+        one.length_m,
+        {**one.arrays, "velocity_amplitude_m_per_s": np.vstack([rows, 0.5 * rows])},
+    )
+    result = result_of([s], mesh_hz)
+    result.analysis_frequencies_hz = np.array([mesh_hz, 2 * mesh_hz])
+    options = radiation_options(result, belt_speed_m_per_s=speed, tooth_skew_deg=skew)
+    at_mesh = 2 * math.pi * 0.025 * math.tan(math.radians(skew)) / pitch
+    assert options.width_phase_at(mesh_hz) == pytest.approx(at_mesh, rel=1e-14)
+    assert options.width_phase_at(2 * mesh_hz) == pytest.approx(2 * at_mesh, rel=1e-14)
+    assert math.degrees(at_mesh) == pytest.approx(8.2, abs=0.05)
+    # The same power as the plain width phase of the same size, frequency by frequency.
+    geometry = {"strip_thickness_mm": 5.0, "element_size_mm": 10.0}
+    skewed = sound_power(result, belt_speed_m_per_s=speed, tooth_skew_deg=10.0, **geometry)
+    for k, f in enumerate(result.analysis_frequencies_hz):
+        phase = 2 * math.pi * f * 0.025 * math.tan(math.radians(10.0)) / speed
+        alone = {
+            **one.arrays,
+            "velocity_amplitude_m_per_s": s.velocity_amplitude_m_per_s[k : k + 1],
+        }
+        single = result_of([SpanProbes("a", "b", one.length_m, alone)], f)
+        plain = sound_power(single, width_phase_deg=math.degrees(phase), **geometry)
+        assert skewed.total_power_w[k] == pytest.approx(plain.total_power_w[0], rel=1e-12)
+    summary = skewed.summary()
+    assert summary["tooth_skew_deg"] == 10.0 and summary["width_phase_deg"] == 0.0
+    assert summary["width_phase_at_deg"][1] == pytest.approx(
+        2 * summary["width_phase_at_deg"][0], rel=1e-14
+    )
+    # A keyword override of either key replaces the run's other; both in one table, or a
+    # skew on a belt at rest, are refused.
+    twisted = result_of([one], mesh_hz, toml="[acoustics]\nwidth_phase_deg = 40.0\n")
+    replaced = radiation_options(twisted, belt_speed_m_per_s=speed, tooth_skew_deg=skew)
+    assert replaced.width_phase_rad == 0.0 and replaced.width_delay_s > 0.0
+    both = result_of(
+        [s], mesh_hz, toml="[acoustics]\nwidth_phase_deg = 40.0\ntooth_skew_deg = 1.0\n"
+    )
+    with pytest.raises(ConfigError) as info:
+        radiation_options(both, belt_speed_m_per_s=speed)
+    assert str(info.value) == (
+        "sound_power: acoustics.tooth_skew_deg: sets the width phase itself: give it or "
+        "width_phase_deg, not both (got 1)"
+    )
+    with pytest.raises(ConfigError) as info:
+        radiation_options(result, belt_speed_m_per_s=0.0, tooth_skew_deg=skew)
+    assert str(info.value) == (
+        "sound_power: acoustics.tooth_skew_deg: needs a moving belt (the engagement's delay "
+        "across the width is W tan(skew) / V) (got 0.5)"
+    )
 
 
 def test_bad_options_name_the_key():
