@@ -19,14 +19,19 @@ import argparse
 import csv
 import itertools
 import math
-import subprocess
 import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "python"))
 
-from doc_tables import generated_by, table, write_page  # noqa: E402
+from doc_tables import (  # noqa: E402
+    MEASURED_CASES,
+    generated_by,
+    run_validate,
+    table,
+    write_page,
+)
 from drives import static_tensions, two_pulleys  # noqa: E402
 
 OUT = REPO / "docs" / "land-model-measured.md"
@@ -36,13 +41,7 @@ README_BEGIN = (
     "(docs/land-model-measured.md); do not edit by hand. -->"
 )
 README_END = "<!-- End of the accuracy table. -->"
-CASES = [
-    "L2-150N-1500rpm",
-    "L2-350N-1500rpm",
-    "L3-150N-2000rpm",
-    "L3-350N-1000rpm",
-    "L3-350N-2000rpm",
-]
+CASES = MEASURED_CASES
 # The measurement each case is judged against: Table 6 (+-3 dB), or for L2-350N-1500rpm,
 # which Table 6 lacks, Table 5's experimental column.
 SOURCES = ("Table 6", "Table 5, rows 3, 4, 9, 10")
@@ -52,24 +51,10 @@ def run(label: str, settings: list[str], work: Path, reuse: bool) -> Path:
     folder = work / label
     if reuse and (folder / "table6.csv").exists():
         return folder
-    command = [
-        sys.executable,
-        "-m",
-        "beltcore.cli",
-        "validate",
-        "--cases",
-        ",".join(CASES),
-        "--width-cases",
-        "none",
-        "--jobs",
-        "2",
-        "--quiet",
-        "-o",
-        str(folder),
-    ]
+    arguments = ["--cases", ",".join(CASES), "--width-cases", "none"]
     for setting in settings:
-        command += ["--set", setting]
-    subprocess.run(command, check=True)
+        arguments += ["--set", setting]
+    run_validate(folder, arguments)
     return folder
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -22,7 +21,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "scripts"))
 
-from doc_tables import generated_by, table, write_page  # noqa: E402
+from doc_tables import generated_by, run_validate, table, write_page  # noqa: E402
 
 OUT = REPO / "docs" / "validation-measured.md"
 
@@ -108,21 +107,8 @@ def main() -> None:
     args = parser.parse_args()
     wall = None
     if not (args.reuse and (args.work / "table6.csv").exists()):
-        command = [
-            sys.executable,
-            "-m",
-            "beltcore.cli",
-            "validate",
-            "--jobs",
-            "2",
-            "--phases",
-            str(args.phases),
-            "--quiet",
-            "-o",
-            str(args.work),
-        ]
         start = time.perf_counter()
-        subprocess.run(command, check=True)
+        run_validate(args.work, ["--phases", str(args.phases)])
         wall = time.perf_counter() - start
         (args.work / "wall_s.txt").write_text(f"{wall:.1f}\n", encoding="utf-8")
     elif (args.work / "wall_s.txt").exists():
