@@ -248,7 +248,7 @@ def radiation_options(
         delay = geometry.width_m * math.tan(math.radians(a.tooth_skew_deg)) / speed
     return RadiationOptions(
         geometry=geometry,
-        width_phase_rad=math.radians(a.width_phase_deg),
+        width_phase_rad=math.radians(a.width_phase_deg or 0.0),
         plane_gap_m=a.plane_gap_mm * 1e-3 if a.rigid_plane else None,
         tooth_skew_deg=a.tooth_skew_deg,
         width_delay_s=delay,

@@ -422,8 +422,10 @@ def compare(
             config = _case_config(
                 base, case, label, {"acoustics.frequencies_hz": [*extra, frequency]}
             )
-            result = pipeline.run(config, source=label, sound=False).result
-            options = radiation_options(result, source=label)
+            run = pipeline.run(config, source=label, sound=False)
+            result = run.result
+            speed = run.layout["belt_speed_m_per_s"]
+            options = radiation_options(result, source=label, belt_speed_m_per_s=speed)
             phase = math.degrees(options.width_phase_at(frequency))
             for r in compare_vibrometer(
                 result, case.rows, str(measured_path), width_phase_deg=phase

@@ -560,15 +560,16 @@ class AcousticsConfig(_Strict):
         "wavelength and the belt's slower transverse wavelength, (sqrt(T0 / rho) - belt "
         "speed) / f, at the highest analysis frequency, T0 the static tension.",
     )
-    width_phase_deg: float = Field(
-        0.0,
+    width_phase_deg: float | None = Field(
+        None,
         allow_inf_nan=False,
         description="Phase of the span velocity across the belt width, deg: it varies "
         "linearly from -this/2 at the lower edge (z = 0, toward the plate) to +this/2 at "
-        "the upper edge, the amplitude unchanged. 0 is the paper's plane model (the width "
-        "in phase), which the paper holds partly to blame for its 12-18 dB excess; other "
-        "values stand in for twisting of the span, whose halves then partly cancel. "
-        "tooth_skew_deg gives it from the belt's geometry instead.",
+        "the upper edge, the amplitude unchanged, the same at every analysis frequency. "
+        "Default: none, 0 (the width in phase: the paper's plane model, which the paper "
+        "holds partly to blame for its 12-18 dB excess); other values stand in for twisting "
+        "of the span, whose halves then partly cancel. tooth_skew_deg gives it from the "
+        "belt's geometry instead.",
     )
     tooth_skew_deg: float | None = Field(
         None,
@@ -602,7 +603,7 @@ class AcousticsConfig(_Strict):
 
     @model_validator(mode="after")
     def _one_width_phase(self) -> AcousticsConfig:
-        if self.tooth_skew_deg is not None and "width_phase_deg" in self.model_fields_set:
+        if self.tooth_skew_deg is not None and self.width_phase_deg is not None:
             raise _KeyError(
                 "tooth_skew_deg",
                 "sets the width phase itself: give it or width_phase_deg, not both",

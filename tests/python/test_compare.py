@@ -88,6 +88,24 @@ def test_vibrometer_data_equal_to_the_model_twice_over(tmp_path, cli):
         assert float(r["mac"]) == pytest.approx(1.0, abs=1e-9)
         assert float(r["level_difference_db"]) == pytest.approx(20 * math.log10(2), abs=1e-6)
     assert int(table[-1]["points"]) == len(rows)
+    # The same drive with its teeth skewed by 10 deg: the model's field takes the
+    # engagement's phase phi = 2 pi f W tan(10 deg) / V across the width (z / W - 1/2 at
+    # each point), the in-phase "measurement" does not, so over each span's three heights
+    # MAC = |sum exp(i phi zeta)|^2 / 9; the levels are unchanged.
+    skewed = tmp_path / "skewed.toml"
+    skewed.write_text(TINY + "\n[acoustics]\ntooth_skew_deg = 10.0\n")
+    speed = beltcore.check_layout(config)["belt_speed_m_per_s"]
+    width = config.belt.width_mm
+    phi = 2 * math.pi * frequency * width * math.tan(math.radians(10.0)) / (speed * 1e3)
+    zeta = np.array([2.0, 12.5, 23.0]) / width - 0.5
+    expected = abs(np.exp(1j * phi * zeta).sum()) ** 2 / 9
+    assert expected == pytest.approx(0.315, abs=0.01)  # phi = 167 deg on the 25 mm belt
+    out = tmp_path / "out-skewed"
+    run = cli("compare", str(measured), "--config", str(skewed), "-o", str(out), "--quiet")
+    assert run.code == 0, run.err
+    for r in _read_csv(out / "compare_vibrometer.csv"):
+        assert float(r["mac"]) == pytest.approx(expected, rel=1e-9)
+        assert float(r["level_difference_db"]) == pytest.approx(20 * math.log10(2), abs=1e-6)
 
 
 def test_sound_power_per_case_difference(tmp_path, cli):
