@@ -172,7 +172,9 @@ class BeltConfig(_Strict):
         le=16,
         description="model = 'land': rigid segments per land (cord between two teeth). "
         "Default 8, chosen by convergence: the coarsest resolution whose doubling moves the "
-        "five measured cases' levels by less than 0.5 dB RMS (docs/land-model-measured.md).",
+        "five measured cases' levels by less than 0.5 dB RMS (docs/land-model-measured.md); "
+        "over all 18 cases of the test matrix that doubling moves them by more "
+        "(docs/land-convergence-measured.md).",
     )
 
     @model_validator(mode="after")
