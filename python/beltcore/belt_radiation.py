@@ -220,6 +220,8 @@ def radiation_options(
     tooth skew's delay (else the layout stage is run for it). Raises ConfigError for bad
     values."""
     a = _acoustics_of(result, overrides, source)
+    if a.tooth_skew_deg is not None:  # (one layout stage for the skew and the mesh)
+        belt_speed_m_per_s = _belt_speed(result.spec, belt_speed_m_per_s)
     frequencies = np.asarray(result.analysis_frequencies_hz, dtype=np.float64)
     if frequencies.size == 0:
         raise ConfigError(
@@ -237,7 +239,7 @@ def radiation_options(
     )
     delay = 0.0
     if a.tooth_skew_deg is not None:
-        speed = _belt_speed(result.spec, belt_speed_m_per_s)
+        speed = belt_speed_m_per_s
         if not speed > 0.0:
             raise ConfigError(
                 source,
