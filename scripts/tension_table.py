@@ -145,6 +145,20 @@ def loaded_rows() -> list[str]:
     return rows
 
 
+def quasi_static_rows() -> list[str]:
+    """The loaded drive at 60 r/min (quasi-static), with and without backlash and friction."""
+    rows = []
+    for backlash, friction in ((0.2, 0.3), (0.2, 0.0), (0.4, 0.0), (0.0, 0.3), (0.0, 0.0)):
+        contact = f"backlash_mm = {backlash}\nfriction_coefficient = {friction}"
+        config = two_pulleys(22, 48, 300.0, rpm=60.0, torque=10.0, contact=contact, revs=(1, 1))
+        static, (slack, tight), _ = running(config)
+        rows.append(
+            f"| {backlash} | {friction} | {static:.2f} | {tight:.1f} | {slack:.1f} | "
+            f"{percent(0.5 * (tight + slack), static)} |"
+        )
+    return rows
+
+
 def matching_tension_line() -> str:
     """S = T0 a / (1 / EA + a), a = tan(pi / z) / (k_radial R): derived, not measured."""
     config = two_pulleys(22, 48, 300.0)
@@ -288,6 +302,13 @@ def main() -> None:
         "| mean vs static |",
         "|---|---|---|---|---|---|",
         *rows("loaded", loaded_rows),
+        "",
+        "The same drive at 60 r/min (1 + 1 revolutions; the rise is quasi-static), the "
+        "default backlash 0.2 mm beside twice it and none:",
+        "",
+        "| backlash, mm | friction | static, N | tight, N | slack, N | mean vs static |",
+        "|---|---|---|---|---|---|",
+        *rows("quasi_static", quasi_static_rows),
         "",
         matching_tension_line(),
         "",

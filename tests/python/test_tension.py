@@ -160,10 +160,10 @@ def test_a_loaded_drive_transfers_the_torque_at_fixed_centres():
     # 22/48 at 300 r/min, the cam loaded with 10 N m, centres fixed for 300 N: the spans
     # differ by the torque over the cam's pitch radius. Their mean rises 6.8 % above the
     # static tension, not the T_t + T_s = 2 T_0 of a belt whose pitch matches the
-    # pulleys': the grooves fit the unstretched belt, so once the flanks carry the load
-    # the wrapped belt's tension sags towards the tension at which its pitch would match
-    # (Gerbert's solution; 230 N at the middle of the cam's wrap), and the spans take up
-    # the length. Before the friction fix (a tooth landing while sliding stuck on with
+    # pulleys': the grooves fit the unstretched belt, and the wrap, which floats in its
+    # backlash at rest, sags once the flanks carry the load towards the tension at which
+    # its pitch would match (Gerbert's solution; 230 N at the middle of the cam's wrap),
+    # and the spans take up the length (the next test takes it apart). Before the friction fix (a tooth landing while sliding stuck on with
     # any tangential force) the mean ran 150 N above.
     config = two_pulleys(22, 48, 300.0, rpm=300.0, torque=10.0, revs=(2, 2))
     layout = beltcore.check_layout(config)
@@ -173,6 +173,30 @@ def test_a_loaded_drive_transfers_the_torque_at_fixed_centres():
     assert tight - slack == pytest.approx(10.0 / radius, rel=0.03)
     mean = 0.5 * (tight + slack)
     assert mean / result.static_tension_n - 1 == pytest.approx(0.068, abs=0.01)
+
+
+def test_the_two_shaft_relation_holds_where_the_wrap_keeps_its_state():
+    # The loaded drive above, slowly (60 r/min: the rise is quasi-static; 30 r/min gives
+    # the same). T_t + T_s = 2 T_0 assumes the wrapped belt holds as much belt loaded as at
+    # rest. Without backlash and friction it does: the flanks carry the wrapped belt at
+    # rest as under load, a linear chain whose Gerbert profile sags toward S from both
+    # ends, so its length changes with T_t + T_s alone and the spans keep the relation
+    # (measured -0.07 %). With backlash the unloaded wrap floats inside it at the static
+    # tension; under load the flanks engage and the wrap sags toward S, holding less belt,
+    # and the spans take the length up: +5.0 % without friction, about the same with twice
+    # the default backlash (the flanks float at rest either way), +7.3 % with friction.
+    def rise(contact):
+        config = two_pulleys(22, 48, 300.0, rpm=60.0, torque=10.0, contact=contact, revs=(1, 1))
+        layout = beltcore.check_layout(config)
+        result = beltcore.simulate(config)
+        return np.mean(span_tensions(result, layout)) / result.static_tension_n - 1
+
+    assert rise("backlash_mm = 0.0\nfriction_coefficient = 0.0") == pytest.approx(0.0, abs=0.005)
+    floating = rise("friction_coefficient = 0.0")
+    assert floating == pytest.approx(0.050, abs=0.005)
+    assert rise("backlash_mm = 0.4\nfriction_coefficient = 0.0") == pytest.approx(
+        floating, abs=0.005
+    )
 
 
 def test_a_fast_drive_runs_above_its_installation_tension():
