@@ -163,8 +163,9 @@ def test_a_loaded_drive_transfers_the_torque_at_fixed_centres():
     # pulleys': the grooves fit the unstretched belt, and the wrap, which floats in its
     # backlash at rest, sags once the flanks carry the load towards the tension at which
     # its pitch would match (Gerbert's solution; 230 N at the middle of the cam's wrap),
-    # and the spans take up the length (the next test takes it apart). Before the friction fix (a tooth landing while sliding stuck on with
-    # any tangential force) the mean ran 150 N above.
+    # and the spans take up the length (the next test takes it apart). Before the
+    # friction fix (a tooth landing while sliding stuck on with any tangential force) the
+    # mean ran 150 N above.
     config = two_pulleys(22, 48, 300.0, rpm=300.0, torque=10.0, revs=(2, 2))
     layout = beltcore.check_layout(config)
     result = beltcore.simulate(config)
