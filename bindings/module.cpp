@@ -202,6 +202,7 @@ PYBIND11_MODULE(_core, m) {
   // The spec's bounds (model_spec.hpp), SI, for the configuration's own in the user's units.
   py::dict limits;
   limits["max_teeth"] = beltcore::kMaxTeeth;
+  limits["max_land_segments"] = beltcore::kMaxLandSegments;
   limits["max_harmonic_order"] = beltcore::kMaxHarmonicOrder;
   limits["max_section_m"] = beltcore::kMaxSectionM;
   limits["max_length_m"] = beltcore::kMaxLengthM;

@@ -169,7 +169,7 @@ class BeltConfig(_Strict):
     land_segments: int = Field(
         8,
         ge=1,
-        le=16,
+        le=int(_LIMITS["max_land_segments"]),
         description="model = 'land': rigid segments per land (cord between two teeth). "
         "Default 8, chosen by convergence: the coarsest resolution whose doubling moves the "
         "five measured cases' levels by less than 0.5 dB RMS (docs/land-model-measured.md); "

@@ -62,7 +62,7 @@ TEST(ModelSpec, BeltModelKeys) {
   EXPECT_EQ(message_of(j), "belt.model: must be one of 'paper', 'land' (got 'beam')");
   j = spec_to_json(two_pulley());
   j["belt"]["land_segments"] = 0;
-  EXPECT_EQ(message_of(j), "belt.land_segments: must be between 1 and 16 (got 0)");
+  EXPECT_EQ(message_of(j), "belt.land_segments: must be between 1 and 32 (got 0)");
   // Both keys are optional: a spec written before them reads as the paper's model.
   j = spec_to_json(two_pulley());
   j["belt"].erase("model");

@@ -70,8 +70,9 @@ enum class ToothProfile { kParabolic };
 ///    cord's axial spring and by bending springs whose stiffness is the land's EI over
 ///    each hinge's share of the land (belt_model.hpp).
 enum class BeltModelKind { kPaper, kLand };
-/// Most rigid segments per land (BeltSpec::land_segments).
-inline constexpr int kMaxLandSegments = 16;
+/// Most rigid segments per land (BeltSpec::land_segments): 32 lets a convergence study
+/// double the resolution twice from the default 8.
+inline constexpr int kMaxLandSegments = 32;
 
 struct BeltSpec {
   int teeth = 0;                ///< number of belt teeth, 3..kMaxTeeth
@@ -94,7 +95,7 @@ struct BeltSpec {
   double fulcrum_offset_m = 0.0;
   /// The belt model (JSON "model": "paper" or "land", default "paper").
   BeltModelKind model = BeltModelKind::kPaper;
-  /// kLand: rigid segments per land (JSON "land_segments", default 8, 1..16: chosen by
+  /// kLand: rigid segments per land (JSON "land_segments", default 8, 1..32: chosen by
   /// convergence, docs/land-model-measured.md).
   int land_segments = 8;
 };
