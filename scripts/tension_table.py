@@ -130,13 +130,19 @@ def running(config) -> tuple[float, list[float], list[float]]:
     )
 
 
+def loaded(rpm: float, revs: tuple[float, float], contact: str) -> tuple[float, float, float]:
+    """The loaded 22/48 drive (10 N m on the cam, centres fixed for 300 N): its static
+    tension and the slack and tight spans' running means, N."""
+    config = two_pulleys(22, 48, 300.0, rpm=rpm, torque=10.0, contact=contact, revs=revs)
+    static, (slack, tight), _ = running(config)
+    return static, slack, tight
+
+
 def loaded_rows() -> list[str]:
     rows = []
     radius = 48 * PITCH / (2 * math.pi)
     for friction in (0.3, 0.0):
-        contact = f"friction_coefficient = {friction}"
-        config = two_pulleys(22, 48, 300.0, rpm=300.0, torque=10.0, contact=contact, revs=(2, 2))
-        static, (slack, tight), _ = running(config)
+        static, slack, tight = loaded(300.0, (2, 2), f"friction_coefficient = {friction}")
         rows.append(
             f"| {friction} | {static:.2f} | {tight:.1f} | {slack:.1f} | "
             f"{tight - slack:.1f} ({percent(tight - slack, 10.0 / radius)}) | "
@@ -150,8 +156,7 @@ def quasi_static_rows() -> list[str]:
     rows = []
     for backlash, friction in ((0.2, 0.3), (0.2, 0.0), (0.4, 0.0), (0.0, 0.3), (0.0, 0.0)):
         contact = f"backlash_mm = {backlash}\nfriction_coefficient = {friction}"
-        config = two_pulleys(22, 48, 300.0, rpm=60.0, torque=10.0, contact=contact, revs=(1, 1))
-        static, (slack, tight), _ = running(config)
+        static, slack, tight = loaded(60.0, (1, 1), contact)
         rows.append(
             f"| {backlash} | {friction} | {static:.2f} | {tight:.1f} | {slack:.1f} | "
             f"{percent(0.5 * (tight + slack), static)} |"

@@ -743,6 +743,7 @@ def radiate(
     }
     plane_z = _plane_z(plane_gap_m)
     impedance = 2.0 * density_kg_per_m3 * sound_speed_m_per_s
+    phases = np.broadcast_to(np.asarray(width_phase_rad, dtype=np.float64), (count,))
     for k, f in enumerate(frequencies_hz):
         begin = time.perf_counter()
         if k == 0 and prepared is not None:
@@ -754,7 +755,7 @@ def radiate(
         points, area = far_field_points(mesh.vertices, solver.wavenumber_per_m, plane_z)
         rows = [np.asarray(a)[k] for a in amplitudes]
         surface = np.zeros(mesh.face_count, dtype=np.complex128)  # p conj(v) A, whole belt
-        phase = float(np.broadcast_to(np.asarray(width_phase_rad, dtype=np.float64), count)[k])
+        phase = float(phases[k])
         whole = face_velocity(mesh, positions_m, rows, phase)
         velocities, pressures = [], []
         for i in range(spans):
