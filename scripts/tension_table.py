@@ -32,6 +32,7 @@ from drives import (  # noqa: E402
     two_pulleys,
 )
 from test_tension import STIFF_STRING, hinge_chain_departures  # noqa: E402
+from wrap_closed_form import loaded_mean_rise  # noqa: E402
 
 import beltcore  # noqa: E402
 
@@ -160,6 +161,33 @@ def quasi_static_rows() -> list[str]:
         rows.append(
             f"| {backlash} | {friction} | {static:.2f} | {tight:.1f} | {slack:.1f} | "
             f"{percent(0.5 * (tight + slack), static)} |"
+        )
+    return rows
+
+
+def closed_form_rows() -> list[list[str]]:
+    """The loaded drive at 60 r/min without friction, with the default backlash: the
+    spans' mean rise, the engine's against the wrap-with-backlash closed form's, at two
+    loads and three seat stiffnesses."""
+    rows = []
+    for torque, radial in ((10.0, 1e6), (5.0, 1e6), (10.0, 3e6), (10.0, 1e8)):
+        contact = f"friction_coefficient = 0.0\nradial_stiffness_n_per_m = {radial}"
+        config = two_pulleys(22, 48, 300.0, rpm=60.0, torque=torque, contact=contact, revs=(1, 1))
+        layout = beltcore.check_layout(config)
+        result = beltcore.simulate(config)
+        means = [s["tension_mean_n"] for s in beltcore.summarize(result, layout)["spans"]]
+        static = result.static_tension_n
+        engine = float(np.mean(means)) / static - 1
+        closed = loaded_mean_rise(config, layout, static, torque)
+        rows.append(
+            [
+                f"{torque:g}",
+                f"{radial:.0e}",
+                f"{static:.2f}",
+                f"{100 * engine:+.2f} %",
+                f"{100 * closed:+.2f} %",
+                f"{100 * (engine - closed):+.2f}",
+            ]
         )
     return rows
 
@@ -316,6 +344,22 @@ def main() -> None:
         *rows("quasi_static", quasi_static_rows),
         "",
         matching_tension_line(),
+        "",
+        "The rise without friction against its closed form (the wrap with backlash: "
+        "[tension.md](tension.md#the-wrap-with-backlash)), 60 r/min, 1 + 1 revolutions, "
+        "friction 0, the default backlash:",
+        "",
+        *table(
+            [
+                "torque, N m",
+                "k_radial, N/m",
+                "static, N",
+                "engine: mean vs static",
+                "closed form",
+                "engine - closed form, points",
+            ],
+            rows("closed_form", closed_form_rows),
+        ),
         "",
         "## A fast drive: 22/48, centres fixed for 100 N, unloaded",
         "",

@@ -20,6 +20,7 @@ from drives import (
     two_pulleys,
     with_belt_offset,
 )
+from wrap_closed_form import loaded_mean_rise, wrap_constants, wrap_with_backlash
 
 import beltcore
 from beltcore.errors import ConfigError
@@ -176,28 +177,93 @@ def test_a_loaded_drive_transfers_the_torque_at_fixed_centres():
     assert mean / result.static_tension_n - 1 == pytest.approx(0.068, abs=0.01)
 
 
-def test_the_two_shaft_relation_holds_where_the_wrap_keeps_its_state():
-    # The loaded drive above, slowly (60 r/min: the rise is quasi-static; 30 r/min gives
-    # the same). T_t + T_s = 2 T_0 assumes the wrapped belt holds as much belt loaded as at
-    # rest. Without backlash and friction it does: the flanks carry the wrapped belt at
-    # rest as under load, a linear chain whose Gerbert profile sags toward S from both
-    # ends, so its length changes with T_t + T_s alone and the spans keep the relation
-    # (measured -0.07 %). With backlash the unloaded wrap floats inside it at the static
-    # tension; under load the flanks engage and the wrap sags toward S, holding less belt,
-    # and the spans take the length up: +5.0 % without friction, about the same with twice
-    # the default backlash (the flanks float at rest either way), +7.3 % with friction.
-    def rise(contact):
-        config = two_pulleys(22, 48, 300.0, rpm=60.0, torque=10.0, contact=contact, revs=(1, 1))
-        layout = beltcore.check_layout(config)
-        result = beltcore.simulate(config)
-        return np.mean(span_tensions(result, layout)) / result.static_tension_n - 1
+def loaded_slowly(contact):
+    """The loaded drive above at 60 r/min (the rise is quasi-static; 30 r/min gives the
+    same), one revolution settled and one recorded: its configuration, layout report and
+    result."""
+    config = two_pulleys(22, 48, 300.0, rpm=60.0, torque=10.0, contact=contact, revs=(1, 1))
+    return config, beltcore.check_layout(config), beltcore.simulate(config)
 
-    assert rise("backlash_mm = 0.0\nfriction_coefficient = 0.0") == pytest.approx(0.0, abs=0.005)
-    floating = rise("friction_coefficient = 0.0")
-    assert floating == pytest.approx(0.050, abs=0.005)
-    assert rise("backlash_mm = 0.4\nfriction_coefficient = 0.0") == pytest.approx(
-        floating, abs=0.005
+
+def mean_rise(layout, result):
+    """The spans' mean running tension over the static tension, less 1."""
+    return np.mean(span_tensions(result, layout)) / result.static_tension_n - 1
+
+
+@pytest.fixture(scope="module")
+def floating():
+    """The loaded drive without friction, with the default backlash."""
+    return loaded_slowly("friction_coefficient = 0.0")
+
+
+def test_the_two_shaft_relation_holds_where_the_wrap_keeps_its_state(floating):
+    # T_t + T_s = 2 T_0 assumes the wrapped belt holds as much belt loaded as at rest.
+    # Without backlash and friction it does: the flanks carry the wrapped belt at rest as
+    # under load, a linear chain whose Gerbert profile sags toward S from both ends, so
+    # its length changes with T_t + T_s alone and the spans keep the relation (measured
+    # -0.07 %). With backlash the unloaded wrap floats inside it at the static tension;
+    # under load the flanks engage and the wrap sags toward S, holding less belt, and the
+    # spans take the length up: +5.0 % without friction (the next test derives it), about
+    # the same with twice the default backlash (the flanks float at rest either way),
+    # +7.3 % with friction.
+    assert mean_rise(*loaded_slowly("backlash_mm = 0.0\nfriction_coefficient = 0.0")[1:]) == (
+        pytest.approx(0.0, abs=0.005)
     )
+    rise = mean_rise(*floating[1:])
+    assert rise == pytest.approx(0.050, abs=0.005)
+    twice = loaded_slowly("backlash_mm = 0.4\nfriction_coefficient = 0.0")
+    assert mean_rise(*twice[1:]) == pytest.approx(rise, abs=0.005)
+
+
+def test_the_loaded_wrap_with_backlash_follows_gerbert_with_a_dead_zone(floating):
+    # The loaded drive without friction. The cam's wrap, from its tight end: the teeth
+    # bear on their flanks over n_e = acosh((T1 - S) / (T2 - S)) / l pitches, the tension
+    # falling as S + (T2 - S) cosh(l (n_e - i)); the rest float in their backlash at T2
+    # (docs/tension.md, "The wrap with backlash"). Measured at the record's end: 10 teeth
+    # bear, in one stretch from the tight end (n_e = 9.9), and the profile lies within
+    # 0.51 % of its range T1 - T2 (the tolerance, 1 %, is twice that). With friction the
+    # lands hold the floating teeth's tension, and the closed form does not apply.
+    config, _, result = floating
+    arrays, cam = result.arrays, 1
+    seated = np.flatnonzero(arrays["contact_pulley"][-1, :, 2] == cam)
+    teeth = len(arrays["cord_force_n"][-1])
+    # The seated teeth in the belt's order (the wrap may straddle tooth 0).
+    start = int(np.argmax(np.diff(np.r_[seated, seated[0] + teeth]) != 1)) + 1
+    order = np.roll(seated, -start)
+    flank = np.where(
+        arrays["contact_pulley"][-1, order, 0] == cam, arrays["contact_force_n"][-1, order, 0], 0
+    )
+    cord = arrays["cord_force_n"][-1]  # joint i: between teeth i and i + 1
+    if cord[order[-1]] > cord[(order[0] - 1) % teeth]:  # the tight end last: run from it
+        order, flank = order[::-1], flank[::-1]
+        tight_links = order  # each tooth's tight side is the joint after it
+    else:
+        tight_links = (order - 1) % teeth
+    bearing = np.flatnonzero(flank > 0)
+    first = bearing[0]
+    profile = cord[tight_links[first:]]  # from the first bearing tooth's tight side
+    t1, t2 = profile[0], float(np.median(profile))
+    _, s, decay = wrap_constants(config, 48, result.static_tension_n)
+    closed, engaged = wrap_with_backlash(t1, t2, s, decay, len(profile) - 1)
+    assert len(bearing) == round(engaged)
+    assert bearing[-1] - first + 1 == len(bearing)  # one engaged stretch from the tight end
+    assert np.max(np.abs(profile - closed)) < 0.01 * (t1 - t2)
+
+
+def test_the_loaded_mean_rise_follows_from_the_wraps_sag(floating):
+    # With fixed centres the loop's elongation is fixed: each link's p T / EA, plus on the
+    # wrapped links the seat compression's shortening of the pitch line, p a EA T / EA.
+    # Loaded against at rest (T0 everywhere), with the wraps' profiles from the dead-zone
+    # solution above: n (T_t + T_s - 2 T_0) = sum over the wraps of (1 + a EA) (T_0 - T_i),
+    # n the links in each span, solved for the mean with T_t - T_s = M / R. It predicts
+    # +5.08 %; the engine runs +5.05 %. Counting a wrap's end link in the span or in the
+    # wrap moves the prediction by up to 0.7 points: the tolerance, 0.5 points, is that
+    # closed form's own resolution (it gives +3.14 % at 5 N m, where the engine runs
+    # +2.74 %).
+    config, layout, result = floating
+    predicted = loaded_mean_rise(config, layout, result.static_tension_n, 10.0)
+    assert predicted == pytest.approx(0.0508, abs=0.0005)
+    assert mean_rise(layout, result) == pytest.approx(predicted, abs=0.005)
 
 
 def test_a_fast_drive_runs_above_its_installation_tension():
