@@ -132,6 +132,29 @@ TEST(BeltModel, RelaxationConvergesWithAFrictionHeldIdler) {
   RecordProperty("static_tension_n", std::to_string(m->static_tension_n));
 }
 
+// The land-resolved belt at 16 segments a land: its stiff land joints (EA (m + 1) / p, 7e8
+// N/m) leave a rounding floor of about 2.4e-7 N, above kRelaxTolerance. The relaxation
+// ends there, converged, once the residual stops halving (kRelaxStallIterations) below
+// kRelaxFloorCeiling; before, it ran all 400 iterations in every relaxation. Measured:
+// the last relaxation ends at the floor after 6 iterations (1.3e-7 N left), the static
+// tension 299.998 N.
+TEST(BeltModel, RelaxationEndsAtTheRoundingFloorOfAFineLand) {
+  ModelSpec spec = crank_cam(0.0, 300.0, 0.0);
+  spec.belt.model = BeltModelKind::kLand;
+  spec.belt.land_segments = 16;
+  auto m = assemble(spec);
+  const RelaxReport& report = m->static_relaxation;
+  EXPECT_TRUE(report.converged);
+  EXPECT_LT(report.residual, kRelaxFloorCeiling);
+  EXPECT_LT(report.iterations, 60);
+  EXPECT_NEAR(m->static_tension_n, 300.0, 1e-3 * 300.0);
+  std::ostringstream residual;
+  residual << std::scientific << std::setprecision(3) << report.residual;
+  RecordProperty("iterations", std::to_string(report.iterations));
+  RecordProperty("residual", residual.str());
+  RecordProperty("static_tension_n", std::to_string(m->static_tension_n));
+}
+
 // The preload adjuster meets the preload on the relaxed chain to kPreloadTolerance. The
 // relaxed chain is softer than the ideal polygon whose closure gives the first slope, so
 // steps on that slope alone converge linearly; secants take over after the first step.

@@ -286,7 +286,7 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
       [&](double t, const double* ys, const double*) { recorder.track(t, ys); });
   r.static_relaxation_iterations = model.static_relaxation.iterations;
   r.static_relaxation_residual = model.static_relaxation.residual;
-  r.static_relaxation_converged = model.static_relaxation.residual < kRelaxTolerance;
+  r.static_relaxation_converged = model.static_relaxation.converged;
   r.preload_steps = model.preload_iterations;
   r.final_state = y;
   return r;

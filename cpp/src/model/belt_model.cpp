@@ -165,6 +165,8 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
   std::vector<double> roots(sys.root_count());
   std::vector<int> found(sys.root_count());
   RelaxReport report;
+  double reference = 0.0;  // the residual that the next must halve (kRelaxStallIterations)
+  int stalled = 0;
   for (int iteration = 0; iteration < kRelaxIterations; ++iteration) {
     if (!roots.empty()) {
       sys.roots(0.0, y.data(), yp.data(), roots.data());
@@ -180,7 +182,17 @@ RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, i
     for (double f : force) worst = std::max(worst, std::abs(f));
     report.iterations = iteration;
     report.residual = worst;
-    if (worst < kRelaxTolerance) break;
+    if (worst < kRelaxTolerance) {
+      report.converged = true;
+      break;
+    }
+    if (iteration == 0 || worst < 0.5 * reference) {
+      reference = worst;
+      stalled = 0;
+    } else if (++stalled >= kRelaxStallIterations && worst < kRelaxFloorCeiling) {
+      report.converged = true;  // at the rounding floor
+      break;
+    }
     sys.jacobian_values(0.0, 0.0, y.data(), yp.data(), values.data());
     std::fill(stiffness.begin(), stiffness.end(), 0.0);
     double diagonal = 0.0;

@@ -67,7 +67,7 @@ struct SimulationResult {
   std::vector<double> energy_j;
   IntegratorStats stats;
   /// The model's static stage (BeltModel): the last relaxation's Newton iterations and
-  /// largest generalized force left (N or N m), whether that is below kRelaxTolerance,
+  /// largest generalized force left (N or N m), whether it converged (RelaxReport),
   /// and the preload adjuster's steps (0 without an adjuster).
   int static_relaxation_iterations = 0;
   double static_relaxation_residual = 0.0;

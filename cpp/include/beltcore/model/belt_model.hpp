@@ -37,14 +37,30 @@
 
 namespace beltcore {
 
-/// The relaxation's end: Newton iterations taken and the largest generalized force left
-/// (N, or N m on rotations); converged when below kRelaxTolerance.
+/// The relaxation's end: Newton iterations taken, the largest generalized force left
+/// (N, or N m on rotations) and whether it converged: below kRelaxTolerance, or stopped
+/// falling below kRelaxFloorCeiling (the rounding floor, see kRelaxStallIterations).
 struct RelaxReport {
   int iterations = 0;
   double residual = 0.0;
+  bool converged = false;
 };
 inline constexpr int kRelaxIterations = 400;
 inline constexpr double kRelaxTolerance = 1e-7;
+/// The rounding floor. The generalized forces are sums of element forces of order the
+/// tension, whose stiffness grows with the land resolution (each land joint's EA (m + 1) /
+/// p), so rounding in the coordinates leaves a residual that no Newton step removes: about
+/// 1.3e-7 N with 8 segments a land, 2.4e-7 N with 16, above kRelaxTolerance. There the
+/// iterations random-walk until one falls below it by chance (8 segments: 20-37
+/// iterations, where the floor is reached in about 10) or run all kRelaxIterations (16
+/// segments: every relaxation, 98 s of paper-layout-3's static stage). So the
+/// relaxation also ends, converged, once its residual is below kRelaxFloorCeiling and has
+/// not halved for kRelaxStallIterations iterations. 1e-5 N is far below anything the
+/// static state is read for (a tooth's contact moves 1e-11 m under it; the static tension
+/// is settled to kSettleTolerance, 3 mN at 300 N). The paper's chain, whose Newton
+/// iterations converge quadratically to about 1e-8 N, never stalls.
+inline constexpr double kRelaxFloorCeiling = 1e-5;
+inline constexpr int kRelaxStallIterations = 5;
 /// The static stage relaxes the chain, re-anchoring its sticking points each time, at
 /// most this many times, until the span tension changes by less than this fraction (1e-5:
 /// 3 mN at 300 N, a tenth of the adjuster's tolerance).
@@ -154,12 +170,14 @@ void add_cord_elements(const BeltSpec& belt, const std::vector<ElementGeometry>&
 
 /// Moves the free coordinates of y (positions; velocities are zeroed) to the static
 /// equilibrium of `sys` at t = 0 by Newton iterations on the element stiffness, at most
-/// kRelaxIterations. Bodies 0..links-1 are belt links no longer than the pitch (m), the
-/// next `pulleys` the pulleys. `chain_blocks`: the Newton steps by the chain's 3 x 3 blocks
-/// (integrator/chain_factor.hpp: the land-resolved paper-layout-3 settles in 0.32 s, in 2.7 s
-/// by sparse LU) rather than by a general sparse LU, which the paper's chain keeps: with friction
-/// the equilibrium reached depends on the Newton path (where the contacts stick), so another
-/// solver's rounding moves the paper's pinned results (a tooth load by 3 %).
+/// kRelaxIterations, until the residual is below kRelaxTolerance or stalls at the
+/// rounding floor (kRelaxFloorCeiling). Bodies 0..links-1 are belt links no longer than
+/// the pitch (m), the next `pulleys` the pulleys. `chain_blocks`: the Newton steps by the
+/// chain's 3 x 3 blocks (integrator/chain_factor.hpp: the land-resolved paper-layout-3
+/// settles in 0.32 s, in 2.7 s by sparse LU) rather than by a general sparse LU, which the
+/// paper's chain keeps: with friction the equilibrium reached depends on the Newton path
+/// (where the contacts stick), so another solver's rounding moves the paper's pinned
+/// results (a tooth load by 3 %).
 RelaxReport relax_to_equilibrium(MultibodySystem& sys, std::vector<double>& y, int links,
                                  int pulleys, double pitch, bool chain_blocks = false);
 

@@ -187,8 +187,8 @@ void visit_solver_statistics(const SimulationResult& r, Visit&& visit) {
   visit("static_relaxation_residual", r.static_relaxation_residual,
         "the largest generalized force the static stage left, N or N m");
   visit("static_relaxation_converged", r.static_relaxation_converged,
-        "whether that residual is below kRelaxTolerance, 1e-7 (`beltcore run` warns when it "
-        "is not)");
+        "whether the relaxation converged: that residual below 1e-7, or stalled at the "
+        "rounding floor below 1e-5 (`beltcore run` warns when it did not)");
   visit("preload_steps", r.preload_steps, "the preload adjuster's steps");
 }
 
