@@ -172,9 +172,10 @@ class BeltConfig(_Strict):
         le=int(_LIMITS["max_land_segments"]),
         description="model = 'land': rigid segments per land (cord between two teeth). "
         "Default 8, chosen by convergence: the coarsest resolution whose doubling moves the "
-        "five measured cases' levels by less than 0.5 dB RMS (docs/land-model-measured.md); "
-        "over all 18 cases of the test matrix that doubling moves them by more "
-        "(docs/land-convergence-measured.md).",
+        "levels by less than 0.5 dB RMS, on the five measured cases "
+        "(docs/land-model-measured.md) and on all 18 of the test matrix (0.49 dB; 16 -> 32: "
+        "0.22 dB), though a few low-spread cases move by more than their spread over the "
+        "drive's initial phase at either doubling (docs/land-convergence-measured.md).",
     )
 
     @model_validator(mode="after")
