@@ -5,12 +5,12 @@ measurements and the speed trend; and the README's accuracy table (the measured 
 the paper's chain and the land-resolved belt at its default resolution), between its two
 marker lines.
 
-    .venv/bin/python scripts/land_model_table.py [--segments 2,4,8,16] [--spread-segments 8]
+    .venv/bin/python scripts/land_model_table.py [--segments 2,4,8,16,32] [--spread-segments 8]
         [--work DIR] [--reuse]
 
 Each configuration is one `beltcore validate` run (2 + 2 revolutions, --jobs 2) into
 DIR/<label>; with --reuse a folder that already holds its table6.csv is read, not run
-again. About 40 minutes on 2 cores with 16 segments.
+again. About 30 minutes on 2 cores with 32 segments.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def rms(values: list[float]) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--segments", default="2,4,8,16", help="land segments, comma-separated")
+    parser.add_argument("--segments", default="2,4,8,16,32", help="land segments, comma-separated")
     parser.add_argument("--work", default="land-model-runs", help="folder for the runs")
     parser.add_argument("--reuse", action="store_true", help="read runs already in --work")
     parser.add_argument(
