@@ -114,7 +114,9 @@ def run_case(source: str, window_s: float, sets: list[str]) -> dict:
     )
     config = validate_config(data)
     before = resident_mb()
+    start = time.perf_counter()
     result = simulate(config)
+    simulate_s = time.perf_counter() - start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     solver = result.solver
     simulated = float(result.time_s[-1])
@@ -122,6 +124,7 @@ def run_case(source: str, window_s: float, sets: list[str]) -> dict:
         "teeth": int(result.tooth_state.shape[1]),
         "simulated_s": simulated,
         "wall_s": solver["wall_s"],
+        "simulate_s": simulate_s,
         "wall_per_simulated_s": solver["wall_s"] / simulated,
         "steps": solver["steps"],
         "events": solver["events"],
