@@ -135,6 +135,15 @@ def run_case(source: str, window_s: float, sets: list[str]) -> dict:
     }
 
 
+def child(source: str, window_s: float, sets: list[str]) -> dict:
+    """run_case in a process of its own (this script with --child): its report."""
+    command = [sys.executable, __file__, "--child", source, "--window-s", str(window_s)]
+    for item in sets:
+        command += ["--set", item]
+    out = subprocess.run(command, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--window-s", type=float, default=0.06, help="simulated window, s")
@@ -177,18 +186,7 @@ def main() -> int:
     for name, source in chosen:
         runs = []
         for _ in range(args.repeat):
-            command = [
-                sys.executable,
-                __file__,
-                "--child",
-                source,
-                "--window-s",
-                str(args.window_s),
-            ]
-            for item in args.set:
-                command += ["--set", item]
-            out = subprocess.run(command, capture_output=True, text=True, check=True)
-            runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+            runs.append(child(source, args.window_s, args.set))
             if with_peer and name == HEADLINE:
                 for vreg in frictions:
                     peer = run_peer(vreg)

@@ -21,23 +21,14 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
 import sys
 from pathlib import Path
 
+from bench_engine import child
+
 REPO = Path(__file__).resolve().parents[1]
-ENGINE = Path(__file__).with_name("bench_engine.py")
 PROBLEM = "paper-layout-3"
 PAPER = "paper's chain"  # the model every ratio is taken against
-
-
-def run(window_s: float, sets: list[str]) -> dict:
-    """One child run of bench_engine.py on the problem with these settings."""
-    command = [sys.executable, str(ENGINE), "--child", PROBLEM, "--window-s", str(window_s)]
-    for item in sets:
-        command += ["--set", item]
-    out = subprocess.run(command, capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> int:
@@ -53,7 +44,7 @@ def main() -> int:
     runs: dict[str, list[dict]] = {name: [] for name in models}
     for _ in range(args.repeat):
         for name, sets in models.items():
-            runs[name].append(run(args.window_s, sets))
+            runs[name].append(child(PROBLEM, args.window_s, sets))
             print(json.dumps({"model": name, **runs[name][-1]}), flush=True)
     paper = runs[PAPER]
 

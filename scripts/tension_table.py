@@ -173,12 +173,9 @@ def closed_form_rows() -> list[list[str]]:
     for torque, radial in ((10.0, 1e6), (5.0, 1e6), (10.0, 3e6), (10.0, 1e8)):
         contact = f"friction_coefficient = 0.0\nradial_stiffness_n_per_m = {radial}"
         config = two_pulleys(22, 48, 300.0, rpm=60.0, torque=torque, contact=contact, revs=(1, 1))
-        layout = beltcore.check_layout(config)
-        result = beltcore.simulate(config)
-        means = [s["tension_mean_n"] for s in beltcore.summarize(result, layout)["spans"]]
-        static = result.static_tension_n
+        static, means, _ = running(config)
         engine = float(np.mean(means)) / static - 1
-        closed = loaded_mean_rise(config, layout, static, torque)
+        closed = loaded_mean_rise(config, beltcore.check_layout(config), static, torque)
         rows.append(
             [
                 f"{torque:g}",
