@@ -203,6 +203,7 @@ PYBIND11_MODULE(_core, m) {
   py::dict limits;
   limits["max_teeth"] = beltcore::kMaxTeeth;
   limits["max_land_segments"] = beltcore::kMaxLandSegments;
+  limits["max_loss_factor"] = beltcore::kMaxLossFactor;
   limits["max_harmonic_order"] = beltcore::kMaxHarmonicOrder;
   limits["max_section_m"] = beltcore::kMaxSectionM;
   limits["max_length_m"] = beltcore::kMaxLengthM;

@@ -192,6 +192,22 @@ class BeltConfig(_Strict):
         "value for the paper's belt).",
     )
 
+    bending_loss_factor: float | None = Field(
+        None,
+        ge=0,
+        le=_in_unit("max_loss_factor"),
+        description="The belt's bending loss factor eta (tan delta of its bending, from the "
+        "compound's or the belt's dynamic test at the drive's meshing frequency). When set, "
+        "it replaces bending_damping_nmms_per_deg (left out, or 0) by the viscous damping "
+        "that loses a material of loss factor eta's energy per cycle at the meshing "
+        "frequency, eta k / (2 pi f_mesh), k the bending stiffness: the same dissipation per "
+        "cycle at every speed, where a fixed damping's grows with the speed. The layout "
+        "report gives the coefficient (bending_damping_nmms_per_deg). The paper's 0.05 N mm "
+        "s/deg on its 17.3 N mm/deg is a loss factor of 6.6 at 1000 r/min and 13 at 2000 r/min "
+        "on the 22-tooth crank (docs/model.md, 'The bending damping'). Default: none (the "
+        "bending damping as given).",
+    )
+
     @model_validator(mode="after")
     def _tooth_fits(self) -> BeltConfig:
         if self.tooth_width_mm >= self.pitch_mm:
@@ -203,6 +219,16 @@ class BeltConfig(_Strict):
                 "at most 1 % of cord strain)",
                 self.measuring_tension_n,
             )
+        if self.bending_loss_factor is not None:
+            damping_set = "bending_damping_nmms_per_deg" in self.model_fields_set
+            if damping_set and self.bending_damping_nmms_per_deg != 0.0:
+                raise _KeyError(
+                    "bending_loss_factor",
+                    "replaces bending_damping_nmms_per_deg, which must then be left out or 0 "
+                    f"(is {self.bending_damping_nmms_per_deg:g})",
+                    self.bending_loss_factor,
+                )
+            object.__setattr__(self, "bending_damping_nmms_per_deg", 0.0)
         if abs(self.fulcrum_offset_mm) >= 0.5 * self.pitch_mm:
             raise _KeyError(
                 "fulcrum_offset_mm",
@@ -962,6 +988,8 @@ def layout_spec(config: DriveFile) -> dict[str, Any]:
     }
     if belt.measuring_tension_n:  # absent by default: the specs and their hashes of before
         spec_belt["measuring_tension_n"] = belt.measuring_tension_n
+    if belt.bending_loss_factor is not None:
+        spec_belt["bending_loss_factor"] = belt.bending_loss_factor
     pulleys = [_resolve_pulley(p, config) for p in config.pulley]
     preload_set = "tension_n" in config.preload.model_fields_set or config.preload.adjust
     preload = {

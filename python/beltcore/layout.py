@@ -98,6 +98,8 @@ def format_report(report: dict[str, Any], title: str = "") -> str:
         f"{report['belt_speed_m_per_s']:.3f} m/s; meshing frequency "
         f"{report['meshing_frequency_hz']:.1f} Hz (driver '{report['driver']}')",
         *_bending_line(report),
+        f"bending damping {report['bending_damping_nmms_per_deg']:.3g} N mm s/deg at each hinge: "
+        f"a loss factor of {report['bending_loss_factor_at_meshing']:.3g} at the meshing frequency",
         f"tooth element: {t['mass_g']:.3f} g, inertia {t['inertia_kg_mm2'] * 1e3:.4f} g mm^2, "
         f"centroid {t['centroid_above_pitch_line_mm']:.3f} mm above the pitch line, "
         f"density {t['density_kg_per_m3']:.0f} kg/m^3",

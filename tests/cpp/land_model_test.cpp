@@ -1,5 +1,6 @@
 // The land-resolved belt (BeltModelKind::kLand) beside the paper's chain: a free span rings
-// at the tensioned beam's closed-form frequencies, and a loop at rest holds its preload.
+// at the tensioned beam's closed-form frequencies and decays at its rates, and a loop at rest
+// holds its preload.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -7,7 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "beltcore/dynamics/force_elements.hpp"
@@ -87,12 +90,19 @@ TEST_P(BeltModels, PitchCarriesTheElementsContactStiffness) {
   EXPECT_NEAR(back_c, 1000.0, 1e-9);
 }
 
-TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
-  const BeltSpec belt = belt_for(GetParam());
+// The pinned span of the test below: its system, its state in equilibrium as placed, its
+// length (ground to ground), its mass per length and its mass matrix's diagonal.
+struct PinnedSpan {
+  std::unique_ptr<MultibodySystem> sys;
+  std::vector<double> state;
+  double span_m = 0.0, rho_kg_per_m = 0.0;
+  Eigen::VectorXd mass;
+};
+
+PinnedSpan pinned_span(const BeltSpec& belt, int pitches, double T) {
   const std::vector<LinkSection> links = link_sections(belt);
   const std::vector<ElementGeometry> geometry = link_geometries(belt);
-  const int L = static_cast<int>(links.size()), pitches = 40, count = pitches * L;
-  const double T = 50.0;
+  const int L = static_cast<int>(links.size()), count = pitches * L;
   const double k_joint = belt.cord_stiffness_n * L / belt.pitch_m;
 
   // Bodies along x: link k's rear point at x_k, the joints stretched by T / k_joint.
@@ -109,7 +119,8 @@ TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
     y.insert(y.end(), {x + 0.5 * l.length_m - g.fulcrum_offset_m, l.centroid_offset_m, 0.0});
     x += l.length_m + T / k_joint;
   }
-  const double span = x;  // ground to ground
+  PinnedSpan out;
+  out.span_m = x;  // ground to ground
   std::vector<std::unique_ptr<ForceElement>> elements;
   add_cord_elements(belt, geometry, count, false, elements);
   auto end_point = [&](int k, double side) {
@@ -120,41 +131,61 @@ TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
       0, end_point(0, -1.0), -1, Eigen::Vector2d::Zero(), k_joint, 0.0, Eigen::Vector2d(0.0, 0.0)));
   elements.push_back(std::make_unique<PointSpringDamper>(count - 1, end_point(count - 1, 1.0), -1,
                                                          Eigen::Vector2d::Zero(), k_joint, 0.0,
-                                                         Eigen::Vector2d(span, 0.0)));
-  MultibodySystem sys(bodies, std::move(elements));
+                                                         Eigen::Vector2d(out.span_m, 0.0)));
+  out.mass.resize(3 * count);
+  out.sys = std::make_unique<MultibodySystem>(bodies, std::move(elements));
+  const MultibodySystem& sys = *out.sys;
   const int n = sys.free_count();
-  ASSERT_EQ(n, 3 * count);
-  std::vector<double> state(2 * n, 0.0);
+  EXPECT_EQ(n, 3 * count);
+  out.state.assign(2 * n, 0.0);
   for (int k = 0; k < count; ++k) {
-    for (int d = 0; d < 3; ++d) state[sys.free_index(k, d)] = y[3 * k + d];
+    for (int d = 0; d < 3; ++d) {
+      out.state[sys.free_index(k, d)] = y[3 * k + d];
+      out.mass[sys.free_index(k, d)] = d < 2 ? bodies[k].mass_kg : bodies[k].inertia_kg_m2;
+    }
   }
+  out.rho_kg_per_m = belt.mass_per_length_kg_per_m * belt.pitch_m * pitches / out.span_m;
+  return out;
+}
+
+// The span's stiffness K = -df/dq and damping C = -df/dq' (the residual's dF/dq and dF/dq'
+// rows), symmetrised.
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> stiffness_and_damping(PinnedSpan& s) {
+  const int n = s.sys->free_count();
+  s.sys->initialise_modes(0.0, s.state.data());
+  std::vector<Eigen::Triplet<double>> triplets;
+  std::vector<double> yp(2 * n, 0.0);
+  s.sys->jacobian(0.0, 0.0, s.state.data(), yp.data(), triplets);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n), C = Eigen::MatrixXd::Zero(n, n);
+  for (const auto& t : triplets) {
+    if (t.row() < n) continue;
+    if (t.col() < n) {
+      K(t.row() - n, t.col()) += t.value();
+    } else {
+      C(t.row() - n, t.col() - n) += t.value();
+    }
+  }
+  return {0.5 * (K + K.transpose()), 0.5 * (C + C.transpose())};
+}
+
+TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
+  const BeltSpec belt = belt_for(GetParam());
+  const double T = 50.0;
+  PinnedSpan s = pinned_span(belt, 40, T);
+  const int n = s.sys->free_count();
   // In equilibrium as placed (to the rounding of the positions, 1e-16 m on springs of
   // 4e7-1.3e8 N/m).
   std::vector<double> force(n);
-  sys.initialise_modes(0.0, state.data());
-  sys.generalized_forces(0.0, state.data(), force.data());
+  s.sys->initialise_modes(0.0, s.state.data());
+  s.sys->generalized_forces(0.0, s.state.data(), force.data());
   for (double f : force) ASSERT_LT(std::abs(f), 1e-6);
 
-  // Stiffness K = -df/dq (the residual's dF/dq rows) and the mass matrix.
-  std::vector<Eigen::Triplet<double>> triplets;
-  std::vector<double> yp(2 * n, 0.0);
-  sys.jacobian(0.0, 0.0, state.data(), yp.data(), triplets);
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
-  for (const auto& t : triplets) {
-    if (t.row() >= n && t.col() < n) K(t.row() - n, t.col()) += t.value();
-  }
-  K = 0.5 * (K + K.transpose()).eval();
-  Eigen::VectorXd mass(n);
-  for (int k = 0; k < count; ++k) {
-    for (int d = 0; d < 3; ++d) {
-      mass[sys.free_index(k, d)] = d < 2 ? bodies[k].mass_kg : bodies[k].inertia_kg_m2;
-    }
-  }
+  const Eigen::MatrixXd K = stiffness_and_damping(s).first;
   Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eigen(
-      K, mass.asDiagonal().toDenseMatrix());
+      K, s.mass.asDiagonal().toDenseMatrix());
   ASSERT_EQ(eigen.info(), Eigen::Success);
 
-  const double rho = belt.mass_per_length_kg_per_m * belt.pitch_m * pitches / span;
+  const double span = s.span_m, rho = s.rho_kg_per_m;
   const double EI = belt.bending_stiffness_n_m_per_rad * belt.pitch_m;
   for (int mode = 1; mode <= 5; ++mode) {
     const double k = mode * M_PI / span;
@@ -162,6 +193,66 @@ TEST_P(BeltModels, PinnedSpanRingsAtTheTensionedBeamFrequencies) {
     const double f = std::sqrt(eigen.eigenvalues()[mode - 1]) / (2.0 * M_PI);
     EXPECT_NEAR(f / exact, 1.0, 0.02) << "mode " << mode << ": " << f << " Hz against " << exact;
     RecordProperty("mode" + std::to_string(mode) + "_ratio", std::to_string(f / exact));
+  }
+}
+
+// The same span's modes decay at the Kelvin-Voigt beam's rates: the hinges' damping c_h is,
+// over the long wave, a bending damping c_b = c_h p per unit length (as EI = k_h p), so a
+// pinned mode sin(k x) of angular frequency w loses
+//   zeta = c_b k^4 / (2 rho w)
+// of critical (the cord's damping is left out: 0 here). With the paper's 0.05 N mm s/deg at
+// 50 N on 40 pitches mode 1 (27 Hz) has 0.31 % and mode 5 (154 Hz) 34 %: the damping grows
+// as k^3. A bending loss factor eta (bending_damping_at(), the equivalent viscous
+// coefficient at the meshing frequency f) gives the mode at f a hysteretic material's
+// zeta = (eta / 2) b, b = EI k^4 / (rho w^2) the bending's share of the mode's stiffness;
+// set here at mode 3's frequency (85 Hz, where the paper's damping is a loss factor of 1.5).
+// The tolerance, 1 %, is twice the chain's discreteness: a hinge a pitch sees the sine's
+// curvature times sinc^2(k p / 2), partly offset by the beaded mass (0.5 % low at mode 5).
+TEST_P(BeltModels, PinnedSpanDecaysAtTheKelvinVoigtBeamRates) {
+  BeltSpec belt = belt_for(GetParam());
+  belt.cord_damping_n_s_per_m = 0.0;
+  const double T = 50.0;
+  for (const bool loss_factor : {false, true}) {
+    PinnedSpan s = pinned_span(belt, 40, T);
+    const double span = s.span_m, rho = s.rho_kg_per_m;
+    const double EI = belt.bending_stiffness_n_m_per_rad * belt.pitch_m;
+    auto wave = [&](int mode) { return mode * M_PI / span; };
+    auto omega = [&](int mode) {
+      const double k = wave(mode);
+      return k * std::sqrt((T + EI * k * k) / rho);
+    };
+    BeltSpec damped = belt;
+    const double eta = 0.2;
+    if (loss_factor) {
+      damped.bending_damping_n_m_s_per_rad = 0.0;
+      damped.bending_loss_factor = eta;
+      damped.bending_damping_n_m_s_per_rad = bending_damping_at(damped, omega(3) / (2.0 * M_PI));
+      damped.bending_loss_factor = 0.0;
+    }
+    s = pinned_span(damped, 40, T);
+    const auto [K, C] = stiffness_and_damping(s);
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eigen(
+        K, s.mass.asDiagonal().toDenseMatrix());
+    ASSERT_EQ(eigen.info(), Eigen::Success);
+    const double c_b = damped.bending_damping_n_m_s_per_rad * damped.pitch_m;
+    for (int mode = 1; mode <= 5; ++mode) {
+      const Eigen::VectorXd phi = eigen.eigenvectors().col(mode - 1);  // mass-normalised
+      const double w = std::sqrt(eigen.eigenvalues()[mode - 1]);
+      const double zeta = phi.dot(C * phi) / (2.0 * w);
+      const double k = wave(mode);
+      const double exact = c_b * std::pow(k, 4) / (2.0 * rho * omega(mode));
+      EXPECT_NEAR(zeta / exact, 1.0, 0.01) << "mode " << mode << ": zeta " << zeta << " against "
+                                           << exact << (loss_factor ? " (loss factor)" : "");
+      if (loss_factor && mode == 3) {
+        const double share = EI * std::pow(k, 4) / (rho * omega(mode) * omega(mode));
+        EXPECT_NEAR(zeta / (0.5 * eta * share), 1.0, 0.01) << "zeta " << zeta;
+        RecordProperty("loss_factor_mode3_zeta", std::to_string(zeta));
+      }
+      const std::string name =
+          std::string(loss_factor ? "loss_factor" : "viscous") + "_mode" + std::to_string(mode);
+      RecordProperty(name + "_zeta", std::to_string(zeta));
+      RecordProperty(name + "_zeta_ratio", std::to_string(zeta / exact));
+    }
   }
 }
 

@@ -153,6 +153,27 @@ TEST(Layout, MeasuringTensionShortensTheUnstretchedBelt) {
   EXPECT_NEAR(analyze_layout(spec).preload_tension_n, 350.0, 1e-6);
 }
 
+// A bending loss factor eta gives the hinges eta k / (2 pi f), f = v / p the meshing
+// frequency: the viscous damping that loses a material of loss factor eta's energy per cycle
+// at f. A belt that does not move has no meshing frequency to take it at.
+TEST(Layout, BendingLossFactorIsADampingAtTheMeshingFrequency) {
+  ModelSpec spec = equal_pair(90, 0.2865, true);
+  EXPECT_EQ(analyze_layout(spec).bending_damping_n_m_s_per_rad,
+            spec.belt.bending_damping_n_m_s_per_rad);
+  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  spec.belt.bending_loss_factor = 0.2;
+  const LayoutReport r = analyze_layout(spec);
+  const double f = *spec.pulleys[0].drive_speed_rad_per_s * r.pulleys[0].path_radius_m / kPitch;
+  EXPECT_NEAR(r.meshing_frequency_hz, f, 1e-9 * f);
+  EXPECT_NEAR(r.bending_damping_n_m_s_per_rad,
+              0.2 * spec.belt.bending_stiffness_n_m_per_rad / (2 * M_PI * f), 1e-15);
+  EXPECT_NEAR(r.bending_loss_factor_at_meshing, 0.2, 1e-14);
+  spec.pulleys[0].drive_speed_rad_per_s = 0.0;
+  EXPECT_EQ(error_of(spec),
+            "belt.bending_loss_factor: needs a moving belt: it sets the bending damping at the "
+            "meshing frequency, here 0 Hz (got 0.2)");
+}
+
 // Preload on an eccentric: centre on a circle of radius e round the pivot (x0, 0); the
 // solution nearest the nominal centre has D*^2 = x0^2 + e^2 + 2 x0 e cos(phi).
 TEST(Layout, PreloadSolveOnEccentric) {

@@ -174,6 +174,25 @@ TEST(ModelSpec, MeasuringTensionIsAStrainOfAtMostOnePercent) {
   EXPECT_DOUBLE_EQ(free_pitch_m(belt), belt.pitch_m / 1.001);
 }
 
+// A bending loss factor is a tan delta in [0, 2] and replaces the bending damping, which
+// must then be 0; a spec without it keeps the damping as given.
+TEST(ModelSpec, BendingLossFactorReplacesTheBendingDamping) {
+  nlohmann::json j = spec_to_json(two_pulley());
+  j["belt"]["bending_damping_n_m_s_per_rad"] = 2e-3;
+  j["belt"]["bending_loss_factor"] = 0.1;
+  EXPECT_EQ(message_of(j),
+            "belt.bending_loss_factor: replaces belt.bending_damping_n_m_s_per_rad, which must "
+            "then be 0 (is 0.002) (got 0.1)");
+  j["belt"]["bending_damping_n_m_s_per_rad"] = 0.0;
+  j["belt"]["bending_loss_factor"] = 2.5;
+  EXPECT_EQ(message_of(j), "belt.bending_loss_factor: must be in [0, 2] (tan delta) (got 2.5)");
+  j["belt"]["bending_loss_factor"] = 0.1;
+  EXPECT_EQ(message_of(j), "no error");
+  EXPECT_EQ(spec_to_json(spec_from_json(j))["belt"]["bending_loss_factor"], 0.1);
+  j["belt"].erase("bending_loss_factor");
+  EXPECT_FALSE(spec_to_json(spec_from_json(j))["belt"].contains("bending_loss_factor"));
+}
+
 TEST(ModelSpec, NamesWithoutControlCharacters) {
   nlohmann::json j = spec_to_json(two_pulley());
   j["pulley"][0]["name"] = std::string("cr\0ank", 6);
@@ -189,6 +208,8 @@ TEST(ModelSpec, EveryDecimalIsRangeChecked) {
   spec.pulleys[1].load_harmonics = {{2, 1.0, 0.5}};
   spec.acoustics.analysis_frequencies_hz = {100.0};
   spec.belt.measuring_tension_n = 100.0;  // written only when set
+  spec.belt.bending_damping_n_m_s_per_rad = 0.0;
+  spec.belt.bending_loss_factor = 0.1;  // written only when set
   const nlohmann::json j = spec_to_json(spec);
   ASSERT_EQ(message_of(j), "no error");
   int decimals = 0;
@@ -216,7 +237,7 @@ TEST(ModelSpec, EveryDecimalIsRangeChecked) {
     }
     ++decimals;
   }
-  EXPECT_EQ(decimals, 71);
+  EXPECT_EQ(decimals, 72);
   using P = nlohmann::json::json_pointer;
   nlohmann::json edited = j;
   edited[P("/pulley/1/load_torque_n_m")] = 1e300;

@@ -56,6 +56,28 @@ def test_example_schema_loads_and_resolves_to_si():
     assert json.loads(_core.normalize_spec(json.dumps(spec))) == spec
 
 
+def test_a_bending_loss_factor_is_the_damping_at_the_meshing_frequency():
+    # eta k / (2 pi f_mesh) in the configuration's N mm s/deg, with k in N mm/deg: the
+    # belt's own damping left out becomes 0 and the spec carries the loss factor.
+    profile = 'profile = "parabolic"'
+    text = EXAMPLE_TOML.replace(profile, f"{profile}\nbending_loss_factor = 0.2")
+    config = parse_config(text, "drive.toml")
+    assert config.belt.bending_damping_nmms_per_deg == 0.0
+    spec = resolve_spec(config)
+    assert spec["belt"]["bending_loss_factor"] == 0.2
+    assert spec["belt"]["bending_damping_n_m_s_per_rad"] == 0.0
+    report = beltcore.check_layout(config)
+    meshing = 22 * 2000.0 / 60.0  # teeth x r/min / 60 on the crank
+    assert report["meshing_frequency_hz"] == pytest.approx(meshing, rel=1e-12)
+    assert report["bending_damping_nmms_per_deg"] == pytest.approx(
+        0.2 * 17.3 / (2 * math.pi * meshing), rel=1e-12
+    )
+    # Written back as it was read: the dumped configuration validates again.
+    again = validate_config(config.model_dump(exclude_none=True))
+    assert resolve_spec(again) == spec
+    assert "bending_loss_factor" not in resolve_spec(parse_config(EXAMPLE_TOML))["belt"]
+
+
 def test_every_optional_key_has_a_documented_default():
     for key, field in iter_fields():
         assert field.description, f"{key} has no description"
@@ -134,6 +156,19 @@ def test_tension_without_adjust_is_only_compared():
             ('profile = "parabolic"', 'profile = "parabolic"\nmeasuring_tension_n = 4500.0'),
             "belt.measuring_tension_n: must be at most 1 % of cord_stiffness_n (4000 N: at "
             "most 1 % of cord strain) (got 4500)",
+        ),
+        (
+            (
+                'profile = "parabolic"',
+                'profile = "parabolic"\nbending_loss_factor = 0.1\n'
+                "bending_damping_nmms_per_deg = 0.05",
+            ),
+            "belt.bending_loss_factor: replaces bending_damping_nmms_per_deg, which must then be "
+            "left out or 0 (is 0.05) (got 0.1)",
+        ),
+        (
+            ('profile = "parabolic"', 'profile = "parabolic"\nbending_loss_factor = 2.5'),
+            "belt.bending_loss_factor: must be <= 2 (got 2.5)",
         ),
         (
             ("speed_rpm = 2000.0", "speed_rpm = 0.0"),

@@ -342,6 +342,28 @@ def test_a_fast_drive_runs_above_its_installation_tension():
     assert without == pytest.approx(0.5 * with_damper, rel=0.3)
 
 
+def test_a_belt_that_loses_as_rubber_does_runs_near_its_installation_tension_at_speed():
+    # The same drive at 2000 r/min. The paper's damper (0.05 N mm s/deg on 17.3 N mm/deg)
+    # is a loss factor c w / k of 13 at the meshing frequency, 733 Hz: it runs 35 % above.
+    # A bending loss factor of 0.1 (a filled rubber's tan delta lies near 0.1-0.3 away from
+    # its glass transition; not a measured value for this belt) loses as much per cycle at
+    # every speed, and the spans run within the 10 % a designer is promised of the 100 N
+    # (measured +9.3 %). What remains is the spans' vibration (20-25 N peak to peak): the
+    # belt it takes up (Kirchhoff-Carrier), as the land-resolved belt shows
+    # (docs/tension.md, "A fast drive at fixed centres").
+    def run(belt):
+        config = two_pulleys(22, 48, 100.0, rpm=2000.0, belt=belt, revs=(4, 2))
+        layout = beltcore.check_layout(config)
+        result = beltcore.simulate(config)
+        return np.mean(span_tensions(result, layout)), result.static_tension_n
+
+    rubber, static = run("bending_loss_factor = 0.1")
+    viscous, _ = run("")
+    assert static == pytest.approx(100.0, rel=0.01)
+    assert rubber == pytest.approx(100.0, rel=0.10)
+    assert rubber / static - 1 < (viscous / static - 1) / 3
+
+
 def test_the_installation_tension_for_a_running_tension_holds_to_first_order():
     # The summary's installation tension for a chosen running tension is that less the
     # run's offset (running mean less static). On the loaded 22/48 drive at 300 r/min,

@@ -452,6 +452,19 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
   report.belt_speed_m_per_s =
       *spec.pulleys[report.driver].drive_speed_rad_per_s * circles[report.driver].radius;
   report.meshing_frequency_hz = report.belt_speed_m_per_s / belt.pitch_m;
+  if (belt.bending_loss_factor > 0.0 && !(report.meshing_frequency_hz > 0.0)) {
+    throw InputError("belt.bending_loss_factor",
+                     "needs a moving belt: it sets the bending damping at the meshing frequency, "
+                     "here " +
+                         format_number(report.meshing_frequency_hz) + " Hz",
+                     format_number(belt.bending_loss_factor));
+  }
+  report.bending_damping_n_m_s_per_rad = bending_damping_at(belt, report.meshing_frequency_hz);
+  if (belt.bending_stiffness_n_m_per_rad > 0.0) {
+    report.bending_loss_factor_at_meshing = report.bending_damping_n_m_s_per_rad * 2.0 * M_PI *
+                                            report.meshing_frequency_hz /
+                                            belt.bending_stiffness_n_m_per_rad;
+  }
 
   // Quasi-static span tensions: across pulley i the tension steps by Q_i / R_i (no
   // friction); the driver closes the balance. The constant is fixed by the belt length

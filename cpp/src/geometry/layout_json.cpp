@@ -80,6 +80,8 @@ json layout_report_to_json(const ModelSpec& spec, const LayoutReport& report) {
           {"bending_length_mm", report.bending_length_m * 1e3},
           {"belt_speed_m_per_s", report.belt_speed_m_per_s},
           {"meshing_frequency_hz", report.meshing_frequency_hz},
+          {"bending_damping_nmms_per_deg", report.bending_damping_n_m_s_per_rad * 1e3 / kDeg},
+          {"bending_loss_factor_at_meshing", report.bending_loss_factor_at_meshing},
           {"driver", spec.pulleys[report.driver].name},
           {"tooth",
            {{"mass_g", t.mass_kg * 1e3},

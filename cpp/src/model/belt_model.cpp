@@ -571,6 +571,11 @@ class Assembly {
     }
     const PulleySpec& drv = spec.pulleys[m.driver];
     m.driver_speed_rad_per_s = *drv.drive_speed_rad_per_s;
+    // The cords and hinges carry the bending damping the layout stage resolved (a loss
+    // factor's equivalent viscous coefficient at the meshing frequency).
+    cord_belt_ = belt_;
+    cord_belt_.bending_damping_n_m_s_per_rad = m.layout.bending_damping_n_m_s_per_rad;
+    cord_belt_.bending_loss_factor = 0.0;
   }
 
   // Chain placement on the solved path, consistent with the contact geometry: the chord
@@ -668,7 +673,7 @@ class Assembly {
     std::vector<std::unique_ptr<ForceElement>> elements;
     m_.first_joint = 0;
     m_.first_bending = NL_;
-    add_cord_elements(belt_, m_.link_geometry, NL_, true, elements);
+    add_cord_elements(cord_belt_, m_.link_geometry, NL_, true, elements);
     add_contacts(elements);
     m_.first_load = static_cast<int>(elements.size());
     if (with_loads) add_loads(elements);
@@ -882,6 +887,7 @@ class Assembly {
 
   const ModelSpec& spec_;
   const BeltSpec& belt_;
+  BeltSpec cord_belt_;  // belt_ with its bending damping resolved (build_system)
   BeltModel& m_;
   const bool land_;
   int N_ = 0, P_ = 0, L_ = 0, NL_ = 0;        // teeth, pulleys, links per pitch, links

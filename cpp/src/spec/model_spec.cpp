@@ -393,6 +393,18 @@ void validate(const ModelSpec& spec) {
                      format_number(belt.measuring_tension_n));
   }
 
+  if (!(belt.bending_loss_factor >= 0.0 && belt.bending_loss_factor <= kMaxLossFactor)) {
+    throw InputError("belt.bending_loss_factor",
+                     "must be in [0, " + format_number(kMaxLossFactor) + "] (tan delta)",
+                     format_number(belt.bending_loss_factor));
+  }
+  if (belt.bending_loss_factor > 0.0 && belt.bending_damping_n_m_s_per_rad != 0.0) {
+    throw InputError("belt.bending_loss_factor",
+                     "replaces belt.bending_damping_n_m_s_per_rad, which must then be 0 (is " +
+                         format_number(belt.bending_damping_n_m_s_per_rad) + ")",
+                     format_number(belt.bending_loss_factor));
+  }
+
   if (belt.land_segments < 1 || belt.land_segments > kMaxLandSegments) {
     throw InputError("belt.land_segments",
                      "must be between 1 and " + std::to_string(kMaxLandSegments),
@@ -628,6 +640,9 @@ ModelSpec spec_from_json(const json& root) {
   if (belt.has("measuring_tension_n")) {
     spec.belt.measuring_tension_n = belt.number("measuring_tension_n");
   }
+  if (belt.has("bending_loss_factor")) {
+    spec.belt.bending_loss_factor = belt.number("bending_loss_factor");
+  }
   belt.finish();
 
   const json& pulleys = top.at("pulley");
@@ -726,6 +741,9 @@ json spec_to_json(const ModelSpec& spec) {
   // Written only when set, as the Python side does: a spec of before stays the same text.
   if (spec.belt.measuring_tension_n != 0.0) {
     belt["measuring_tension_n"] = spec.belt.measuring_tension_n;
+  }
+  if (spec.belt.bending_loss_factor != 0.0) {
+    belt["bending_loss_factor"] = spec.belt.bending_loss_factor;
   }
   json pulleys = json::array();
   for (const PulleySpec& p : spec.pulleys) {

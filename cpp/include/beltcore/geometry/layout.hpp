@@ -79,7 +79,13 @@ struct LayoutReport {
   double string_tension_n = 0.0;
   double belt_speed_m_per_s = 0.0;
   double meshing_frequency_hz = 0.0;  ///< belt speed / pitch = z n / 60 on any toothed pulley
-  int driver = 0;                     ///< index of the speed-driven pulley
+  /// The hinges' bending damping, N m s/rad: the belt's, or its loss factor's equivalent at
+  /// the meshing frequency (bending_damping_at()).
+  double bending_damping_n_m_s_per_rad = 0.0;
+  /// That damping as a material's loss factor at the meshing frequency, c 2 pi f / k (the
+  /// bending loss factor when one is set; 0 without bending stiffness or speed).
+  double bending_loss_factor_at_meshing = 0.0;
+  int driver = 0;  ///< index of the speed-driven pulley
   std::vector<PulleyLayout> pulleys;
   std::vector<SpanLayout> spans;
   std::vector<Resonance> resonances;  ///< one per span, nearest mode to the meshing frequency
@@ -90,7 +96,8 @@ struct LayoutReport {
 
 /// Runs the layout stage. Throws InputError for an infeasible layout: overlapping
 /// pulleys, no tangent, a span through a pulley, a wrap below 1 degree, a path that does
-/// not close, a slack belt, or no preload solution in the adjuster's range.
+/// not close, a slack belt, no preload solution in the adjuster's range, or a bending loss
+/// factor on a belt that does not move.
 LayoutReport analyze_layout(const ModelSpec& spec);
 
 /// Centre of an adjustable pulley at travel q along its mount: slide, centre + q d

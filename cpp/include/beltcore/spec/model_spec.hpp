@@ -73,6 +73,9 @@ enum class BeltModelKind { kPaper, kLand };
 /// Most rigid segments per land (BeltSpec::land_segments): 32 lets a convergence study
 /// double the resolution twice from the default 8.
 inline constexpr int kMaxLandSegments = 32;
+/// The largest bending loss factor accepted: a rubber's tan(delta) stays below about 1
+/// outside its glass transition, and 2 leaves room for a compound measured near it.
+inline constexpr double kMaxLossFactor = 2.0;
 
 struct BeltSpec {
   int teeth = 0;                ///< number of belt teeth, 3..kMaxTeeth
@@ -103,7 +106,23 @@ struct BeltSpec {
   /// measurement, and the pulleys' grooves fit that pitch. Unstretched the belt is shorter
   /// (free_pitch_m); 0 makes pitch_m the unstretched pitch (the paper's model).
   double measuring_tension_n = 0.0;
+  /// The belt's bending loss factor eta (tan delta of the bending, JSON
+  /// "bending_loss_factor", default 0: absent). When set it replaces
+  /// bending_damping_n_m_s_per_rad (which must then be 0) by the viscous coefficient that
+  /// dissipates a material of loss factor eta's energy per cycle at the meshing frequency:
+  /// eta k / (2 pi f_mesh), k the bending stiffness (bending_damping_at()).
+  double bending_loss_factor = 0.0;
 };
+
+/// The bending damping the hinges carry, N m s/rad: bending_damping_n_m_s_per_rad, or with a
+/// loss factor eta, eta k / (2 pi f), f the meshing frequency (belt speed / pitch, Hz; a
+/// loss factor needs f > 0). A material whose loss per cycle is eta times 2 pi its stored
+/// energy at every frequency (hysteretic) loses as much at f.
+inline double bending_damping_at(const BeltSpec& belt, double meshing_frequency_hz) {
+  if (belt.bending_loss_factor == 0.0) return belt.bending_damping_n_m_s_per_rad;
+  return belt.bending_loss_factor * belt.bending_stiffness_n_m_per_rad /
+         (2.0 * M_PI * meshing_frequency_hz);
+}
 
 /// The belt's unstretched pitch, m: pitch_m shortened by the cord's strain at the
 /// measuring tension (exactly pitch_m when it is 0). The chain is built from it; the
