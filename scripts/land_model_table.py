@@ -113,6 +113,14 @@ SENSITIVITY = [
     ("radial stiffness 1e7 N/m", "kr1e7", ["contact.radial_stiffness_n_per_m=1e7"]),
     ("radial stiffness 1e8 N/m", "kr1e8", ["contact.radial_stiffness_n_per_m=1e8"]),
     ("no bending damping", "c0", ["belt.bending_damping_nmms_per_deg=0"]),
+    *(
+        (
+            f"bending loss factor {eta} (no damping as given)",
+            f"eta{eta}",
+            [f"belt.bending_loss_factor={eta}", "belt.bending_damping_nmms_per_deg=0"],
+        )
+        for eta in (0.1, 0.3)
+    ),
 ]
 
 
@@ -305,14 +313,16 @@ def main() -> None:
         "",
         *table(["configuration", "varied", *CASES], spread_rows),
         "",
-        "## Sensitivity: the bending and seat stiffnesses (dB, and the change)",
+        "## Sensitivity",
         "",
         "Each model with one parameter set in every case after its Table 6 set (the",
         "bending stiffness there is 17.3 N mm/deg, 5.0 in L2-150N-1500rpm; the radial",
         f"stiffness 1e6 N/m); the land-resolved belt at {args.spread_segments} segments. A",
         "quarter and a sixteenth of the bending stiffness, seats 10 and 100 times",
-        "stiffer, and no bending damping (Table 6: 0.05 N mm s/deg, 0.1 in",
-        "L2-150N-1500rpm). Level (change from the configuration's own levels above); the",
+        "stiffer, no bending damping (Table 6: 0.05 N mm s/deg, 0.1 in",
+        "L2-150N-1500rpm), and in its place a bending loss factor of 0.1 and 0.3",
+        "(`belt.bending_loss_factor`: the damping at the meshing frequency, docs/model.md).",
+        "Level (change from the configuration's own levels above); the",
         "mean change, and the L3-350N speed doubling (measured +8.2 dB; the levels",
         "table above gives each configuration's own).",
         "",

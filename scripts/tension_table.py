@@ -288,6 +288,11 @@ def speed_rows() -> list[str]:
             frictionless,
         ),
     ]
+    # A rubber's loss factor in place of the damper: the same loss per cycle at every speed.
+    for rpm, eta in ((1000.0, 0.1), (2000.0, 0.1), (2000.0, 0.3)):
+        for model, belt in ((paper, ""), ("land-resolved", land)):
+            label = f"loss factor {eta} at the meshing frequency"
+            variants.append((rpm, model, f"{belt}\nbending_loss_factor = {eta}", label, ""))
     rows = []
     for rpm, model, belt, label, contact in variants:
         config = two_pulleys(22, 48, 100.0, rpm=rpm, belt=belt, contact=contact, revs=(4, 2))
@@ -365,8 +370,9 @@ def stretch_rows() -> list[list[str]]:
 
 
 def speed_derived_rows() -> list[list[str]]:
-    """The belt speed, rho v^2 and the hinge damper's moment at a departure against the
-    hinge spring's, c_b (2 pi / z) v / p against k_b (2 pi / z): derived, not measured."""
+    """The belt speed, rho v^2, the hinge damper's moment at a departure against the
+    hinge spring's, c_b (2 pi / z) v / p against k_b (2 pi / z), and the damper as a loss
+    factor at the meshing frequency, c_b 2 pi f / k_b: derived, not measured."""
     config = two_pulleys(22, 48, 100.0)
     rho = config.belt.mass_per_length_kg_per_m
     stiffness = config.belt.bending_stiffness_nmm_per_deg
@@ -380,6 +386,7 @@ def speed_derived_rows() -> list[list[str]]:
                 f"{v:.2f}",
                 f"{rho * v * v:.2f}",
                 f"{damping * v / (PITCH * stiffness):.2f}",
+                f"{2 * math.pi * damping * v / (PITCH * stiffness):.1f}",
             ]
         )
     return rows
@@ -545,10 +552,15 @@ def main() -> None:
         ),
         "",
         "Derived from the defaults, not measured: the belt speed v on the 22-tooth crank, "
-        "the centrifugal term rho v^2, and the hinge damper's moment at a departure against "
-        "the hinge spring's, c_b (2 pi / z) v / p over k_b (2 pi / z):",
+        "the centrifugal term rho v^2, the hinge damper's moment at a departure against "
+        "the hinge spring's, c_b (2 pi / z) v / p over k_b (2 pi / z), and the damper as a "
+        "loss factor at the meshing frequency f = v / p, c_b 2 pi f / k_b (a filled "
+        "rubber's tan delta is near 0.1-0.3):",
         "",
-        *table(["r/min", "v, m/s", "rho v^2, N", "damper / spring"], speed_derived_rows()),
+        *table(
+            ["r/min", "v, m/s", "rho v^2, N", "damper / spring", "loss factor at f"],
+            speed_derived_rows(),
+        ),
         "",
         "The same drive on its slide (the engine's adjuster sets the static tension to "
         "100 N), at 1000 r/min, with and without friction:",

@@ -31,6 +31,7 @@ OUT = REPO / "docs" / "verification-measured.md"
 RUNS = {
     "land_model_test": (
         "BeltModel/BeltModels.PinnedSpanRingsAtTheTensionedBeamFrequencies/*:"
+        "BeltModel/BeltModels.PinnedSpanDecaysAtTheKelvinVoigtBeamRates/*:"
         "BeltModel/BeltModels.LoopAtRestHoldsItsPreload/*:"
         "LandModel.StringDepartsAndArrivesAsAContinuousCord:"
         "LandModel.WrappedLandArchesAsABeamBetweenItsTeeth:"
@@ -112,6 +113,20 @@ def main() -> None:
     mode_rows = [
         [model_label(case), *(f"{float(t[f'mode{n}_ratio']):.4f}" for n in range(1, 6))]
         for case, t in pinned
+    ]
+    decays = by_case(tests, "BeltModel/BeltModels.PinnedSpanDecaysAtTheKelvinVoigtBeamRates")
+    decay_rows = [
+        [
+            model_label(case),
+            law,
+            *(
+                f"{100 * float(t[f'{key}_mode{n}_zeta']):.3g} % "
+                f"({float(t[f'{key}_mode{n}_zeta_ratio']):.4f})"
+                for n in range(1, 6)
+            ),
+        ]
+        for case, t in decays
+        for key, law in (("viscous", "0.05 N mm s/deg"), ("loss_factor", "loss factor 0.2"))
     ]
     loop = by_case(tests, "BeltModel/BeltModels.LoopAtRestHoldsItsPreload")
     loop_rows = [
@@ -196,6 +211,21 @@ def main() -> None:
         "computed / closed form (the test asks for 1 within 0.02):",
         "",
         *table(["model", "mode 1", "mode 2", "mode 3", "mode 4", "mode 5"], mode_rows),
+        "",
+        "## A pinned span decays as a Kelvin-Voigt beam",
+        "",
+        "`BeltModels.PinnedSpanDecaysAtTheKelvinVoigtBeamRates`: the same span, its cord",
+        "damping 0; each mode's damping ratio from the system's damping matrix against the",
+        "Kelvin-Voigt beam's zeta = c_h p k^4 / (2 rho w), with the paper's hinge damping",
+        "and with a bending loss factor of 0.2 taken at mode 3's frequency (85 Hz), where",
+        "it gives (eta / 2) times the bending's share of the mode's stiffness",
+        "([model.md](model.md), 'The bending damping'). Damping ratio (computed / closed",
+        "form; the test asks for 1 within 0.01):",
+        "",
+        *table(
+            ["model", "bending damping", "mode 1", "mode 2", "mode 3", "mode 4", "mode 5"],
+            decay_rows,
+        ),
         "",
         "## A loop at rest holds its preload",
         "",
