@@ -208,6 +208,15 @@ class BeltConfig(_Strict):
         "bending damping as given).",
     )
 
+    @model_validator(mode="before")
+    @classmethod
+    def _loss_factor_replaces_damping(cls, data: Any) -> Any:
+        # A loss factor without a bending damping: the hinges' damping is the loss factor's,
+        # none of its own (the layout stage takes it at the meshing frequency).
+        if isinstance(data, dict) and data.get("bending_loss_factor") is not None:
+            data = {"bending_damping_nmms_per_deg": 0.0, **data}
+        return data
+
     @model_validator(mode="after")
     def _tooth_fits(self) -> BeltConfig:
         if self.tooth_width_mm >= self.pitch_mm:
@@ -219,16 +228,13 @@ class BeltConfig(_Strict):
                 "at most 1 % of cord strain)",
                 self.measuring_tension_n,
             )
-        if self.bending_loss_factor is not None:
-            damping_set = "bending_damping_nmms_per_deg" in self.model_fields_set
-            if damping_set and self.bending_damping_nmms_per_deg != 0.0:
-                raise _KeyError(
-                    "bending_loss_factor",
-                    "replaces bending_damping_nmms_per_deg, which must then be left out or 0 "
-                    f"(is {self.bending_damping_nmms_per_deg:g})",
-                    self.bending_loss_factor,
-                )
-            object.__setattr__(self, "bending_damping_nmms_per_deg", 0.0)
+        if self.bending_loss_factor is not None and self.bending_damping_nmms_per_deg != 0.0:
+            raise _KeyError(
+                "bending_loss_factor",
+                "replaces bending_damping_nmms_per_deg, which must then be left out or 0 "
+                f"(is {self.bending_damping_nmms_per_deg:g})",
+                self.bending_loss_factor,
+            )
         if abs(self.fulcrum_offset_mm) >= 0.5 * self.pitch_mm:
             raise _KeyError(
                 "fulcrum_offset_mm",

@@ -75,6 +75,25 @@ def test_case_config_sets_preload_speed_and_parameters(data):
     assert config.acoustics.rigid_plane is True  # the layout's plate is kept
 
 
+def test_a_loss_factor_replaces_the_parameter_sets_bending_damping(data):
+    # The parameter set's damping is the paper's viscous law, which the loss factor
+    # replaces; set beside it, the damping is the user's and the rule refuses the pair.
+    case = data.case("L2-150N-1500rpm")
+    config = case_config(
+        case, data.parameter("table6-1"), overrides={"belt.bending_loss_factor": 0.1}
+    )
+    assert config.belt.bending_loss_factor == 0.1
+    assert config.belt.bending_damping_nmms_per_deg == 0.0
+    assert config.belt.bending_stiffness_nmm_per_deg == 5.0
+    overrides = {"belt.bending_loss_factor": 0.1, "belt.bending_damping_nmms_per_deg": 0.1}
+    with pytest.raises(ConfigError) as info:
+        case_config(case, data.parameter("table6-1"), overrides=overrides)
+    assert str(info.value).endswith(
+        "belt.bending_loss_factor: replaces bending_damping_nmms_per_deg, which must then be "
+        "left out or 0 (is 0.1) (got 0.1)"
+    )
+
+
 def test_unknown_case_and_parameter_set_are_named(data):
     with pytest.raises(ConfigError, match=r"--cases: must name cases .* \(got 'L9-1N-1rpm'\)"):
         data.case("L9-1N-1rpm")
@@ -281,6 +300,11 @@ def test_validate_set_and_width_bad_input_is_one_line(cli, tmp_path):
             "validate: --set: "
             "cannot set a parameter the sensitivity runs vary (got "
             "'belt.bending_stiffness_nmm_per_deg')",
+        ),
+        (
+            ["--sensitivity", "--set", "belt.bending_loss_factor=0.1"],
+            "validate: --set: "
+            "cannot set a parameter the sensitivity runs vary (got 'belt.bending_loss_factor')",
         ),
         (
             ["--width-cases", "L3-150N-1000rpm"],

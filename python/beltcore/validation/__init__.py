@@ -35,6 +35,10 @@ PARAMETER_KEYS = {
     "angle_of_applied_force_rad": ("contact", "angle_of_applied_force_rad"),
 }
 
+# Keys that replace a parameter-set key when set (the loss factor replaces the paper's
+# viscous bending damping): the parameter set's value is then not applied.
+REPLACING_KEYS = {"belt.bending_loss_factor": "bending_damping_nmms_per_deg"}
+
 
 class _Frozen(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -213,7 +217,9 @@ def case_config(
 ) -> DriveFile:
     """The drive of a case: the built-in layout with the case's preload and crank speed,
     the parameter set's belt and contact values, then ``overrides`` (dotted keys such as
-    ``simulation.record_revolutions``)."""
+    ``simulation.record_revolutions``). An override of ``REPLACING_KEYS`` (the bending loss
+    factor) leaves out the parameter-set value it replaces (the paper's viscous bending
+    damping), which the overrides may still set."""
     label, text = read_config_text(case.layout_name)
     data = tomllib.loads(text)
     data.setdefault("preload", {})["tension_n"] = case.preload_n
@@ -221,10 +227,13 @@ def case_config(
     if len(drivers) != 1:
         raise ConfigError(label, "pulley", "needs exactly one driven pulley")
     drivers[0]["drive"]["speed_rpm"] = case.crank_speed_rpm
+    overrides = overrides or {}
     if parameters is not None:
+        replaced = {REPLACING_KEYS[k] for k in overrides if k in REPLACING_KEYS}
         for key, (table, field) in PARAMETER_KEYS.items():
-            data.setdefault(table, {})[field] = getattr(parameters, key)
-    for dotted, value in (overrides or {}).items():
+            if key not in replaced:
+                data.setdefault(table, {})[field] = getattr(parameters, key)
+    for dotted, value in overrides.items():
         set_dotted(data, dotted, value)
     return validate_config(data, f"{case.name} ({label})")
 

@@ -42,6 +42,7 @@ from beltcore.cases import CaseRecord, format_cell, markdown_table, run_cases, w
 from beltcore.errors import ConfigError
 from beltcore.validation import (
     PARAMETER_KEYS,
+    REPLACING_KEYS,
     Case,
     PaperData,
     ParameterSet,
@@ -557,8 +558,8 @@ def validate(
     settings = dict(settings or {})
     varied = {f"{table}.{field}": key for key, (table, field) in PARAMETER_KEYS.items()}
     changed = {varied[k]: v for k, v in settings.items() if k in varied}
-    if changed and sensitivity:
-        key = next(k for k in settings if k in varied)
+    if sensitivity and any(k in varied or k in REPLACING_KEYS for k in settings):
+        key = next(k for k in settings if k in varied or k in REPLACING_KEYS)
         raise ConfigError(
             "validate", "--set", "cannot set a parameter the sensitivity runs vary", key
         )
