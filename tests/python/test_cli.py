@@ -22,6 +22,11 @@ def test_check_defaults_to_paper_layout_3(cli):
     assert "belt: 217 teeth, length 2066.92 mm unstretched" in result.out
     assert "static tension 350.0 N" in result.out
     assert "meshing frequency 733.3 Hz" in result.out
+    # The paper's damper as a material: 0.05 N mm s/deg x 2 pi 733.3 Hz / 17.3 N mm/deg.
+    assert (
+        "bending damping 0.05 N mm s/deg at each hinge: a loss factor of 13.3 at the "
+        "meshing frequency" in result.out
+    )
 
 
 def test_check_json_has_the_documented_keys(cli, write_toml):
