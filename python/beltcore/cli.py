@@ -246,6 +246,12 @@ def _format_summary(summary: dict, title: str) -> str:
             f"{sol['static_relaxation_residual']:.3g} N or N m left): the run started from a "
             "chain not quite at rest"
         )
+    if sol.get("static_settled") is False:
+        lines.append(
+            f"warning: the static stage stopped settling after {sol['static_settle_rounds']} "
+            f"rounds, its span tension still changing by {sol['static_settle_change_n']:+.3g} N "
+            "a round: the static tension depends on where friction held the chain"
+        )
     if "acoustics" in summary:
         lines += ["", *_format_acoustics(summary["acoustics"])]
     return "\n".join(lines)

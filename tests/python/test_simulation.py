@@ -321,6 +321,10 @@ def test_the_static_stage_is_reported_with_the_solver(small_run):
     assert 0 < solver["static_relaxation_iterations"] < 400
     assert solver["static_relaxation_residual"] < 1e-7
     assert solver["preload_steps"] >= 0
+    # its settling rounds end when the span tension stops changing (1e-5 of itself)
+    assert solver["static_settled"] is True
+    assert 0 < solver["static_settle_rounds"] < 30
+    assert abs(solver["static_settle_change_n"]) <= 1e-5 * result.static_tension_n
     assert result.static_tension_n == pytest.approx(result.spec["preload"]["tension_n"], rel=1e-4)
 
 
@@ -338,6 +342,21 @@ def test_the_summary_warns_of_a_relaxation_that_did_not_converge(small_run):
     assert _format_summary(summary, "drive").splitlines()[-1] == (
         "warning: the static relaxation did not converge (400 iterations, 0.0075 N or N m "
         "left): the run started from a chain not quite at rest"
+    )
+
+
+def test_the_summary_warns_of_a_static_stage_that_did_not_settle(small_run):
+    from beltcore.cli import _format_summary
+
+    result, layout = small_run
+    summary = summarize(result, layout)
+    summary["solver"].update(
+        static_settled=False, static_settle_rounds=30, static_settle_change_n=-0.012
+    )
+    assert _format_summary(summary, "drive").splitlines()[-1] == (
+        "warning: the static stage stopped settling after 30 rounds, its span tension still "
+        "changing by -0.012 N a round: the static tension depends on where friction held "
+        "the chain"
     )
 
 

@@ -138,6 +138,23 @@ def test_the_paper_belt_keeps_the_layout_tension_at_fixed_centres(z1, z2, measur
     assert engines[0] == pytest.approx(measured, abs=0.05)
 
 
+def test_a_static_stage_that_runs_out_of_settling_rounds_says_so():
+    # paper-layout-2, centres fixed for 150 N, a string belt (no bending stiffness) on
+    # seats of 1e8 N/m, started 2.38 mm on: each relaxation re-anchors the sticking lands
+    # and friction lets the chain creep on for all 30 rounds (given 400, it settles after
+    # 140, at 89.06 N against 88.42 N at 30). The run says so rather than pass the
+    # friction-held tension off as settled.
+    data = builtin_fixed("paper-layout-2", 150.0).model_dump(exclude_none=True)
+    data["belt"]["bending_stiffness_nmm_per_deg"] = 0.0
+    data["contact"] = {"radial_stiffness_n_per_m": 1e8, "back_stiffness_n_per_m": 1e8}
+    data["simulation"]["belt_offset_mm"] = 2.38
+    result = beltcore.simulate(beltcore.config.validate_config(data))
+    assert result.solver["static_settled"] is False
+    assert result.solver["static_settle_rounds"] == 30
+    assert abs(result.solver["static_settle_change_n"]) > 1e-5 * result.static_tension_n
+    assert result.static_tension_n == pytest.approx(88.42, abs=0.01)
+
+
 def test_the_belt_offset_is_periodic_in_the_pitch():
     # An offset of one pitch places the same belt, its teeth numbered from the next: the
     # static tension returns to offset 0's within what friction leaves of the relaxation's

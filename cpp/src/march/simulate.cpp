@@ -287,6 +287,9 @@ SimulationResult simulate_window(BeltModel& model, double t_first_s, double dt_s
   r.static_relaxation_iterations = model.static_relaxation.iterations;
   r.static_relaxation_residual = model.static_relaxation.residual;
   r.static_relaxation_converged = model.static_relaxation.converged;
+  r.static_settle_rounds = model.settle_rounds;
+  r.static_settled = model.settled;
+  r.static_settle_change_n = model.settle_change_n;
   r.preload_steps = model.preload_iterations;
   r.final_state = y;
   return r;

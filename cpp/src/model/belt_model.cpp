@@ -809,8 +809,10 @@ class Assembly {
       m_.static_relaxation = relax_to_equilibrium(*sys, static_y_, NL_, P_, belt_.pitch_m, land_);
       const double next = mean_span_tension(*sys, static_y_, at, m_.placement);
       const bool settled = std::abs(next - tension_now) <= kSettleTolerance * next;
+      m_.settle_change_n = next - tension_now;
       tension_now = next;
       m_.settle_rounds = round + 1;
+      m_.settled = settled;
       if (settled) break;
     }
     return tension_now;

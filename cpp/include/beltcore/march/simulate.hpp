@@ -72,6 +72,11 @@ struct SimulationResult {
   int static_relaxation_iterations = 0;
   double static_relaxation_residual = 0.0;
   bool static_relaxation_converged = false;
+  /// Its settling rounds (relaxations, re-anchoring the sticking points each time),
+  /// whether the span tension stopped changing within kSettleRounds, and its last change, N.
+  int static_settle_rounds = 0;
+  bool static_settled = false;
+  double static_settle_change_n = 0.0;
   int preload_steps = 0;
   double settle_s = 0.0;            ///< discarded transient
   std::vector<double> final_state;  ///< (2 n) integrator state at the last sample

@@ -94,6 +94,8 @@ struct BeltModel {
   double static_tension_n = 0.0;           ///< cord tension of the placed chain, k (chord - pitch)
   RelaxReport static_relaxation;           ///< the last static relaxation (of static_tension_n)
   int settle_rounds = 0;                   ///< relaxations of the last static stage
+  bool settled = false;                    ///< its tension stopped changing (kSettleTolerance)
+  double settle_change_n = 0.0;            ///< its change in the last round, N
   int preload_iterations = 0;              ///< the adjuster's steps (0 without an adjuster)
   std::vector<Eigen::Vector2d> centers_m;  ///< (P) pulley centres (adjuster re-solved)
   double driver_speed_rad_per_s = 0.0;     ///< mean, in the belt's running sense

@@ -189,6 +189,13 @@ void visit_solver_statistics(const SimulationResult& r, Visit&& visit) {
   visit("static_relaxation_converged", r.static_relaxation_converged,
         "whether the relaxation converged: that residual below 1e-7, or stalled at the "
         "rounding floor below 1e-5 (`beltcore run` warns when it did not)");
+  visit("static_settle_rounds", r.static_settle_rounds,
+        "the static stage's settling rounds (relaxations re-anchoring the sticking points)");
+  visit("static_settled", r.static_settled,
+        "whether the span tension stopped changing (by 1e-5 of itself) within 30 rounds "
+        "(`beltcore run` warns when it did not)");
+  visit("static_settle_change_n", r.static_settle_change_n,
+        "the span tension's change in the last settling round, N");
   visit("preload_steps", r.preload_steps, "the preload adjuster's steps");
 }
 
