@@ -250,7 +250,7 @@ def _format_summary(summary: dict, title: str) -> str:
         lines.append(
             f"warning: the static stage stopped settling after {sol['static_settle_rounds']} "
             f"rounds, its span tension still changing by {sol['static_settle_change_n']:+.3g} N "
-            "a round: the static tension depends on where friction held the chain"
+            "a round: the static tension depends on where its sticking points held the chain"
         )
     if "acoustics" in summary:
         lines += ["", *_format_acoustics(summary["acoustics"])]

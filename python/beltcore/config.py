@@ -203,7 +203,7 @@ class BeltConfig(_Strict):
         "frequency, eta k / (2 pi f_mesh), k the bending stiffness: the same dissipation per "
         "cycle at every speed, where a fixed damping's grows with the speed. The layout "
         "report gives the coefficient (bending_damping_nmms_per_deg). The paper's 0.05 N mm "
-        "s/deg on its 17.3 N mm/deg is a loss factor of 6.6 at 1000 r/min and 13 at 2000 r/min "
+        "s/deg on its 17.3 N mm/deg is a loss factor of 6.7 at 1000 r/min and 13 at 2000 r/min "
         "on the 22-tooth crank (docs/model.md, 'The bending damping'). Default: none (the "
         "bending damping as given).",
     )

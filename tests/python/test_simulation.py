@@ -355,8 +355,8 @@ def test_the_summary_warns_of_a_static_stage_that_did_not_settle(small_run):
     )
     assert _format_summary(summary, "drive").splitlines()[-1] == (
         "warning: the static stage stopped settling after 30 rounds, its span tension still "
-        "changing by -0.012 N a round: the static tension depends on where friction held "
-        "the chain"
+        "changing by -0.012 N a round: the static tension depends on where its sticking "
+        "points held the chain"
     )
 
 

@@ -141,9 +141,10 @@ def test_the_paper_belt_keeps_the_layout_tension_at_fixed_centres(z1, z2, measur
 def test_a_static_stage_that_runs_out_of_settling_rounds_says_so():
     # paper-layout-2, centres fixed for 150 N, a string belt (no bending stiffness) on
     # seats of 1e8 N/m, started 2.38 mm on: each relaxation re-anchors the sticking lands
-    # and friction lets the chain creep on for all 30 rounds (given 400, it settles after
-    # 140, at 89.06 N against 88.42 N at 30). The run says so rather than pass the
-    # friction-held tension off as settled.
+    # and the chain creeps on for all 30 rounds (given 400, it settles after 140, at
+    # 89.06 N against 88.42 N at 30; the friction coefficient does not matter, the anchors
+    # hold the chain between rounds). The run says so rather than pass the tension its
+    # anchors held off as settled.
     data = builtin_fixed("paper-layout-2", 150.0).model_dump(exclude_none=True)
     data["belt"]["bending_stiffness_nmm_per_deg"] = 0.0
     data["contact"] = {"radial_stiffness_n_per_m": 1e8, "back_stiffness_n_per_m": 1e8}
