@@ -14,7 +14,6 @@ not run again. About 25 minutes on 2 cores (the land-resolved belt's three runs)
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import time
 from pathlib import Path
@@ -22,7 +21,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "scripts"))
 
-from doc_tables import measured_page, run_validate, table, write_page  # noqa: E402
+from doc_tables import measured_page, read_csv, run_validate, table, write_page  # noqa: E402
 
 OUT = REPO / "docs" / "damping-law-measured.md"
 LAND = 'belt.model="land"'
@@ -49,11 +48,6 @@ CONFIGURATIONS = [
 ]
 
 
-def read(folder: Path, name: str) -> list[dict[str, str]]:
-    with (folder / f"{name}.csv").open(encoding="utf-8") as f:
-        return list(csv.DictReader(f))
-
-
 def run(folder: Path, settings: list[str], reuse: bool) -> bool:
     """Runs the configuration unless `reuse` finds its tables; whether it ran."""
     if reuse and all((folder / f"{n}.csv").exists() for n in ("table6", "trends", "summary")):
@@ -76,7 +70,7 @@ def main() -> None:
     levels, measured, trends, bias = [], {}, [], []
     for _, folder, _ in CONFIGURATIONS:
         level = {}
-        for row in read(args.work / folder, "table6"):
+        for row in read_csv(args.work / folder, "table6"):
             level.setdefault(row["case"], float(row["simulated_db"]))
             if row["uncertainty_db"]:  # Table 6's measurement (+-3 dB)
                 measured.setdefault(row["case"], float(row["measured_db"]))
@@ -84,13 +78,13 @@ def main() -> None:
         trends.append(
             {
                 (r["trend"], r["layout"], r["preload_n"], r["crank_speed_rpm"]): r
-                for r in read(args.work / folder, "trends")
+                for r in read_csv(args.work / folder, "trends")
             }
         )
         bias.append(
             next(
                 r
-                for r in read(args.work / folder, "summary")
+                for r in read_csv(args.work / folder, "summary")
                 if r["model"] == "beltcore" and r["measurements"].startswith("Table 6")
             )
         )

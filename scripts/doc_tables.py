@@ -4,6 +4,7 @@ without leaving half of it."""
 
 from __future__ import annotations
 
+import csv
 import datetime
 import json
 import os
@@ -30,6 +31,12 @@ def run_validate(folder: Path, arguments: list[str]) -> None:
     """Runs `beltcore validate --jobs 2 --quiet ARGUMENTS -o FOLDER` with this Python."""
     command = [sys.executable, "-m", "beltcore.cli", "validate", "--jobs", "2", "--quiet"]
     subprocess.run([*command, *arguments, "-o", str(folder)], check=True)
+
+
+def read_csv(folder: Path, name: str) -> list[dict[str, str]]:
+    """The rows of FOLDER/NAME.csv (a `beltcore validate` table), as dicts."""
+    with (folder / f"{name}.csv").open(encoding="utf-8", newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def generated_by(script: str, folder: str = "scripts") -> str:

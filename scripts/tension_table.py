@@ -373,12 +373,13 @@ def speed_derived_rows() -> list[list[str]]:
     """The belt speed, rho v^2, the hinge damper's moment at a departure against the
     hinge spring's, c_b (2 pi / z) v / p against k_b (2 pi / z), and the damper as a loss
     factor at the meshing frequency, c_b 2 pi f / k_b: derived, not measured."""
-    config = two_pulleys(22, 48, 100.0)
-    rho = config.belt.mass_per_length_kg_per_m
-    stiffness = config.belt.bending_stiffness_nmm_per_deg
-    damping = config.belt.bending_damping_nmms_per_deg
     rows = []
     for rpm in (500.0, 1000.0, 2000.0):
+        config = two_pulleys(22, 48, 100.0, rpm=rpm)
+        layout = beltcore.check_layout(config)
+        rho = config.belt.mass_per_length_kg_per_m
+        stiffness = config.belt.bending_stiffness_nmm_per_deg
+        damping = config.belt.bending_damping_nmms_per_deg
         v = 22 * PITCH * rpm / 60.0
         rows.append(
             [
@@ -386,7 +387,7 @@ def speed_derived_rows() -> list[list[str]]:
                 f"{v:.2f}",
                 f"{rho * v * v:.2f}",
                 f"{damping * v / (PITCH * stiffness):.2f}",
-                f"{2 * math.pi * damping * v / (PITCH * stiffness):.1f}",
+                f"{layout['bending_loss_factor_at_meshing']:.1f}",
             ]
         )
     return rows

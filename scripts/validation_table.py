@@ -13,7 +13,6 @@ has the land-resolved belt's five measured cases.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import time
 from pathlib import Path
@@ -21,14 +20,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "scripts"))
 
-from doc_tables import generated_by, run_validate, table, write_page  # noqa: E402
+from doc_tables import generated_by, read_csv, run_validate, table, write_page  # noqa: E402
 
 OUT = REPO / "docs" / "validation-measured.md"
-
-
-def read(folder: Path, name: str) -> list[dict[str, str]]:
-    with (folder / f"{name}.csv").open(encoding="utf-8") as f:
-        return list(csv.DictReader(f))
 
 
 def num(text: str, digits: int = 1, sign: bool = False) -> str:
@@ -113,7 +107,7 @@ def main() -> None:
         (args.work / "wall_s.txt").write_text(f"{wall:.1f}\n", encoding="utf-8")
     elif (args.work / "wall_s.txt").exists():
         wall = float((args.work / "wall_s.txt").read_text(encoding="utf-8"))
-    table6, summary, trends = (read(args.work, n) for n in ("table6", "summary", "trends"))
+    table6, summary, trends = (read_csv(args.work, n) for n in ("table6", "summary", "trends"))
     ran = (
         f"The run took {wall:.0f} s wall (`--jobs 2`)."
         if wall is not None

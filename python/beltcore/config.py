@@ -62,6 +62,11 @@ _CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f]")
 MIN_POSITIVE = 1.0e-9
 
 
+# Keys that replace another when set, which must then be left out (it becomes 0) or 0:
+# the bending loss factor replaces the viscous bending damping.
+REPLACING_KEYS = {"belt.bending_loss_factor": "belt.bending_damping_nmms_per_deg"}
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False, frozen=True, allow_inf_nan=False)
 
@@ -211,8 +216,9 @@ class BeltConfig(_Strict):
     @model_validator(mode="before")
     @classmethod
     def _loss_factor_replaces_damping(cls, data: Any) -> Any:
-        # A loss factor without a bending damping: the hinges' damping is the loss factor's,
-        # none of its own (the layout stage takes it at the meshing frequency).
+        # A loss factor without a bending damping (REPLACING_KEYS): the hinges' damping is
+        # the loss factor's, none of its own (the layout stage takes it at the meshing
+        # frequency).
         if isinstance(data, dict) and data.get("bending_loss_factor") is not None:
             data = {"bending_damping_nmms_per_deg": 0.0, **data}
         return data

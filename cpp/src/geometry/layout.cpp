@@ -460,11 +460,8 @@ LayoutReport analyze_layout(const ModelSpec& spec) {
                      format_number(belt.bending_loss_factor));
   }
   report.bending_damping_n_m_s_per_rad = bending_damping_at(belt, report.meshing_frequency_hz);
-  if (belt.bending_stiffness_n_m_per_rad > 0.0) {
-    report.bending_loss_factor_at_meshing = report.bending_damping_n_m_s_per_rad * 2.0 * M_PI *
-                                            report.meshing_frequency_hz /
-                                            belt.bending_stiffness_n_m_per_rad;
-  }
+  report.bending_loss_factor_at_meshing = bending_loss_factor_of(
+      belt, report.bending_damping_n_m_s_per_rad, report.meshing_frequency_hz);
 
   // Quasi-static span tensions: across pulley i the tension steps by Q_i / R_i (no
   // friction); the driver closes the balance. The constant is fixed by the belt length

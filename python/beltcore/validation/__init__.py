@@ -20,7 +20,7 @@ import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from beltcore.cases import set_dotted
-from beltcore.config import DriveFile, read_config_text, validate_config
+from beltcore.config import REPLACING_KEYS, DriveFile, read_config_text, validate_config
 from beltcore.errors import ConfigError
 
 DATA_FILE = "callegari2003.toml"
@@ -34,10 +34,6 @@ PARAMETER_KEYS = {
     "point_of_applied_force_mm": ("contact", "point_of_applied_force_mm"),
     "angle_of_applied_force_rad": ("contact", "angle_of_applied_force_rad"),
 }
-
-# Keys that replace a parameter-set key when set (the loss factor replaces the paper's
-# viscous bending damping): the parameter set's value is then not applied.
-REPLACING_KEYS = {"belt.bending_loss_factor": "bending_damping_nmms_per_deg"}
 
 
 class _Frozen(BaseModel):
@@ -217,8 +213,8 @@ def case_config(
 ) -> DriveFile:
     """The drive of a case: the built-in layout with the case's preload and crank speed,
     the parameter set's belt and contact values, then ``overrides`` (dotted keys such as
-    ``simulation.record_revolutions``). An override of ``REPLACING_KEYS`` (the bending loss
-    factor) leaves out the parameter-set value it replaces (the paper's viscous bending
+    ``simulation.record_revolutions``). An override of a ``REPLACING_KEYS`` key (the bending
+    loss factor) leaves out the parameter-set value it replaces (the paper's viscous bending
     damping), which the overrides may still set."""
     label, text = read_config_text(case.layout_name)
     data = tomllib.loads(text)
@@ -231,7 +227,7 @@ def case_config(
     if parameters is not None:
         replaced = {REPLACING_KEYS[k] for k in overrides if k in REPLACING_KEYS}
         for key, (table, field) in PARAMETER_KEYS.items():
-            if key not in replaced:
+            if f"{table}.{field}" not in replaced:
                 data.setdefault(table, {})[field] = getattr(parameters, key)
     for dotted, value in overrides.items():
         set_dotted(data, dotted, value)

@@ -39,10 +39,10 @@ from typing import Any
 import numpy as np
 
 from beltcore.cases import CaseRecord, format_cell, markdown_table, run_cases, write_csv
+from beltcore.config import REPLACING_KEYS
 from beltcore.errors import ConfigError
 from beltcore.validation import (
     PARAMETER_KEYS,
-    REPLACING_KEYS,
     Case,
     PaperData,
     ParameterSet,

@@ -124,6 +124,14 @@ inline double bending_damping_at(const BeltSpec& belt, double meshing_frequency_
          (2.0 * M_PI * meshing_frequency_hz);
 }
 
+/// The other way round: the hinges' damping c (N m s/rad) as a material's loss factor at
+/// `frequency_hz`, c 2 pi f / k (0 without bending stiffness).
+inline double bending_loss_factor_of(const BeltSpec& belt, double damping_n_m_s_per_rad,
+                                     double frequency_hz) {
+  const double k = belt.bending_stiffness_n_m_per_rad;
+  return k > 0.0 ? damping_n_m_s_per_rad * 2.0 * M_PI * frequency_hz / k : 0.0;
+}
+
 /// The belt's unstretched pitch, m: pitch_m shortened by the cord's strain at the
 /// measuring tension (exactly pitch_m when it is 0). The chain is built from it; the
 /// pulleys' geometry from pitch_m.
